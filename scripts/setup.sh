@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian 12 packages rapr-bench needs. Idempotent: a no-op when all are present.
+# Usage: scripts/setup.sh [--with-vcan-guest]
+set -euo pipefail
+PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libmujoco-dev libceres-dev
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
+  cyclonedds-dev cyclonedds-tools libosmesa6-dev
+  can-utils iproute2 clang libfuzzer-14-dev
+)
+# The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).
+GUEST_PKGS=(qemu-system-x86 busybox-static cpio)
+if [[ "${1:-}" == "--with-vcan-guest" || "${RAPR_WITH_VCAN_GUEST:-0}" == "1" ]]; then
+  PKGS+=("${GUEST_PKGS[@]}")
+fi
+missing=()
+for p in "${PKGS[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if (( ${#missing[@]} == 0 )); then
+  echo "setup: all ${#PKGS[@]} packages present"
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO=sudo; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
