@@ -1,0 +1,140 @@
+#include "plugin/control/controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rapr::control {
+
+const char* ToString(ControlMode m) noexcept {
+  switch (m) {
+    case ControlMode::kCollaborative: return "collaborative";
+    case ControlMode::kTask: return "task";
+    case ControlMode::kVirtualWall: return "virtual_wall";
+  }
+  return "?";
+}
+
+ControllerConfig ControllerConfig::FromDescription(const robot::RobotDescription& d) {
+  ControllerConfig c;
+  c.task_gains = ImpedanceGains::Diagonal(d.gains.K_translational_N_per_m, d.gains.K_rotational_Nm,
+                                          d.gains.D_translational_Ns_per_m,
+                                          d.gains.D_rotational_Nms_per_rad);
+  c.torque_limit_Nm.fill(d.actuation.joint_torque_limit_Nm);
+  return c;
+}
+
+Controller::Controller(const robot::RobotDescription& description, const ControllerConfig& config)
+    : kin_(description), dynm_(description) {
+  SetConfig(config);
+}
+
+void Controller::SetConfig(const ControllerConfig& config) {
+  TorqueDistribution dist;
+  if (!dist.SetWeight(config.W))
+    throw std::invalid_argument("controller: W is not symmetric positive definite");
+  for (int k = 0; k < 9; ++k)
+    if (!(config.torque_limit_Nm[k] > 0))
+      throw std::invalid_argument("controller: torque_limit_Nm[" + std::to_string(k) +
+                                  "] must be > 0");
+  if (!config.tau0_Nm.allFinite() || !config.task_gains.K.allFinite() ||
+      !config.task_gains.D.allFinite() || !config.collaborative_D.allFinite())
+    throw std::invalid_argument("controller: gains and tau0 must be finite");
+  if (!(config.wall.radius_m > 0))
+    throw std::invalid_argument("controller: virtual wall radius_m must be > 0");
+  config_ = config;
+  dist_ = dist;
+}
+
+void Controller::Fault(uint32_t cause, ControllerOutput* out) noexcept {
+  out->tau_Nm.setZero();
+  out->tau_unsaturated_Nm.setZero();
+  out->saturation_scale = 0;
+  out->flags |= kFlagFault | cause;
+}
+
+void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const Target& target,
+                                ControllerOutput* out) noexcept {
+  out->flags = kFlagNone;
+  if (!q.allFinite() || !qdot.allFinite()) return Fault(kFlagNotFinite, out);
+  robot::Pose pose;
+  if (!kin_.ForwardKinematics(q, &pose)) return Fault(kFlagFkFailed, out);
+  kin_.Evaluate(pose, q, &state_);
+  if (!state_.valid) return Fault(kFlagSolveFailed, out);
+  Vector6d twist = kin_.TwistFromJointVelocity(state_, qdot);
+  StepEvaluated(pose, twist, target, out);
+}
+
+void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, const Vector9d& q,
+                              const Target& target, ControllerOutput* out) noexcept {
+  out->flags = kFlagNone;
+  if (!pose.p_WP_W.allFinite() || !pose.R_WB.allFinite() || !twist.allFinite() || !q.allFinite())
+    return Fault(kFlagNotFinite, out);
+  kin_.Evaluate(pose, q, &state_);
+  if (!state_.valid) return Fault(kFlagSolveFailed, out);
+  StepEvaluated(pose, twist, target, out);
+}
+
+void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, const Target& target,
+                               ControllerOutput* out) noexcept {
+  if (!target.pose.p_WP_W.allFinite() || !target.pose.R_WB.allFinite() ||
+      !target.twist.allFinite() || !target.accel.allFinite())
+    return Fault(kFlagNotFinite, out);
+  out->pose = pose;
+  out->twist = twist;
+  kin_.JacobianDerivative(state_, twist, &Jdot_);
+  dynm_.Compute(state_, twist, Jdot_, config_.dynamics, &dyn_);
+
+  // Mode: which gains and which target act this tick.
+  Target t = target;
+  ImpedanceGains gains = config_.task_gains;
+  ControlMode active = config_.mode;
+  if (config_.mode == ControlMode::kVirtualWall) {
+    Eigen::Vector2d r = pose.p_WP_W.head<2>() - config_.wall.centre_xy_m;
+    double rho = r.norm();
+    if (rho > config_.wall.radius_m) {
+      out->flags |= kFlagOutsideWall;
+      active = ControlMode::kTask;
+      t.pose.R_WB = pose.R_WB;
+      t.pose.p_WP_W = pose.p_WP_W;
+      t.pose.p_WP_W.head<2>() = config_.wall.centre_xy_m + r * (config_.wall.radius_m / rho);
+    } else {
+      active = ControlMode::kCollaborative;
+    }
+    t.twist.setZero();
+    t.accel.setZero();
+  }
+  if (active == ControlMode::kCollaborative) {
+    gains.K.setZero();
+    gains.D = config_.collaborative_D;
+    t.pose = pose;
+    t.twist.setZero();
+    t.accel.setZero();
+  }
+  out->active_mode = active;
+  ComputeImpedance(pose, twist, t, gains, dyn_, &imp_);
+  out->u = imp_.u;
+  out->zeta = imp_.zeta;
+  out->eta = imp_.eta;
+  if (!dist_.Distribute(state_.J, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
+    return Fault(kFlagSolveFailed, out);
+
+  // Saturation.
+  double over = 0;
+  for (int k = 0; k < 9; ++k)
+    over = std::max(over, std::abs(out->tau_unsaturated_Nm[k]) / config_.torque_limit_Nm[k]);
+  out->saturation_scale = over;
+  out->tau_Nm = out->tau_unsaturated_Nm;
+  if (over > 1.0) {
+    out->flags |= kFlagSaturated;
+    if (config_.saturation == SaturationPolicy::kScaleUniform) {
+      out->tau_Nm /= over;
+    } else {
+      for (int k = 0; k < 9; ++k)
+        out->tau_Nm[k] = std::clamp(out->tau_Nm[k], -config_.torque_limit_Nm[k],
+                                    config_.torque_limit_Nm[k]);
+    }
+  }
+}
+
+}  // namespace rapr::control

@@ -1,0 +1,128 @@
+// The controller tick: joint measurements in, joint torques out (kinematics + dynamics + impedance
+// law (17) + torque distribution (18) + saturation). This is what runs at 2 kHz on the real robot.
+//
+// Contract of Step*(): noexcept, no heap allocation, no exceptions. A NaN/Inf input, a failed FK or a
+// failed factorisation gives zero torque with kFlagFault (and the cause's flag) set.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "plugin/control/impedance.h"
+#include "plugin/control/torque_distribution.h"
+#include "plugin/robot/dynamics.h"
+
+namespace rapr::control {
+
+using robot::KinematicState;
+using robot::Vector9d;
+
+/// Control modes of the paper.
+enum class ControlMode : uint8_t {
+  kCollaborative = 0,  ///< K = 0, t* = 0, damping D_collab (default 0): gravity compensation
+  kTask = 1,           ///< K, D of eq. (23), target from a trajectory
+  kVirtualWall = 2,    ///< collaborative inside a vertical cylinder, task-mode K, D outside it
+};
+const char* ToString(ControlMode m) noexcept;
+
+/// How a torque vector that exceeds the per-joint limits is brought back inside them.
+enum class SaturationPolicy : uint8_t {
+  /// tau *= min_k(limit_k / |tau_k|): keeps the direction of tau (and so of the wrench J^T tau),
+  /// shrinks its magnitude. Default: a pure scaling never creates a wrench the law did not ask for.
+  kScaleUniform = 0,
+  /// tau_k = clamp(tau_k, -limit_k, limit_k) per joint: keeps the unsaturated joints' torque, but
+  /// the resulting wrench generally points elsewhere (and prestress is not preserved).
+  kClipPerJoint = 1,
+};
+
+/// Vertical cylinder of the virtual wall (Fig. 10), base frame.
+struct VirtualWall {
+  Eigen::Vector2d centre_xy_m = Eigen::Vector2d::Zero();
+  double radius_m = 0.1;
+};
+
+enum ControllerFlag : uint32_t {
+  kFlagNone = 0,
+  kFlagSaturated = 1u << 0,     ///< the torque limit bit this tick
+  kFlagFault = 1u << 1,         ///< zero torque was output (see the other bits for the cause)
+  kFlagNotFinite = 1u << 2,     ///< an input was NaN/Inf
+  kFlagFkFailed = 1u << 3,      ///< forward kinematics had no solution
+  kFlagSolveFailed = 1u << 4,   ///< J^T W^-1 J could not be factorised, or K_l is singular
+  kFlagOutsideWall = 1u << 5,   ///< virtual wall mode: the platform is outside the cylinder
+};
+
+struct ControllerConfig {
+  ControlMode mode = ControlMode::kTask;
+  ImpedanceGains task_gains;                   ///< eq. (23) by default (from the robot file)
+  Matrix6d collaborative_D = Matrix6d::Zero(); ///< damping in collaborative mode
+  VirtualWall wall;
+  Matrix9d W = Matrix9d::Identity();           ///< distribution weight, SPD
+  Vector9d tau0_Nm = Vector9d::Zero();         ///< prestress, projected into the null space of J^T
+  std::array<double, 9> torque_limit_Nm{};     ///< per joint (robot file: joint_torque_limit_Nm)
+  SaturationPolicy saturation = SaturationPolicy::kScaleUniform;
+  robot::DynamicsOptions dynamics;
+
+  /// Defaults from the robot file: eq. (23) gains, W = I, tau0 = 0, its torque limit.
+  static ControllerConfig FromDescription(const robot::RobotDescription& d);
+};
+
+/// One tick's result (everything a log row or `rapr model` reports).
+struct ControllerOutput {
+  Vector9d tau_Nm = Vector9d::Zero();              ///< commanded (saturated) joint torque
+  Vector9d tau_unsaturated_Nm = Vector9d::Zero();  ///< eq. (18) before saturation
+  double saturation_scale = 1;                     ///< max_k |tau_k| / limit_k before saturation
+  robot::Pose pose;                                ///< estimated pose (FK of the measured q)
+  Vector6d twist = Vector6d::Zero();               ///< estimated twist
+  Vector6d u = Vector6d::Zero();
+  Vector6d zeta = Vector6d::Zero();
+  double eta = 1;
+  ControlMode active_mode = ControlMode::kTask;    ///< wall mode: which law acted this tick
+  uint32_t flags = kFlagNone;
+};
+
+class Controller {
+ public:
+  /// @throws std::invalid_argument when `config.W` is not SPD or a torque limit is not positive.
+  Controller(const robot::RobotDescription& description, const ControllerConfig& config);
+
+  /// Replaces the configuration (not on the tick path).
+  /// @throws std::invalid_argument as the constructor.
+  void SetConfig(const ControllerConfig& config);
+  const ControllerConfig& config() const noexcept { return config_; }
+  /// Mode switch from the tick thread: noexcept, no allocation.
+  void SetMode(ControlMode mode) noexcept { config_.mode = mode; }
+
+  /// The HIL tick: measured joint angles and velocities -> pose by FK, twist by least squares,
+  /// then StepFromPose.
+  void StepFromJoints(const Vector9d& q_rad, const Vector9d& qdot_rad_per_s, const Target& target,
+                      ControllerOutput* out) noexcept;
+
+  /// The law at a known pose/twist and the joint angles that realise the pose.
+  void StepFromPose(const robot::Pose& pose, const Vector6d& twist, const Vector9d& q_rad,
+                    const Target& target, ControllerOutput* out) noexcept;
+
+  /// The intermediate results of the last step.
+  const KinematicState& kinematic_state() const noexcept { return state_; }
+  const robot::DynamicsTerms& dynamics_terms() const noexcept { return dyn_; }
+  const Matrix96d& Jdot() const noexcept { return Jdot_; }
+  const ImpedanceOutput& impedance() const noexcept { return imp_; }
+  const robot::RobotKinematics& kinematics() const noexcept { return kin_; }
+  const robot::RobotDynamics& dynamics() const noexcept { return dynm_; }
+
+ private:
+  void Fault(uint32_t cause, ControllerOutput* out) noexcept;
+  // The law once state_ holds the kinematics of `pose`.
+  void StepEvaluated(const robot::Pose& pose, const Vector6d& twist, const Target& target,
+                     ControllerOutput* out) noexcept;
+
+  robot::RobotKinematics kin_;
+  robot::RobotDynamics dynm_;
+  ControllerConfig config_;
+  TorqueDistribution dist_;
+  KinematicState state_;
+  robot::DynamicsTerms dyn_;
+  Matrix96d Jdot_ = Matrix96d::Zero();
+  ImpedanceOutput imp_;
+};
+
+}  // namespace rapr::control

@@ -1,0 +1,34 @@
+#include "plugin/control/impedance.h"
+
+namespace rapr::control {
+
+void OrientationError(const Matrix3d& R, const Matrix3d& R_target, double* eta,
+                      Vector3d* mu) noexcept {
+  Eigen::Quaterniond q(Matrix3d(R.transpose() * R_target));
+  q.normalize();
+  if (q.w() < 0) q.coeffs() *= -1.0;
+  *eta = q.w();
+  *mu = q.vec();
+}
+
+Matrix6d KTilde(const Matrix3d& R, double eta, const Vector3d& mu, const Matrix6d& K) noexcept {
+  Matrix6d T = Matrix6d::Zero();
+  T.topLeftCorner<3, 3>().setIdentity();
+  T.bottomRightCorner<3, 3>() = 0.5 * R * (eta * Matrix3d::Identity() + robot::Skew(mu));
+  return T * K;
+}
+
+void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,
+                      const ImpedanceGains& gains, const robot::DynamicsTerms& dyn,
+                      ImpedanceOutput* out) noexcept {
+  Vector3d mu;
+  OrientationError(pose.R_WB, target.pose.R_WB, &out->eta, &mu);
+  out->zeta.head<3>() = target.pose.p_WP_W - pose.p_WP_W;
+  out->zeta.tail<3>() = mu;
+  out->Ktilde = KTilde(pose.R_WB, out->eta, mu, gains.K);
+  out->u.noalias() = dyn.M * target.accel + dyn.C * target.twist;
+  out->u += dyn.g;
+  out->u.noalias() += gains.D * (target.twist - twist) + out->Ktilde * out->zeta;
+}
+
+}  // namespace rapr::control

@@ -1,0 +1,86 @@
+#include "plugin/robot/dynamics.h"
+
+namespace rapr::robot {
+
+void RobotDynamics::LinkPotentialGradient(const KinematicState& st, Vector9d* dV_dq,
+                                          Vector9d* dV_ds) const noexcept {
+  const LinksDescription& Lk = d_.links;
+  const Vector3d& grav = d_.gravity_W_mps2;
+  dV_dq->setZero();
+  dV_ds->setZero();
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
+    const LegState& ls = st.legs[i];
+    double gq[3] = {0, 0, 0};
+    Vector3d gs = Vector3d::Zero();
+    // Cranks: COM = A + f (P - A).
+    for (int k = 0; k < 3; ++k)
+      gq[k] -= Lk.crank_mass_kg[k] * Lk.crank_com_fraction[k] * grav.dot(ls.tip_rate_W_m[k]);
+    // Distal link: COM = (1 - f) B + f S.
+    {
+      double m = Lk.distal_link_mass_kg, f = Lk.distal_link_com_fraction_from_u_joint;
+      gq[0] -= m * (1 - f) * grav.dot(ls.tip_rate_W_m[0]);
+      gs -= m * f * grav;
+    }
+    // Rods: COM = (1 - f) C_j + f E_j with E_j = (1 - lambda) B + lambda S.
+    for (int j = 0; j < 2; ++j) {
+      double m = Lk.rod_mass_kg[j], f = Lk.rod_com_fraction_from_crank[j];
+      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      gq[j + 1] -= m * (1 - f) * grav.dot(ls.tip_rate_W_m[j + 1]);
+      gq[0] -= m * f * (1 - lambda) * grav.dot(ls.tip_rate_W_m[0]);
+      gs -= m * f * lambda * grav;
+    }
+    for (int k = 0; k < 3; ++k) (*dV_dq)[3 * i + k] = gq[k];
+    dV_ds->segment<3>(3 * i) = gs;
+  }
+}
+
+void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const Matrix96d& Jdot,
+                            const DynamicsOptions& options, DynamicsTerms* out) const noexcept {
+  const double Im = d_.actuation.joint_side_inertia_kgm2;
+  const Matrix3d& R = st.pose.R_WB;
+  const Matrix3d I_W = R * d_.platform.inertia_about_com_B_kgm2 * R.transpose();
+  const Vector3d w = t.tail<3>();
+  out->M.setZero();
+  out->M.topLeftCorner<3, 3>() = d_.platform.mass_kg * Matrix3d::Identity();
+  out->M.bottomRightCorner<3, 3>() = I_W;
+  out->M.noalias() += Im * st.J.transpose() * st.J;
+  out->C.setZero();
+  out->C.bottomRightCorner<3, 3>() = Skew(w) * I_W;
+  out->C.noalias() += Im * st.J.transpose() * Jdot;
+  out->g.setZero();
+  out->g.head<3>() = -d_.platform.mass_kg * d_.gravity_W_mps2;
+  out->g_links.setZero();
+  if (options.include_link_gravity) {
+    Vector9d dV_dq, dV_ds;
+    LinkPotentialGradient(st, &dV_dq, &dV_ds);
+    out->g_links.noalias() = st.J.transpose() * dV_dq + st.Jp.transpose() * dV_ds;
+    out->g += out->g_links;
+  }
+}
+
+double RobotDynamics::PotentialEnergy(const KinematicState& st,
+                                      const DynamicsOptions& options) const noexcept {
+  const Vector3d& grav = d_.gravity_W_mps2;
+  double V = -d_.platform.mass_kg * grav.dot(st.pose.p_WP_W);
+  if (!options.include_link_gravity) return V;
+  const LinksDescription& Lk = d_.links;
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
+    const LegState& ls = st.legs[i];
+    for (int k = 0; k < 3; ++k) {
+      const Vector3d& A = L.joints[k].pivot_W_m;
+      Vector3d c = A + Lk.crank_com_fraction[k] * (ls.tip_W_m[k] - A);
+      V -= Lk.crank_mass_kg[k] * grav.dot(c);
+    }
+    double f = Lk.distal_link_com_fraction_from_u_joint;
+    V -= Lk.distal_link_mass_kg * grav.dot((1 - f) * ls.tip_W_m[0] + f * ls.s_W_m);
+    for (int j = 0; j < 2; ++j) {
+      double fr = Lk.rod_com_fraction_from_crank[j];
+      V -= Lk.rod_mass_kg[j] * grav.dot((1 - fr) * ls.tip_W_m[j + 1] + fr * ls.e_W_m[j]);
+    }
+  }
+  return V;
+}
+
+}  // namespace rapr::robot

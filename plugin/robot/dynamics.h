@@ -1,0 +1,48 @@
+// Task-space dynamics of eqs. (11)-(16): M(x) t_dot + C(x, t) t + g(x) = u = J^T tau.
+//
+//   M = blockdiag(m_p I3, R I_p R^T) + I_m J^T J       (I_m on the joint side, README)
+//   C = blockdiag(0,      [w]x R I_p R^T) + I_m J^T J_dot
+//   g = [m_p (-gravity); 0] + (links, switchable) J^T dV/dq + J_p^T dV/ds
+// The moving links' masses enter g only, through their potential energy V(q, s) (eq. 16 neglects
+// their inertia). With these M and C, M_dot - 2C is skew-symmetric. noexcept, no allocation.
+#pragma once
+
+#include "plugin/robot/kinematics.h"
+
+namespace rapr::robot {
+
+struct DynamicsOptions {
+  bool include_link_gravity = true;  ///< add the links' weight to g (the paper's experiments do)
+};
+
+struct DynamicsTerms {
+  Matrix6d M = Matrix6d::Identity();   ///< task-space inertia, [kg, kg m^2] blocks
+  Matrix6d C = Matrix6d::Zero();       ///< Coriolis/centrifugal matrix
+  Vector6d g = Vector6d::Zero();       ///< gravity wrench [N; N m about P], base frame
+  Vector6d g_links = Vector6d::Zero(); ///< the links' part of g (zero when switched off)
+};
+
+class RobotDynamics {
+ public:
+  explicit RobotDynamics(const RobotDescription& description) : d_(description) {}
+
+  /// M, C, g at `state` with twist `twist` and the J_dot of that twist.
+  void Compute(const KinematicState& state, const Vector6d& twist, const Matrix96d& Jdot,
+               const DynamicsOptions& options, DynamicsTerms* out) const noexcept;
+
+  /// Potential energy of the platform (and, when included, the links), J; zero at z = 0.
+  double PotentialEnergy(const KinematicState& state, const DynamicsOptions& options) const noexcept;
+
+  /// Kinetic energy 1/2 t^T M t of the model (platform + reflected joint inertia), J.
+  static double KineticEnergy(const DynamicsTerms& terms, const Vector6d& twist) noexcept {
+    return 0.5 * twist.dot(terms.M * twist);
+  }
+
+ private:
+  // dV/dq (9) and dV/ds (9) of the links' potential energy at `state`.
+  void LinkPotentialGradient(const KinematicState& state, Vector9d* dV_dq, Vector9d* dV_ds) const noexcept;
+
+  RobotDescription d_;
+};
+
+}  // namespace rapr::robot

@@ -1,0 +1,254 @@
+#include "plugin/robot/kinematics.h"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <cmath>
+
+namespace rapr::robot {
+
+const char* ToString(IkStatus s) noexcept {
+  switch (s) {
+    case IkStatus::kOk: return "ok";
+    case IkStatus::kUnreachable: return "unreachable";
+    case IkStatus::kOutsideLimits: return "outside joint limits";
+    case IkStatus::kNotFinite: return "not finite";
+  }
+  return "?";
+}
+
+RobotKinematics::RobotKinematics(const RobotDescription& description) : d_(description) {
+  for (int i = 0; i < kNumLegs; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const CrankJoint& j = d_.legs[i].joints[k];
+      axis_x_c0_[i][k] = j.axis_W.cross(j.crank_at_zero_W_m);
+    }
+}
+
+Vector3d RobotKinematics::CrankTip(int leg, int k, double q) const noexcept {
+  const CrankJoint& j = d_.legs[leg].joints[k];
+  return j.pivot_W_m + std::cos(q) * j.crank_at_zero_W_m + std::sin(q) * axis_x_c0_[leg][k];
+}
+
+bool RobotKinematics::WrapIntoLimits(int leg, int k, double* q) const noexcept {
+  const CrankJoint& j = d_.legs[leg].joints[k];
+  double x = std::fmod(*q - j.limit_lower_rad, 2 * M_PI);
+  if (x < 0) x += 2 * M_PI;
+  *q = j.limit_lower_rad + x;
+  return *q <= j.limit_upper_rad + 1e-12;
+}
+
+namespace {
+// Solves alpha cos q + beta sin q = c on the branch `sign`; false when there is no real solution.
+bool SolveCrank(double alpha, double beta, double c, int sign, double* q) {
+  double r = std::hypot(alpha, beta);
+  if (!(r > 0)) return false;
+  double ratio = c / r;
+  if (ratio > 1.0 || ratio < -1.0) {
+    // Tolerate round-off at the boundary of the reachable set.
+    if (std::abs(ratio) > 1.0 + 1e-12) return false;
+    ratio = ratio > 0 ? 1.0 : -1.0;
+  }
+  *q = std::atan2(beta, alpha) + sign * std::acos(ratio);
+  return true;
+}
+}  // namespace
+
+IkStatus RobotKinematics::LegInverse(int leg, const Vector3d& s, Vector3d* q) const noexcept {
+  if (!s.allFinite()) return IkStatus::kNotFinite;
+  const LegDescription& L = d_.legs[leg];
+  bool in_limits = true;
+  auto solve = [&](int k, const Vector3d& target, double length, double* qk) {
+    const CrankJoint& j = L.joints[k];
+    Vector3d w = target - j.pivot_W_m;
+    double alpha = w.dot(j.crank_at_zero_W_m);
+    double beta = w.dot(axis_x_c0_[leg][k]);
+    double c = 0.5 * (w.squaredNorm() + j.crank_at_zero_W_m.squaredNorm() - length * length);
+    if (!SolveCrank(alpha, beta, c, j.ik_branch_sign, qk)) return false;
+    in_limits &= WrapIntoLimits(leg, k, qk);
+    return true;
+  };
+  if (!solve(0, s, L.distal_link_length_m, &(*q)[0])) return IkStatus::kUnreachable;
+  Vector3d B = CrankTip(leg, 0, (*q)[0]);
+  Vector3d d = (s - B) / L.distal_link_length_m;
+  for (int j = 0; j < 2; ++j) {
+    Vector3d E = B + L.rod_attachment_m[j] * d;
+    if (!solve(j + 1, E, L.rod_length_m[j], &(*q)[j + 1])) return IkStatus::kUnreachable;
+  }
+  return in_limits ? IkStatus::kOk : IkStatus::kOutsideLimits;
+}
+
+bool RobotKinematics::LegForward(int leg, const Vector3d& q, Vector3d* s) const noexcept {
+  if (!q.allFinite()) return false;
+  const LegDescription& L = d_.legs[leg];
+  Vector3d B = CrankTip(leg, 0, q[0]);
+  Vector3d b[2];
+  double h[2];
+  for (int j = 0; j < 2; ++j) {
+    b[j] = B - CrankTip(leg, j + 1, q[j + 1]);
+    double e = L.rod_attachment_m[j];
+    h[j] = (L.rod_length_m[j] * L.rod_length_m[j] - b[j].squaredNorm() - e * e) / (2 * e);
+  }
+  // d . b_j = h_j for j = 2, 3 and |d| = 1: a line meeting the unit sphere.
+  Vector3d n = b[0].cross(b[1]);
+  double n2 = n.squaredNorm();
+  if (!(n2 > 1e-18)) return false;
+  Eigen::Matrix2d G;
+  G << b[0].dot(b[0]), b[0].dot(b[1]), b[0].dot(b[1]), b[1].dot(b[1]);
+  Eigen::Vector2d ab = G.inverse() * Eigen::Vector2d(h[0], h[1]);
+  Vector3d x0 = ab[0] * b[0] + ab[1] * b[1];
+  double rem = 1.0 - x0.squaredNorm();
+  if (rem < -1e-12) return false;
+  double t = L.fk_assembly_mode_sign * std::sqrt(std::max(rem, 0.0) / n2);
+  Vector3d d = x0 + t * n;
+  *s = B + L.distal_link_length_m * d;
+  return s->allFinite();
+}
+
+IkStatus RobotKinematics::InverseKinematics(const Pose& pose, Vector9d* q) const noexcept {
+  if (!pose.p_WP_W.allFinite() || !pose.R_WB.allFinite()) return IkStatus::kNotFinite;
+  IkStatus worst = IkStatus::kOk;
+  for (int i = 0; i < kNumLegs; ++i) {
+    Vector3d s = pose.p_WP_W + pose.R_WB * d_.platform.u_B_m[i];
+    Vector3d qi;
+    IkStatus st = LegInverse(i, s, &qi);
+    if (st == IkStatus::kUnreachable || st == IkStatus::kNotFinite) return st;
+    if (st != IkStatus::kOk) worst = st;
+    q->segment<3>(3 * i) = qi;
+  }
+  return worst;
+}
+
+bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
+                                        double* fit_residual_m) const noexcept {
+  std::array<Vector3d, 3> s;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!LegForward(i, q.segment<3>(3 * i), &s[i])) return false;
+  // Rigid fit (Kabsch) of the body points u_i onto the S_i.
+  Vector3d u_bar = Vector3d::Zero(), s_bar = Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    u_bar += d_.platform.u_B_m[i] / 3.0;
+    s_bar += s[i] / 3.0;
+  }
+  Matrix3d H = Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i) H += (d_.platform.u_B_m[i] - u_bar) * (s[i] - s_bar).transpose();
+  Eigen::JacobiSVD<Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Matrix3d V = svd.matrixV(), U = svd.matrixU();
+  double sign = (V * U.transpose()).determinant() < 0 ? -1.0 : 1.0;
+  Matrix3d S = Matrix3d::Identity();
+  S(2, 2) = sign;
+  pose->R_WB = V * S * U.transpose();
+  pose->p_WP_W = s_bar - pose->R_WB * u_bar;
+  if (fit_residual_m) {
+    double sum = 0;
+    for (int i = 0; i < 3; ++i)
+      sum += (pose->p_WP_W + pose->R_WB * d_.platform.u_B_m[i] - s[i]).squaredNorm();
+    *fit_residual_m = std::sqrt(sum / 3.0);
+  }
+  return pose->p_WP_W.allFinite() && pose->R_WB.allFinite();
+}
+
+void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Vector3d& q,
+                                  LegState* ls) const noexcept {
+  const LegDescription& L = d_.legs[i];
+  ls->s_W_m = s;
+  for (int k = 0; k < 3; ++k) {
+    ls->tip_W_m[k] = CrankTip(i, k, q[k]);
+    ls->tip_rate_W_m[k] = L.joints[k].axis_W.cross(ls->tip_W_m[k] - L.joints[k].pivot_W_m);
+  }
+  const Vector3d& B = ls->tip_W_m[0];
+  ls->d_W = (s - B).normalized();
+  ls->Jl.row(0) = ls->d_W.transpose();
+  ls->Kl.setZero();
+  ls->Kl(0, 0) = ls->d_W.dot(ls->tip_rate_W_m[0]);
+  for (int j = 0; j < 2; ++j) {
+    double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+    ls->e_W_m[j] = B + L.rod_attachment_m[j] * ls->d_W;
+    ls->rod_dir_W[j] = (ls->e_W_m[j] - ls->tip_W_m[j + 1]).normalized();
+    const Vector3d& u = ls->rod_dir_W[j];
+    ls->Jl.row(j + 1) = lambda * u.transpose();
+    ls->Kl(j + 1, 0) = -(1 - lambda) * u.dot(ls->tip_rate_W_m[0]);
+    ls->Kl(j + 1, j + 1) = u.dot(ls->tip_rate_W_m[j + 1]);
+  }
+}
+
+void RobotKinematics::Evaluate(const Pose& pose, const Vector9d& q,
+                               KinematicState* st) const noexcept {
+  st->pose = pose;
+  st->q_rad = q;
+  st->valid = true;
+  for (int i = 0; i < kNumLegs; ++i) {
+    Vector3d r = pose.R_WB * d_.platform.u_B_m[i];
+    EvaluateLeg(i, pose.p_WP_W + r, q.segment<3>(3 * i), &st->legs[i]);
+    Matrix36d Jp;
+    Jp.leftCols<3>().setIdentity();
+    Jp.rightCols<3>() = -Skew(r);
+    st->Jp.middleRows<3>(3 * i) = Jp;
+    const Matrix3d& K = st->legs[i].Kl;
+    double scale = K.cwiseAbs().maxCoeff();
+    double det = K(0, 0) * K(1, 1) * K(2, 2);  // lower triangular
+    if (!(std::abs(det) > 1e-12 * scale * scale * scale)) {
+      st->valid = false;
+      st->J.middleRows<3>(3 * i).setZero();
+      continue;
+    }
+    // K is lower triangular: forward substitution.
+    st->J.middleRows<3>(3 * i) =
+        K.triangularView<Eigen::Lower>().solve(st->legs[i].Jl * Jp);
+  }
+  st->valid = st->valid && st->J.allFinite();
+}
+
+void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6d& twist,
+                                         Matrix96d* Jdot) const noexcept {
+  const Vector3d w = twist.tail<3>();
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
+    const LegState& ls = st.legs[i];
+    const Matrix36d Jp = st.Jp.middleRows<3>(3 * i);
+    const Eigen::Matrix<double, 3, 6> Ji = st.J.middleRows<3>(3 * i);
+    const Vector3d sdot = Jp * twist;
+    const Vector3d qdot = Ji * twist;
+    Vector3d tipdot[3], ratedot[3];
+    for (int k = 0; k < 3; ++k) {
+      tipdot[k] = ls.tip_rate_W_m[k] * qdot[k];
+      ratedot[k] = L.joints[k].axis_W.cross(tipdot[k]);
+    }
+    const Vector3d ddot = (sdot - tipdot[0]) / L.distal_link_length_m;
+    Matrix3d Jl_dot, Kl_dot = Matrix3d::Zero();
+    Jl_dot.row(0) = ddot.transpose();
+    Kl_dot(0, 0) = ddot.dot(ls.tip_rate_W_m[0]) + ls.d_W.dot(ratedot[0]);
+    for (int j = 0; j < 2; ++j) {
+      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      Vector3d edot = tipdot[0] + L.rod_attachment_m[j] * ddot;
+      Vector3d udot = (edot - tipdot[j + 1]) / L.rod_length_m[j];
+      const Vector3d& u = ls.rod_dir_W[j];
+      Jl_dot.row(j + 1) = lambda * udot.transpose();
+      Kl_dot(j + 1, 0) = -(1 - lambda) * (udot.dot(ls.tip_rate_W_m[0]) + u.dot(ratedot[0]));
+      Kl_dot(j + 1, j + 1) = udot.dot(ls.tip_rate_W_m[j + 1]) + u.dot(ratedot[j + 1]);
+    }
+    const Vector3d r = ls.s_W_m - st.pose.p_WP_W;  // R u_i
+    Matrix36d Jp_dot = Matrix36d::Zero();
+    Jp_dot.rightCols<3>() = -Skew(w.cross(r));
+    Eigen::Matrix<double, 3, 6> rhs = Jl_dot * Jp + ls.Jl * Jp_dot - Kl_dot * Ji;
+    Jdot->middleRows<3>(3 * i) = ls.Kl.triangularView<Eigen::Lower>().solve(rhs);
+  }
+}
+
+Vector6d RobotKinematics::TwistFromJointVelocity(const KinematicState& st,
+                                                 const Vector9d& qdot) const noexcept {
+  Matrix6d JtJ = st.J.transpose() * st.J;
+  return JtJ.ldlt().solve(st.J.transpose() * qdot);
+}
+
+Matrix9d RobotKinematics::BlockJl(const KinematicState& st) noexcept {
+  Matrix9d M = Matrix9d::Zero();
+  for (int i = 0; i < 3; ++i) M.block<3, 3>(3 * i, 3 * i) = st.legs[i].Jl;
+  return M;
+}
+Matrix9d RobotKinematics::BlockKl(const KinematicState& st) noexcept {
+  Matrix9d M = Matrix9d::Zero();
+  for (int i = 0; i < 3; ++i) M.block<3, 3>(3 * i, 3 * i) = st.legs[i].Kl;
+  return M;
+}
+
+}  // namespace rapr::robot

@@ -1,0 +1,96 @@
+// Closed-form leg and platform kinematics and the Jacobians of eqs. (1)-(8) (scenes/robot/README.md).
+//
+// All methods are noexcept and allocate nothing (fixed-size Eigen): they are on the 2 kHz tick path.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "plugin/robot/robot_description.h"
+#include "plugin/robot/types.h"
+
+namespace rapr::robot {
+
+/// Outcome of an inverse-kinematics solve.
+enum class IkStatus : uint8_t {
+  kOk = 0,
+  kUnreachable,      ///< |c| > hypot(alpha, beta) for some crank: no real solution
+  kOutsideLimits,    ///< a solution exists but lies outside the joint's limits_rad
+  kNotFinite,        ///< NaN/Inf input
+};
+const char* ToString(IkStatus s) noexcept;
+
+/// Everything about one leg at one configuration (base frame unless noted).
+struct LegState {
+  Vector3d s_W_m = Vector3d::Zero();                  ///< S_i, spherical-joint centre
+  std::array<Vector3d, 3> tip_W_m{};                  ///< P_k(q_k): B (k = 0), C_2, C_3
+  std::array<Vector3d, 3> tip_rate_W_m{};             ///< t_k = dP_k/dq_k = a_k x (P_k - A_k)
+  Vector3d d_W = Vector3d::UnitZ();                   ///< unit distal-link direction (S - B)/l_d
+  std::array<Vector3d, 2> e_W_m{};                    ///< E_j, rod spherical joints on the distal link
+  std::array<Vector3d, 2> rod_dir_W{};                ///< u_j = (E_j - C_j)/rho_j
+  Matrix3d Jl = Matrix3d::Zero();                     ///< J_li of eq. (6): J_li s_dot = K_li q_dot
+  Matrix3d Kl = Matrix3d::Zero();                     ///< K_li of eq. (6)
+};
+
+/// The robot's kinematic state at one configuration.
+struct KinematicState {
+  Pose pose;
+  Vector9d q_rad = Vector9d::Zero();
+  std::array<LegState, 3> legs;
+  Matrix96d Jp = Matrix96d::Zero();   ///< eq. (5): s_dot = Jp t, block i = [I3, -[R u_i]x]
+  Matrix96d J = Matrix96d::Zero();    ///< q_dot = J t, J = K_l^-1 J_l J_p
+  bool valid = false;                 ///< false when some K_li could not be inverted (NaN, singular)
+};
+
+/// Leg and platform kinematics of one robot description. Immutable after construction.
+class RobotKinematics {
+ public:
+  explicit RobotKinematics(const RobotDescription& description);
+
+  const RobotDescription& description() const noexcept { return d_; }
+
+  /// Crank tip P_k(q) of joint k (0..2) of leg i, base frame.
+  Vector3d CrankTip(int leg, int k, double q_rad) const noexcept;
+
+  /// Leg IK: q (3) placing the spherical-joint centre at s_W_m, with the branch rule of the file.
+  IkStatus LegInverse(int leg, const Vector3d& s_W_m, Vector3d* q_rad) const noexcept;
+
+  /// Leg FK: S_i from the leg's three joint angles, assembly mode of the file.
+  /// @return false when the rod constraints have no real solution (or NaN input).
+  bool LegForward(int leg, const Vector3d& q_rad, Vector3d* s_W_m) const noexcept;
+
+  /// Platform IK, eq. (1) and the leg IK: s_i = p + R u_i.
+  IkStatus InverseKinematics(const Pose& pose, Vector9d* q_rad) const noexcept;
+
+  /// Platform FK, eqs. (2)-(3): the leg FKs give S_i; the pose is the rigid fit of u_i onto S_i
+  /// (least squares, exact when the S_i are consistent). `fit_residual_m` (optional) receives the RMS
+  /// distance between p + R u_i and the legs' S_i (quantisation shows up here).
+  bool ForwardKinematics(const Vector9d& q_rad, Pose* pose,
+                         double* fit_residual_m = nullptr) const noexcept;
+
+  /// Fills `state` (legs, J_l, K_l, J_p, J) at a pose and the joint angles that realise it.
+  /// The spherical-joint centres are taken as p + R u_i.
+  void Evaluate(const Pose& pose, const Vector9d& q_rad, KinematicState* state) const noexcept;
+
+  /// J_dot for twist t at `state` (analytic): J_dot = K^-1 (J_l_dot J_p + J_l J_p_dot - K_dot J).
+  void JacobianDerivative(const KinematicState& state, const Vector6d& twist,
+                          Matrix96d* Jdot) const noexcept;
+
+  /// Least-squares twist from joint velocities: t = (J^T J)^-1 J^T q_dot.
+  Vector6d TwistFromJointVelocity(const KinematicState& state, const Vector9d& qdot) const noexcept;
+
+  /// Wraps q into [lower, lower + 2 pi); true when the result is within [lower, upper].
+  bool WrapIntoLimits(int leg, int k, double* q_rad) const noexcept;
+
+  /// The full 9x9 block-diagonal J_l and K_l of a state.
+  static Matrix9d BlockJl(const KinematicState& state) noexcept;
+  static Matrix9d BlockKl(const KinematicState& state) noexcept;
+
+ private:
+  void EvaluateLeg(int leg, const Vector3d& s_W_m, const Vector3d& q_rad, LegState* ls) const noexcept;
+
+  RobotDescription d_;
+  std::array<std::array<Vector3d, 3>, 3> axis_x_c0_;  // a_k x c0_k
+};
+
+}  // namespace rapr::robot
