@@ -1,0 +1,93 @@
+// Cyclone DDS transport: the frames of one bus on the topic rt/rapr/<bus>/can_frames (QoS: dds_qos.h),
+// and the typed observer topics (DdsObserver). Needs RAPR_WITH_DDS (RAPR_BUS_HAVE_DDS defined).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hil/bus/dds_qos.h"
+#include "hil/bus/transport.h"
+
+namespace rapr::bus {
+
+/// One endpoint (one DDS participant) on one bus. See Transport for the contract. Send uses dds_write
+/// (reliable, non-blocking); Receive uses dds_take into preallocated samples and applies the
+/// ReceiveConfig filters in software (after the take, so filtered frames cost a take but are not returned).
+/// Our code allocates nothing per cycle; Cyclone's C core uses malloc internally for serialised samples.
+class DdsTransport final : public Transport {
+ public:
+  DdsTransport(std::string bus, std::string node, ReceiveConfig rx = {}, DdsOptions options = {});
+  ~DdsTransport() override;
+
+  /// Creates the participant, topic, writer and reader. @throws BusError naming the domain, partition and
+  /// topic with Cyclone's error text (e.g. a bad CYCLONEDDS_URI).
+  void Open() override;
+  void Close() noexcept override;
+  bool is_open() const noexcept override { return participant_ > 0; }
+  size_t Send(Span<const TimedFrame> frames) noexcept override;
+  size_t Receive(Span<TimedFrame> out) noexcept override;
+
+  /// Waits until at least `peers` other endpoints' readers match our writer and their writers match our
+  /// reader (DDS discovery), up to `timeout_ms`. Returns true when matched. Not for the cycle path.
+  bool WaitForPeers(int peers, int timeout_ms) noexcept;
+  const std::string& topic() const noexcept { return topic_name_; }
+
+ private:
+  std::string bus_;
+  ReceiveConfig rx_;
+  DdsOptions options_;
+  std::string topic_name_;
+  uint32_t sender_id_ = 0;
+  int32_t participant_ = 0, topic_ = 0, writer_ = 0, reader_ = 0;
+  std::vector<unsigned char> samples_;  // batch * sizeof(CanFrame_), opaque here
+  std::vector<void*> sample_ptrs_;
+  std::vector<unsigned char> infos_;    // batch * sizeof(dds_sample_info_t)
+};
+
+/// The decoded observer samples (rapr_msgs::msg::dds_::DriveCommand_ / DriveState_).
+struct DriveCommandSample {
+  uint8_t node_id = 0;
+  uint16_t controlword = 0;         ///< 6040h
+  int8_t mode_of_operation = 0;     ///< 6060h
+  int32_t target_position = 0;      ///< 607Ah
+  int32_t target_velocity = 0;      ///< 60FFh
+  int16_t target_torque = 0;        ///< 6071h
+  int64_t time_ns = 0;
+};
+struct DriveStateSample {
+  uint8_t node_id = 0;
+  uint16_t statusword = 0;          ///< 6041h
+  int32_t position_actual = 0;      ///< 6064h
+  int32_t velocity_actual = 0;      ///< 606Ch
+  int16_t torque_actual = 0;        ///< 6077h
+  int64_t time_ns = 0;
+};
+
+/// Publishes (or, with `subscribe`, also reads) the typed observer topics of one bus, for ROS 2 tools and
+/// loggers. Best effort; Publish* never block, never allocate in our code, never throw.
+class DdsObserver {
+ public:
+  DdsObserver(std::string bus, DdsOptions options = {}, bool subscribe = false);
+  ~DdsObserver();
+  DdsObserver(const DdsObserver&) = delete;
+  DdsObserver& operator=(const DdsObserver&) = delete;
+  /// @throws BusError as DdsTransport::Open.
+  void Open();
+  void Close() noexcept;
+  bool Publish(const DriveCommandSample& s) noexcept;
+  bool Publish(const DriveStateSample& s) noexcept;
+  /// With subscribe: takes up to out.size() samples; returns how many.
+  size_t Take(Span<DriveCommandSample> out) noexcept;
+  size_t Take(Span<DriveStateSample> out) noexcept;
+  /// Waits until the writers of both topics match at least one reader elsewhere (or `timeout_ms`).
+  bool WaitForReaders(int timeout_ms) noexcept;
+
+ private:
+  std::string bus_;
+  DdsOptions options_;
+  bool subscribe_;
+  int32_t participant_ = 0, cmd_writer_ = 0, state_writer_ = 0, cmd_reader_ = 0, state_reader_ = 0;
+};
+
+}  // namespace rapr::bus

@@ -1,0 +1,22 @@
+# tests/bus: one Catch2 binary for rapr::bus. Labels: unit (host), dds (Cyclone DDS on loopback),
+# vcan (SocketCAN over vcan inside the QEMU guest; skipped with the reason when the guest cannot boot).
+set(_src test_main.cc alloc_counter.cc transport_checks.cc test_can_timing.cc test_inproc.cc
+         test_socketcan.cc test_alloc.cc)
+if(RAPR_WITH_DDS)
+  list(APPEND _src test_dds.cc)
+endif()
+add_executable(test_bus ${_src})
+target_link_libraries(test_bus PRIVATE rapr::bus Catch2::Catch2 rapr::warnings)
+
+catch_discover_tests(test_bus TEST_SPEC "~[dds]~[vcan]" TEST_PREFIX "bus." PROPERTIES LABELS "unit")
+if(RAPR_WITH_DDS)
+  catch_discover_tests(test_bus TEST_SPEC "[dds]" TEST_PREFIX "bus.dds." PROPERTIES LABELS "dds"
+                       ENVIRONMENT "CYCLONEDDS_URI=file://${RAPR_DDS_LOOPBACK_XML}" RUN_SERIAL TRUE)
+endif()
+
+# The real SocketCAN tests: one QEMU boot runs every [vcan] case and the can-utils interop checks.
+add_test(NAME bus.vcan.guest
+         COMMAND ${PROJECT_SOURCE_DIR}/hil/vcan-guest/run --work-dir ${CMAKE_BINARY_DIR}/vcan-guest
+                 --include $<TARGET_FILE:test_bus> --include ${PROJECT_SOURCE_DIR}/hil/vcan-guest/vcan_checks.sh
+                 -- /bin/sh ${PROJECT_SOURCE_DIR}/hil/vcan-guest/vcan_checks.sh $<TARGET_FILE:test_bus>)
+set_tests_properties(bus.vcan.guest PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 600)

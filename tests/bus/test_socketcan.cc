@@ -1,0 +1,129 @@
+// SocketCAN transport. [unit] cases run anywhere (they check the error paths this host's kernel takes);
+// [vcan] cases need vcan0..vcan2 with MTU 72 and run inside the QEMU guest (hil/vcan-guest/run).
+#include <errno.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include "hil/bus/socketcan_transport.h"
+#include "transport_checks.h"
+
+using namespace rapr::bus;
+using rapr::test::MakeFrame;
+
+namespace {
+bool KernelHasCan() {
+  const int s = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (s >= 0) ::close(s);
+  return s >= 0;
+}
+}  // namespace
+
+TEST_CASE("socketcan: opening fails with a clear error naming the interface and the remedy", "[socketcan]") {
+  SocketCanTransport t("rapr_nosuch0");
+  if (!KernelHasCan()) {
+    // This host: no PF_CAN at all.
+    REQUIRE_THROWS_WITH(t.Open(), Catch::Contains("socketcan:rapr_nosuch0") &&
+                                      Catch::Contains("no CAN support") &&
+                                      Catch::Contains("hil/vcan-guest/run"));
+  } else {
+    REQUIRE_THROWS_WITH(t.Open(), Catch::Contains("no such network interface 'rapr_nosuch0'") &&
+                                      Catch::Contains("ip link add dev rapr_nosuch0 type vcan") &&
+                                      Catch::Contains("mtu 72"));
+  }
+  CHECK_FALSE(t.is_open());
+  TimedFrame f = MakeFrame(0x201, 4, true, 0);
+  CHECK(t.Send(Span<const TimedFrame>(&f, 1)) == 0);  // closed: refused, counted, no crash
+  CHECK(t.stats().tx_failed == 1);
+  REQUIRE_THROWS_WITH(SocketCanTransport("").Open(), Catch::Contains("bad interface name"));
+  CHECK(VcanCreateHint("vcan0") ==
+        "create a virtual CAN FD interface with: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; "
+        "sudo ip link set vcan0 mtu 72 up");
+}
+
+TEST_CASE("vcan: 200000 CAN FD and classic frames in bulk, counted, exact, in order", "[vcan]") {
+  SocketCanTransport a("vcan0"), b("vcan0");
+  a.Open();
+  b.Open();
+  CHECK(rapr::test::BulkExchange(a, b, 200000, 64, 60000) == "");
+  CHECK(b.stats().rx_frames == 200000);
+  CHECK(b.stats().rx_dropped == 0);
+  CHECK(b.stats().rx_invalid == 0);
+  // Batched: far fewer syscalls than frames.
+  CHECK(a.stats().tx_calls < a.stats().tx_frames / 8);
+  // Own frames are not echoed back (CAN_RAW_RECV_OWN_MSGS = 0).
+  TimedFrame in[4];
+  CHECK(a.Receive(Span<TimedFrame>(in, 4)) == 0);
+}
+
+TEST_CASE("vcan: buses are separate interfaces", "[vcan]") {
+  SocketCanTransport a0("vcan0"), b1("vcan1"), a2("vcan2"), b2("vcan2");
+  a0.Open();
+  b1.Open();
+  a2.Open();
+  b2.Open();
+  TimedFrame f = MakeFrame(0x201, 16, true, 5);
+  REQUIRE(a0.Send(Span<const TimedFrame>(&f, 1)) == 1);
+  f = MakeFrame(0x202, 16, true, 6);
+  REQUIRE(a2.Send(Span<const TimedFrame>(&f, 1)) == 1);
+  TimedFrame in[4];
+  usleep(20000);
+  CHECK(b1.Receive(Span<TimedFrame>(in, 4)) == 0);
+  REQUIRE(b2.Receive(Span<TimedFrame>(in, 4)) == 1);
+  std::string why;
+  CHECK(rapr::test::FrameIs(in[0], 0x202, 16, true, 6, &why));
+}
+
+TEST_CASE("vcan: per-node kernel filters and error frames", "[vcan]") {
+  SocketCanTransport spy("vcan1");
+  SocketCanTransport d3("vcan1", ReceiveConfig{DriveNodeFilters(3), 0});
+  SocketCanTransport m("vcan1", ReceiveConfig{MasterFilters(), kCanErrMask});
+  spy.Open();
+  d3.Open();
+  m.Open();
+  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1),  MakeFrame(0x203, 4, true, 2),  MakeFrame(0x204, 4, true, 3),
+                     MakeFrame(0x603, 8, false, 4),  MakeFrame(0x183, 12, true, 5),
+                     MakeFrame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, false, 6)};
+  REQUIRE(spy.Send(Span<const TimedFrame>(f, 6)) == 6);
+  TimedFrame in[8];
+  std::vector<uint32_t> ids3, idsm;
+  rapr::test::ReceiveFor(d3, 3, 2000, [&](const TimedFrame& x) { ids3.push_back(x.frame.can_id); });
+  rapr::test::ReceiveFor(m, 3, 2000, [&](const TimedFrame& x) { idsm.push_back(x.frame.can_id); });
+  usleep(20000);
+  CHECK(d3.Receive(Span<TimedFrame>(in, 8)) == 0);  // nothing beyond the filters
+  CHECK(m.Receive(Span<TimedFrame>(in, 8)) == 0);
+  CHECK(ids3 == std::vector<uint32_t>{0x080, 0x203, 0x603});
+  CHECK(idsm == std::vector<uint32_t>{0x080u, 0x183u, uint32_t{CAN_ERR_FLAG | CAN_ERR_BUSOFF}});
+  CHECK(m.stats().rx_error_frames == 1);
+  CHECK(d3.stats().rx_error_frames == 0);
+}
+
+TEST_CASE("vcan: opening errors in a kernel with CAN", "[vcan]") {
+  REQUIRE_THROWS_WITH(SocketCanTransport("vcan9").Open(),
+                      Catch::Contains("no such network interface 'vcan9'") &&
+                          Catch::Contains("ip link add dev vcan9 type vcan"));
+  // vcan3 is created by the guest script with the classic MTU 16.
+  REQUIRE_THROWS_WITH(SocketCanTransport("vcan3").Open(), Catch::Contains("MTU 16") && Catch::Contains("mtu 72"));
+  SocketCanTransport::Options classic;
+  classic.fd = false;
+  SocketCanTransport c("vcan3", {}, classic), c2("vcan3", {}, classic);
+  c.Open();
+  c2.Open();
+  TimedFrame f[2] = {MakeFrame(0x181, 8, false, 1), MakeFrame(0x182, 12, true, 2)};
+  CHECK(c.Send(Span<const TimedFrame>(f, 2)) == 1);  // FD frame refused on a classic socket
+  CHECK(c.stats().tx_failed == 1);
+  TimedFrame in[2];
+  REQUIRE(rapr::test::ReceiveFor(c2, 1, 2000, [&](const TimedFrame& x) { in[0] = x; }) == 1);
+  std::string why;
+  CHECK(rapr::test::FrameIs(in[0], 0x181, 8, false, 1, &why));
+}
+
+TEST_CASE("vcan: nine-drive cycles over SocketCAN", "[vcan]") {
+  SocketCanTransport m("vcan0"), d("vcan0");
+  m.Open();
+  d.Open();
+  for (uint32_t c = 0; c < 2000; ++c) REQUIRE(rapr::test::NineDriveCycle(m, d, c, 2000) == 19);
+}
