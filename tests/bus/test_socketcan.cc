@@ -6,6 +6,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstdio>
+
 #include <catch2/catch.hpp>
 
 #include "hil/bus/socketcan_transport.h"
@@ -126,4 +128,61 @@ TEST_CASE("vcan: nine-drive cycles over SocketCAN", "[vcan]") {
   m.Open();
   d.Open();
   for (uint32_t c = 0; c < 2000; ++c) REQUIRE(rapr::test::NineDriveCycle(m, d, c, 2000) == 19);
+}
+
+// ---- Interop with can-utils; driven by hil/vcan-guest/vcan_checks.sh, not run on their own. ----
+
+TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and counted", "[.interop-rx][guest]") {
+  SocketCanTransport rx("vcan1");
+  rx.Open();
+  { FILE* f = std::fopen("/tmp/rx.ready", "w"); if (f) std::fclose(f); }
+  size_t n123 = 0, n5a1 = 0, n2a0 = 0, n2a1 = 0, other = 0, bad = 0;
+  const size_t want = 2 + 2000 + 2000;
+  const size_t got = rapr::test::ReceiveFor(rx, want, 60000, [&](const TimedFrame& t) {
+    const Frame& f = t.frame;
+    switch (f.can_id) {
+      case 0x123:  // cansend vcan1 123#DEADBEEF
+        ++n123;
+        if (f.is_fd() || f.len != 4 || f.data[0] != 0xDE || f.data[1] != 0xAD || f.data[2] != 0xBE || f.data[3] != 0xEF) ++bad;
+        break;
+      case 0x5A1:  // cansend vcan1 5A1##1 + 16 bytes 11 22 .. FF 00? (see vcan_checks.sh)
+        ++n5a1;
+        if (!f.is_fd() || !(f.flags & rapr::canopen::kFlagBrs) || f.len != 16 || f.data[0] != 0x11 || f.data[14] != 0xFF || f.data[15] != 0x00) ++bad;
+        break;
+      case 0x2A0:  // cangen -I 2A0 -L 8 -f -b: CAN FD with BRS, 8 bytes
+        ++n2a0;
+        if (!f.is_fd() || f.len != 8) ++bad;
+        break;
+      case 0x2A1:  // cangen -I 2A1 -L 4: classic, 4 bytes
+        ++n2a1;
+        if (f.is_fd() || f.len != 4) ++bad;
+        break;
+      default:
+        ++other;
+    }
+  });
+  std::printf("COUNTED %zu of %zu: 123=%zu 5A1=%zu 2A0=%zu 2A1=%zu other=%zu bad=%zu dropped=%llu\n", got, want,
+              n123, n5a1, n2a0, n2a1, other, bad, static_cast<unsigned long long>(rx.stats().rx_dropped));
+  CHECK(got == want);
+  CHECK(n123 == 1);
+  CHECK(n5a1 == 1);
+  CHECK(n2a0 == 2000);
+  CHECK(n2a1 == 2000);
+  CHECK(other == 0);
+  CHECK(bad == 0);
+  CHECK(rx.stats().rx_dropped == 0);
+}
+
+TEST_CASE("interop: our transport sends 5 CAN FD frames on vcan2 for candump", "[.interop-tx][guest]") {
+  SocketCanTransport tx("vcan2");
+  tx.Open();
+  TimedFrame f[5];
+  for (uint32_t i = 0; i < 5; ++i) {
+    f[i].frame.can_id = 0x301 + i;
+    f[i].frame.len = 12;
+    f[i].frame.flags = rapr::canopen::kFlagFd | rapr::canopen::kFlagBrs;
+    for (uint8_t k = 0; k < 12; ++k) f[i].frame.data[k] = static_cast<uint8_t>(k + 1 + 16 * i);
+  }
+  REQUIRE(tx.Send(Span<const TimedFrame>(f, 5)) == 5);
+  CHECK(tx.stats().tx_calls == 1);  // one sendmmsg
 }
