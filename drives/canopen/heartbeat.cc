@@ -1,0 +1,66 @@
+#include "drives/canopen/heartbeat.h"
+
+namespace rapr::canopen {
+
+void HeartbeatProducer::Process(uint32_t elapsed_us, uint8_t node_id, NmtState state,
+                                FrameSink& tx) noexcept {
+  if (period_ms == 0 || state == NmtState::kInitialising) return;
+  since_us_ += elapsed_us;
+  if (since_us_ >= static_cast<uint64_t>(period_ms) * 1000) {
+    since_us_ = 0;
+    uint8_t d = static_cast<uint8_t>(state);
+    tx.Send(MakeFrame(CobId(FunctionCode::kHeartbeat, node_id), &d, 1));
+  }
+}
+
+bool DecodeHeartbeat(const Frame& f, uint8_t* node_id, NmtState* state) noexcept {
+  uint16_t id = f.cob_id();
+  if (id <= 0x700 || id > 0x77F || f.len != 1 || f.is_rtr()) return false;
+  uint8_t s = f.data[0] & 0x7F;
+  if (s != 0x00 && s != 0x04 && s != 0x05 && s != 0x7F) return false;
+  *node_id = static_cast<uint8_t>(id - 0x700);
+  *state = static_cast<NmtState>(s);
+  return true;
+}
+
+void HeartbeatConsumer::OnHeartbeat(uint8_t node_id, NmtState state) noexcept {
+  for (int i = 0; i < kMax; ++i) {
+    uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
+    uint16_t t = static_cast<uint16_t>(entries[i]);
+    if (n == 0 || t == 0 || n != node_id) continue;
+    since_us_[i] = 0;
+    // A boot-up (state initialising) does not arm the monitor (CiA 301).
+    active_[i] = state != NmtState::kInitialising;
+    lost_[i] = false;
+  }
+}
+
+uint8_t HeartbeatConsumer::Process(uint32_t elapsed_us) noexcept {
+  uint8_t lost_node = 0;
+  for (int i = 0; i < kMax; ++i) {
+    uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
+    uint16_t t = static_cast<uint16_t>(entries[i]);
+    if (n == 0 || t == 0 || !active_[i] || lost_[i]) continue;
+    since_us_[i] += elapsed_us;
+    if (since_us_[i] > static_cast<uint64_t>(t) * 1000) {
+      lost_[i] = true;
+      active_[i] = false;
+      if (lost_node == 0) lost_node = n;
+    }
+  }
+  return lost_node;
+}
+
+void HeartbeatConsumer::Reset() noexcept {
+  since_us_.fill(0);
+  active_.fill(false);
+  lost_.fill(false);
+}
+
+bool HeartbeatConsumer::any_lost() const noexcept {
+  for (bool l : lost_)
+    if (l) return true;
+  return false;
+}
+
+}  // namespace rapr::canopen

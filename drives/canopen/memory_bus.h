@@ -1,0 +1,58 @@
+// An in-memory CAN FD bus: every frame one port sends is queued at every other port, in order, as on a
+// real bus. Fixed-capacity queues (allocated at construction); Send/Receive allocate nothing.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "drives/canopen/cob_id.h"
+
+namespace rapr::canopen {
+
+class MemoryBus {
+ public:
+  /// Frames may be dropped by a filter (fault injection in tests): return false to drop.
+  using Filter = bool (*)(void* ctx, int from_port, const Frame& f);
+
+  class Port final : public FrameSink {
+   public:
+    bool Send(const Frame& f) noexcept override { return bus_->Broadcast(index_, f); }
+    /// Next queued frame; false when empty.
+    bool Receive(Frame* out) noexcept;
+    size_t pending() const noexcept { return count_; }
+    int index() const noexcept { return index_; }
+
+   private:
+    friend class MemoryBus;
+    MemoryBus* bus_ = nullptr;
+    int index_ = 0;
+    std::vector<Frame> ring_;
+    size_t head_ = 0, count_ = 0;
+  };
+
+  /// `ports` endpoints, each with a receive queue of `queue_capacity` frames.
+  explicit MemoryBus(int ports, size_t queue_capacity = 1024);
+  MemoryBus(const MemoryBus&) = delete;
+  MemoryBus& operator=(const MemoryBus&) = delete;
+
+  Port& port(int i) noexcept { return ports_[static_cast<size_t>(i)]; }
+  int num_ports() const noexcept { return static_cast<int>(ports_.size()); }
+  void SetFilter(Filter f, void* ctx) noexcept {
+    filter_ = f;
+    filter_ctx_ = ctx;
+  }
+  void Clear() noexcept;
+
+  uint64_t frames_sent() const noexcept { return sent_; }
+  uint64_t frames_dropped() const noexcept { return dropped_; }  ///< queue full or filtered
+  uint64_t bytes_sent() const noexcept { return bytes_; }
+
+ private:
+  bool Broadcast(int from, const Frame& f) noexcept;
+  std::vector<Port> ports_;
+  Filter filter_ = nullptr;
+  void* filter_ctx_ = nullptr;
+  uint64_t sent_ = 0, dropped_ = 0, bytes_ = 0;
+};
+
+}  // namespace rapr::canopen

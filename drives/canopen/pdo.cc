@@ -1,0 +1,205 @@
+#include "drives/canopen/pdo.h"
+
+#include <cstring>
+
+namespace rapr::canopen {
+namespace {
+
+bool InOperational(const Pdo* p) { return p->nmt && *p->nmt == NmtState::kOperational; }
+
+uint32_t CommHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) {
+  auto* p = static_cast<Pdo*>(ctx);
+  if (InOperational(p)) return kAbortDeviceState;
+  if (e.sub == 1) {
+    uint32_t v = GetU32(data);
+    bool was_valid = (p->cob_id & kCobIdInvalid) == 0;
+    bool now_valid = (v & kCobIdInvalid) == 0;
+    if (v & 0x20000000u) return kAbortValueRange;  // 29-bit identifiers not supported
+    if (now_valid) {
+      uint16_t id = static_cast<uint16_t>(v & 0x7FF);
+      if (id < 0x181 || id > 0x57F) return kAbortValueRange;  // restricted COB-IDs
+      if (was_valid && id != p->cob()) return kAbortValueRange;  // change only while invalid
+    }
+  } else if (e.sub == 2) {
+    uint8_t t = data[0];
+    if (!(t <= 240 || t >= 254)) return kAbortValueRange;
+  }
+  return kAbortNone;
+}
+
+uint32_t MapHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) {
+  auto* p = static_cast<Pdo*>(ctx);
+  if (InOperational(p)) return kAbortDeviceState;
+  if ((p->cob_id & kCobIdInvalid) == 0) return kAbortUnsupported;  // PDO must be invalid first
+  if (e.sub == 0) {
+    uint8_t n = data[0];
+    if (n > kPdoMaxMapped) return kAbortValueHigh;
+    uint32_t bits = 0;
+    for (uint8_t i = 0; i < n; ++i) {
+      uint32_t a = CheckPdoMapping(*p->od, p->map[i], p->is_rpdo);
+      if (a != kAbortNone) return a;
+      bits += p->map[i] & 0xFF;
+    }
+    if (bits > 8u * kFdMaxLen) return kAbortPdoLength;
+    return kAbortNone;
+  }
+  if (p->map_count != 0) return kAbortUnsupported;  // sub 0 must be 0 while entries change
+  return CheckPdoMapping(*p->od, GetU32(data), p->is_rpdo);
+}
+
+}  // namespace
+
+uint32_t CheckPdoMapping(const ObjectDictionary& od, uint32_t value, bool rpdo) noexcept {
+  uint16_t index = static_cast<uint16_t>(value >> 16);
+  uint8_t sub = static_cast<uint8_t>(value >> 8);
+  uint8_t bits = static_cast<uint8_t>(value);
+  uint32_t abort = 0;
+  const OdEntry* e = od.Find(index, sub, &abort);
+  if (e == nullptr) return abort;
+  if (!e->pdo_mappable || !e->is_integer()) return kAbortNotMappable;
+  if (rpdo ? !e->writable() : !e->readable()) return kAbortNotMappable;
+  if (bits != 8 * e->size) return kAbortParamIncompatible;
+  return kAbortNone;
+}
+
+bool Pdo::Rebuild() noexcept {
+  nrefs_ = 0;
+  length_ = 0;
+  mapping_ok_ = false;
+  if (od == nullptr || map_count > kPdoMaxMapped) return false;
+  unsigned len = 0;
+  for (uint8_t i = 0; i < map_count; ++i) {
+    if (CheckPdoMapping(*od, map[i], is_rpdo) != kAbortNone) return false;
+    const OdEntry* e = od->Find(static_cast<uint16_t>(map[i] >> 16), static_cast<uint8_t>(map[i] >> 8));
+    refs_[i] = {static_cast<uint8_t*>(e->data), static_cast<uint8_t>(e->size)};
+    len += e->size;
+  }
+  if (len > kFdMaxLen) return false;
+  nrefs_ = map_count;
+  length_ = static_cast<uint8_t>(len);
+  mapping_ok_ = true;
+  return true;
+}
+
+void Pdo::Register(ObjectDictionary& o, uint8_t node_id) {
+  od = &o;
+  static const char* kRpdoComm[4] = {"RPDO1 communication parameter", "RPDO2 communication parameter",
+                                     "RPDO3 communication parameter", "RPDO4 communication parameter"};
+  static const char* kTpdoComm[4] = {"TPDO1 communication parameter", "TPDO2 communication parameter",
+                                     "TPDO3 communication parameter", "TPDO4 communication parameter"};
+  static const char* kRpdoMap[4] = {"RPDO1 mapping parameter", "RPDO2 mapping parameter",
+                                    "RPDO3 mapping parameter", "RPDO4 mapping parameter"};
+  static const char* kTpdoMap[4] = {"TPDO1 mapping parameter", "TPDO2 mapping parameter",
+                                    "TPDO3 mapping parameter", "TPDO4 mapping parameter"};
+  static const char* kMapNames[kPdoMaxMapped] = {
+      "Mapped object 1",  "Mapped object 2",  "Mapped object 3",  "Mapped object 4",
+      "Mapped object 5",  "Mapped object 6",  "Mapped object 7",  "Mapped object 8",
+      "Mapped object 9",  "Mapped object 10", "Mapped object 11", "Mapped object 12",
+      "Mapped object 13", "Mapped object 14", "Mapped object 15", "Mapped object 16"};
+  static uint8_t kRpdoCommCount = 5, kTpdoCommCount = 6;
+  uint16_t comm = static_cast<uint16_t>((is_rpdo ? 0x1400 : 0x1800) + number);
+  uint16_t mapi = static_cast<uint16_t>((is_rpdo ? 0x1600 : 0x1A00) + number);
+  o.BeginObject(comm, ObjectType::kRecord, is_rpdo ? kRpdoComm[number] : kTpdoComm[number]);
+  o.AddEntry(0, "Highest sub-index supported", DataType::kUint8, Access::kConst,
+             is_rpdo ? &kRpdoCommCount : &kTpdoCommCount, false, is_rpdo ? 5 : 6);
+  uint32_t cob_default = cob_id;  // the owner set the default before Register
+  uint8_t type_default = transmission_type;
+  OdEntry& c = o.AddEntry(1, "COB-ID used by PDO", DataType::kUint32, Access::kRW, &cob_id, false,
+                          cob_default);
+  c.hook = CommHook;
+  c.hook_ctx = this;
+  c.node_id_relative = (cob_default & 0x7FF) == (is_rpdo ? DefaultRpdoCobId(number, node_id)
+                                                         : DefaultTpdoCobId(number, node_id));
+  OdEntry& t = o.AddEntry(2, "Transmission type", DataType::kUint8, Access::kRW, &transmission_type,
+                          false, type_default);
+  t.hook = CommHook;
+  t.hook_ctx = this;
+  if (!is_rpdo) {
+    OdEntry& i = o.AddEntry(3, "Inhibit time", DataType::kUint16, Access::kRW, &inhibit_100us);
+    i.hook = CommHook;
+    i.hook_ctx = this;
+  }
+  OdEntry& ev = o.AddEntry(5, is_rpdo ? "Event timer" : "Event timer", DataType::kUint16,
+                           Access::kRW, &event_timer_ms);
+  ev.hook = CommHook;
+  ev.hook_ctx = this;
+  if (!is_rpdo) {
+    OdEntry& s = o.AddEntry(6, "SYNC start value", DataType::kUint8, Access::kRW, &sync_start);
+    s.hook = CommHook;
+    s.hook_ctx = this;
+  }
+  std::array<uint32_t, kPdoMaxMapped> map_default = map;
+  uint8_t count_default = map_count;
+  o.BeginObject(mapi, ObjectType::kRecord, is_rpdo ? kRpdoMap[number] : kTpdoMap[number]);
+  OdEntry& n = o.AddEntry(0, "Number of mapped objects", DataType::kUint8, Access::kRW, &map_count,
+                          false, count_default);
+  n.hook = MapHook;
+  n.hook_ctx = this;
+  n.has_range = true;
+  n.low = 0;
+  n.high = kPdoMaxMapped;
+  for (int i = 0; i < kPdoMaxMapped; ++i) {
+    OdEntry& m = o.AddEntry(static_cast<uint8_t>(i + 1), kMapNames[i], DataType::kUint32,
+                            Access::kRW, &map[i], false, map_default[i]);
+    m.hook = MapHook;
+    m.hook_ctx = this;
+  }
+}
+
+Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
+  if (!valid() || f.cob_id() != cob() || f.is_rtr()) return Result::kIgnored;
+  if (f.len < length_) return Result::kTooShort;
+  Result r = Result::kBuffered;
+  uint8_t padded = f.is_fd() ? FdPaddedLength(length_) : length_;
+  if (f.len > padded) r = Result::kTooLong;
+  ++received_;
+  if (synchronous()) {
+    std::memcpy(buffer_.data(), f.data, length_);
+    pending_ = true;
+    return r;
+  }
+  Apply(f.data);
+  return r == Result::kTooLong ? r : Result::kApplied;
+}
+
+void Rpdo::Apply(const uint8_t* data) noexcept {
+  size_t off = 0;
+  for (uint8_t i = 0; i < nrefs_; ++i) {
+    std::memcpy(refs_[i].data, data + off, refs_[i].size);
+    off += refs_[i].size;
+  }
+}
+
+bool Rpdo::ApplySync() noexcept {
+  if (!pending_ || !valid()) return false;
+  pending_ = false;
+  Apply(buffer_.data());
+  return true;
+}
+
+Frame Tpdo::Encode() const noexcept {
+  Frame f;
+  f.can_id = cob();
+  uint8_t off = 0;
+  for (uint8_t i = 0; i < nrefs_; ++i) {
+    std::memcpy(f.data + off, refs_[i].data, refs_[i].size);
+    off = static_cast<uint8_t>(off + refs_[i].size);
+  }
+  if (length_ > kClassicMaxLen) {
+    f.flags = kFlagFd | kFlagBrs;
+    f.len = FdPaddedLength(length_);
+  } else {
+    f.len = length_;
+  }
+  return f;
+}
+
+bool Tpdo::OnSync(FrameSink& tx) noexcept {
+  if (!valid() || !synchronous()) return false;
+  uint8_t every = transmission_type == 0 ? 1 : transmission_type;
+  if (++sync_count_ < every) return false;
+  sync_count_ = 0;
+  return tx.Send(Encode());
+}
+
+}  // namespace rapr::canopen

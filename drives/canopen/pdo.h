@@ -1,0 +1,94 @@
+// PDOs (CiA 301 §7.2.2): communication parameters 0x1400+n (RPDO) / 0x1800+n (TPDO) and mapping
+// 0x1600+n / 0x1A00+n, reconfigurable over SDO while not operational. CAN FD PDOs up to 64 bytes.
+// Encode/decode is a list of (pointer, size) copies prepared by Rebuild(); no allocation, no throw.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "drives/canopen/cob_id.h"
+#include "drives/canopen/nmt.h"
+#include "drives/canopen/od.h"
+
+namespace rapr::canopen {
+
+inline constexpr int kPdoMaxMapped = 16;  ///< mapping entries per PDO (sub 1..16)
+inline constexpr uint32_t kCobIdInvalid = 0x80000000u;
+
+/// Mapping value of one entry: index << 16 | sub << 8 | bit length.
+constexpr uint32_t PdoMapEntry(uint16_t index, uint8_t sub, uint8_t bits) noexcept {
+  return (static_cast<uint32_t>(index) << 16) | (static_cast<uint32_t>(sub) << 8) | bits;
+}
+
+class Pdo {
+ public:
+  bool is_rpdo = true;
+  uint8_t number = 0;              ///< 0..3
+  uint32_t cob_id = kCobIdInvalid; ///< sub 1 (bit 31 = invalid)
+  uint8_t transmission_type = 1;   ///< sub 2: 0..240 synchronous, 254/255 event-driven
+  uint16_t inhibit_100us = 0;      ///< TPDO sub 3 (stored, not enforced)
+  uint16_t event_timer_ms = 0;     ///< sub 5: TPDO event timer / RPDO deadline (stored)
+  uint8_t sync_start = 0;          ///< TPDO sub 6 (stored)
+  uint8_t map_count = 0;           ///< mapping sub 0
+  std::array<uint32_t, kPdoMaxMapped> map{};  ///< mapping sub 1..16
+  const NmtState* nmt = nullptr;   ///< owner's NMT state, for the "not in this state" check
+  const ObjectDictionary* od = nullptr;
+
+  /// Recomputes the copy list from `map`; false (and PDO unusable) when an entry does not resolve.
+  bool Rebuild() noexcept;
+  bool valid() const noexcept { return (cob_id & kCobIdInvalid) == 0 && mapping_ok_; }
+  uint16_t cob() const noexcept { return static_cast<uint16_t>(cob_id & 0x7FF); }
+  /// Mapped payload length in bytes.
+  uint8_t length() const noexcept { return length_; }
+  bool synchronous() const noexcept { return transmission_type <= 240; }
+
+  /// Registers 0x1400/0x1800+n and 0x1600/0x1A00+n in `od`.
+  void Register(ObjectDictionary& od_, uint8_t node_id);
+
+ protected:
+  struct Ref {
+    uint8_t* data;
+    uint8_t size;
+  };
+  std::array<Ref, kPdoMaxMapped> refs_{};
+  uint8_t nrefs_ = 0;
+  uint8_t length_ = 0;
+  bool mapping_ok_ = false;
+};
+
+/// Validates one mapping value against the OD for an RPDO (writable) or TPDO (readable).
+uint32_t CheckPdoMapping(const ObjectDictionary& od, uint32_t value, bool rpdo) noexcept;
+
+class Rpdo : public Pdo {
+ public:
+  enum class Result : uint8_t { kIgnored, kBuffered, kApplied, kTooShort, kTooLong };
+  Rpdo() { is_rpdo = true; }
+  /// A frame on cob(): too short -> kTooShort (not applied, caller sends EMCY 0x8210); longer than the
+  /// (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until ApplySync().
+  Result OnFrame(const Frame& f) noexcept;
+  /// At SYNC: copies the buffered data into the OD. True when new data was applied.
+  bool ApplySync() noexcept;
+  /// Decodes `data` (length() bytes) into the OD directly.
+  void Apply(const uint8_t* data) noexcept;
+  uint32_t received() const noexcept { return received_; }
+
+ private:
+  std::array<uint8_t, kFdMaxLen> buffer_{};
+  bool pending_ = false;
+  uint32_t received_ = 0;
+};
+
+class Tpdo : public Pdo {
+ public:
+  Tpdo() { is_rpdo = false; }
+  /// Encodes the mapped values into a frame (FD when longer than 8 bytes).
+  Frame Encode() const noexcept;
+  /// Called at each SYNC: sends when the transmission type's SYNC count is reached.
+  bool OnSync(FrameSink& tx) noexcept;
+  void ResetCounter() noexcept { sync_count_ = 0; }
+
+ private:
+  uint8_t sync_count_ = 0;
+};
+
+}  // namespace rapr::canopen

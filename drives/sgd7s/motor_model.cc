@@ -1,0 +1,64 @@
+#include "drives/sgd7s/motor_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rapr::drives {
+
+MotorStep MotorModel::Step(double demand, double limit, bool power, double dt) noexcept {
+  MotorStep s;
+  if (!std::isfinite(demand)) demand = 0;
+  double lim = std::min(std::max(limit, 0.0), cfg_.peak_torque_Nm);
+  if (demand > lim) {
+    demand = lim;
+    s.limited = true;
+  } else if (demand < -lim) {
+    demand = -lim;
+    s.limited = true;
+  }
+  double t0 = torque_;
+  if (!power) {
+    torque_ = 0;
+    s.torque_avg_Nm = 0;
+  } else if (dt > 0) {
+    double tc = std::max(cfg_.torque_time_constant_s, 1e-9);
+    double e = std::exp(-dt / tc);
+    torque_ = demand + (t0 - demand) * e;
+    s.torque_avg_Nm = demand + (t0 - demand) * tc / dt * (1 - e);
+  } else {
+    s.torque_avg_Nm = t0;
+  }
+  s.torque_end_Nm = torque_;
+  if (dt > 0) {
+    double i = s.torque_avg_Nm / cfg_.rated_torque_Nm;
+    double a = std::exp(-dt / cfg_.overload_time_constant_s);
+    thermal_ = i * i + (thermal_ - i * i) * a;
+  }
+  return s;
+}
+
+bool MotorModel::overloaded() const noexcept {
+  double r = cfg_.overload_continuous_ratio;
+  return thermal_ > r * r;
+}
+
+bool MotorModel::overload_cleared() const noexcept {
+  double r = cfg_.overload_continuous_ratio;
+  return thermal_ < cfg_.overload_reset_fraction * r * r;
+}
+
+bool MotorModel::overspeed(double v) const noexcept {
+  return !(std::fabs(v) <= cfg_.overspeed_rpm * 2 * M_PI / 60);  // NaN counts as overspeed
+}
+
+double MotorModel::counts_per_rad() const noexcept {
+  return std::ldexp(1.0, cfg_.encoder_bits_per_turn) / (2 * M_PI);
+}
+
+int64_t MotorModel::Counts(double angle) const noexcept {
+  double c = std::floor(angle * counts_per_rad());
+  if (!(c > -9.0e18 && c < 9.0e18)) return 0;
+  return static_cast<int64_t>(c);
+}
+
+}  // namespace rapr::drives

@@ -1,0 +1,159 @@
+// An emulated Yaskawa SGD7S servopack as a CANopen node (CiA 301 + CiA 402): its object dictionary,
+// NMT, SDO server, SYNC consumer, PDOs, EMCY, heartbeat, the 402 state machine and the CST/CSV/CSP
+// modes with the SGMCS-05B motor model. See drives/README.md for the OD, the PDO maps and the fault
+// reactions. Every method after construction is noexcept and allocates nothing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "drives/canopen/emcy.h"
+#include "drives/canopen/heartbeat.h"
+#include "drives/canopen/nmt.h"
+#include "drives/canopen/od.h"
+#include "drives/canopen/pdo.h"
+#include "drives/canopen/sdo_server.h"
+#include "drives/canopen/sync.h"
+#include "drives/cia402/state_machine.h"
+#include "drives/sgd7s/motor_model.h"
+
+namespace rapr::drives {
+
+/// Identity 0x1018 and device type 0x1000.
+struct DriveIdentity {
+  uint32_t device_type = 0x00020192;  ///< 0x1000: CiA 402 servo drive
+  uint32_t vendor_id = 0x00000539;    ///< 0x1018:1 Yaskawa
+  uint32_t product_code = 0x02200301; ///< 0x1018:2 SGD7S (EtherCAT servopack's code)
+  uint32_t revision = 0x00010001;     ///< 0x1018:3
+  uint32_t serial_base = 0x52000000;  ///< 0x1018:4 = serial_base + node-ID
+};
+
+struct Sgd7sConfig {
+  DriveIdentity identity;
+  MotorConfig motor;
+  bool main_power_on = true;  ///< statusword bit 4 (voltage enabled)
+};
+
+/// Modes of operation (0x6060 / 0x6061); bus values.
+enum class OpMode : int8_t { kNone = 0, kCsp = 8, kCsv = 9, kCst = 10 };
+
+class Sgd7sNode {
+ public:
+  /// @throws std::logic_error on an invalid node-ID (1..127) (construction only).
+  Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config);
+  Sgd7sNode(const Sgd7sNode&) = delete;
+  Sgd7sNode& operator=(const Sgd7sNode&) = delete;
+
+  /// Power-on reset: all OD values to their defaults, NMT initialising (boot-up on next Process).
+  void PowerOn() noexcept;
+  /// A frame from the bus. Answers (SDO) go to tx at once; others wait for Process.
+  void OnFrame(const canopen::Frame& f, canopen::FrameSink& tx) noexcept;
+  /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
+  /// mode's loop and the motor model. EMCY frames go out here.
+  void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;
+  /// Encoder sampling with the plant's motor-side state (0x6064, 0x606C; overspeed check).
+  void SamplePlant(double motor_angle_rad, double motor_velocity_rad_per_s) noexcept;
+  /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant).
+  void SendSyncTpdos(canopen::FrameSink& tx) noexcept;
+
+  /// Mean motor-side torque over the last Process step, N·m (what the plant gets).
+  double applied_torque_Nm() const noexcept { return applied_torque_Nm_; }
+  uint8_t node_id() const noexcept { return node_id_; }
+  canopen::NmtState nmt_state() const noexcept { return nmt_.state(); }
+  cia402::State state() const noexcept { return sm_.state(); }
+  uint16_t statusword() const noexcept { return statusword_; }
+  uint16_t error_code() const noexcept { return error_code_; }
+  int last_transition() const noexcept { return last_transition_; }
+  const MotorModel& motor() const noexcept { return motor_; }
+  canopen::ObjectDictionary& od() noexcept { return od_; }
+  const canopen::ObjectDictionary& od() const noexcept { return od_; }
+  /// Frames ignored: wrong COB-ID, 29-bit, NMT for others, bad SDO length, ...
+  uint32_t ignored_frames() const noexcept;
+  uint32_t emcy_sent() const noexcept { return emcy_.sent(); }
+
+  /// Emulator-only test hook (also 0x2F00 over SDO): raise a fault with this EMCY code.
+  void InjectFault(uint16_t code) noexcept { injected_fault_ = code; }
+
+ private:
+  void BuildOd();
+  void ResetCommunication() noexcept;
+  void ResetApplication() noexcept;
+  static void Written(void* ctx, uint16_t index, uint8_t sub);
+  void RaiseFault(uint16_t code, uint8_t reg) noexcept;
+  double Demand(double dt_s) noexcept;
+  void UpdateStatusword() noexcept;
+
+  uint8_t node_id_;
+  Sgd7sConfig cfg_;
+  canopen::ObjectDictionary od_;
+  canopen::NmtSlave nmt_;
+  canopen::SdoServer sdo_;
+  canopen::SyncConsumer sync_;
+  canopen::EmcyProducer emcy_;
+  canopen::HeartbeatProducer hb_producer_;
+  canopen::HeartbeatConsumer hb_consumer_;
+  std::array<canopen::Rpdo, 4> rpdo_;
+  std::array<canopen::Tpdo, 4> tpdo_;
+  cia402::StateMachine sm_;
+  MotorModel motor_;
+  canopen::NmtState nmt_cache_ = canopen::NmtState::kInitialising;
+
+  // --- OD storage (CiA 301) ---
+  uint32_t device_type_ = 0;
+  uint8_t error_register_ = 0;
+  uint8_t identity_count_ = 4;
+  uint32_t vendor_ = 0, product_ = 0, revision_ = 0, serial_ = 0;
+  char device_name_[32] = {};
+  uint16_t device_name_len_ = 0;
+  char hw_version_[16] = {};
+  uint16_t hw_version_len_ = 0;
+  char sw_version_[16] = {};
+  uint16_t sw_version_len_ = 0;
+  char user_label_[64] = {};  ///< 0x2000 (RW string; exercises segmented download)
+  uint16_t user_label_len_ = 0;
+  uint8_t hb_consumer_count_ = 4;
+  uint8_t history_max_ = 8;
+  uint16_t inject_ = 0;  ///< 0x2F00
+
+  // --- OD storage (CiA 402) ---
+  uint16_t controlword_ = 0;      ///< 0x6040
+  uint16_t statusword_ = 0;       ///< 0x6041
+  int16_t quick_stop_option_ = 2; ///< 0x605A
+  int8_t mode_ = 0;               ///< 0x6060
+  int8_t mode_display_ = 0;       ///< 0x6061
+  int32_t position_actual_ = 0;   ///< 0x6064
+  uint32_t following_window_ = 0; ///< 0x6065
+  int32_t velocity_actual_ = 0;   ///< 0x606C counts/s
+  int16_t target_torque_ = 0;     ///< 0x6071 ‰ of rated
+  uint16_t max_torque_ = 3000;    ///< 0x6072 ‰ of rated
+  int16_t torque_demand_ = 0;     ///< 0x6074
+  uint32_t rated_torque_mNm_ = 0; ///< 0x6076
+  int16_t torque_actual_ = 0;     ///< 0x6077
+  int32_t target_position_ = 0;   ///< 0x607A
+  uint32_t quick_stop_decel_ = 0; ///< 0x6085 counts/s² (stored)
+  int16_t torque_offset_ = 0;     ///< 0x60B2
+  uint8_t interp_count_ = 2;
+  uint8_t interp_period_ = 5;     ///< 0x60C2:1
+  int8_t interp_index_ = -4;      ///< 0x60C2:2 (5e-4 s)
+  int32_t target_velocity_ = 0;   ///< 0x60FF counts/s
+  uint32_t supported_modes_ = 0x00000380;  ///< 0x6502: CSP, CSV, CST
+
+  // --- runtime ---
+  bool sync_seen_ = false;
+  bool tpdo_due_ = false;
+  double motor_angle_rad_ = 0, motor_velocity_ = 0;
+  int64_t counts_ = 0;
+  double applied_torque_Nm_ = 0;
+  double vel_integral_ = 0;
+  bool limited_ = false;
+  bool following_error_ = false;
+  uint16_t error_code_ = 0;   ///< 0x603F
+  uint8_t fault_reg_ = 0;
+  uint16_t pending_fault_ = 0;
+  uint8_t pending_reg_ = 0;
+  uint16_t injected_fault_ = 0;
+  int last_transition_ = -1;
+  bool hb_lost_ = false;
+};
+
+}  // namespace rapr::drives

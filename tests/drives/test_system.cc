@@ -1,0 +1,235 @@
+// Master + nine drives + in-memory bus as a DriveSystem: boot, identity check, cyclic exchange,
+// fault reactions, shutdown, and no allocation on the tick path.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "drives/canopen_drive_system.h"
+#include "tests/drives/alloc_counter.h"
+
+using namespace rapr::drives;
+using namespace rapr::canopen;
+
+namespace {
+void Tick(CanopenDriveSystem& s, const JointCommand& cmd, PlantJointState& plant,
+          PlantJointTorque* out, JointFeedback* fb) {
+  s.WriteCommand(cmd);
+  s.ProcessCycle(500, out);
+  s.SampleFeedback(plant);
+  s.ReadFeedback(fb);
+}
+}  // namespace
+
+TEST_CASE("boot: nine drives reach Operation enabled in CST", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  CHECK(s.master().state() == MasterState::kOperational);
+  for (int k = 0; k < kNumJoints; ++k) {
+    CHECK(s.drive(k).state() == rapr::cia402::State::kOperationEnabled);
+    CHECK(s.drive(k).nmt_state() == NmtState::kOperational);
+    CHECK(s.master().HasEvent(MasterEventKind::kIdentityOk, static_cast<uint8_t>(k + 1)));
+    CHECK(s.master().HasEvent(MasterEventKind::kEnabled, static_cast<uint8_t>(k + 1)));
+    int8_t mode = 0;
+    uint32_t a = 0;
+    const OdEntry* e = s.drive(k).od().Find(0x6061, 0, &a);
+    REQUIRE(e);
+    mode = static_cast<int8_t>(ObjectDictionary::GetInt(*e));
+    CHECK(mode == 10);
+    // The master remapped TPDO1 to the compact map over SDO.
+    const OdEntry* m = s.drive(k).od().Find(0x1A00, 3);
+    CHECK(ObjectDictionary::GetInt(*m) == 0x606C0020);
+  }
+}
+
+TEST_CASE("cyclic exchange: joint torque through the belt, encoder counts back", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  const double r = s.config().belt_ratio;
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  for (int k = 0; k < kNumJoints; ++k) {
+    cmd.torque_Nm[k] = 1.0 * (k + 1) - 4.0;
+    plant.position_rad[k] = 0.1 * k - 0.3;
+    plant.velocity_rad_per_s[k] = 0.05 * k;
+  }
+  for (int i = 0; i < 40; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK(fb.all_fresh);
+  CHECK(fb.fault_mask == 0);
+  for (int k = 0; k < kNumJoints; ++k) {
+    // Quantisation of 0x6071: 0.1 % of the motor's 5 N·m = 5 mN·m, times the belt ratio.
+    CHECK(out.torque_Nm[k] == Approx(cmd.torque_Nm[k]).margin(0.005 * r));
+    CHECK((fb.statusword[k] & 0x6F) == 0x27);
+    double q = fb.motor_position_counts[k] * 2 * M_PI / ((1 << 20) * r);
+    CHECK(q == Approx(plant.position_rad[k]).margin(2 * M_PI / (1 << 20)));
+    CHECK(fb.torque_actual_Nm[k] == Approx(cmd.torque_Nm[k]).margin(0.006 * r));
+  }
+  // Multi-turn and unwrapping past the INT32 range of 0x6064 (>2048 motor turns).
+  plant.position_rad[0] = 0;
+  Tick(s, cmd, plant, &out, &fb);
+  for (int i = 1; i <= 40; ++i) {
+    plant.position_rad[0] = i * 2 * M_PI * 100 / r;  // +100 motor turns per cycle
+    plant.velocity_rad_per_s[0] = 0;
+    Tick(s, cmd, plant, &out, &fb);
+  }
+  CHECK(fb.motor_position_counts[0] == int64_t{4000} * (1 << 20));
+}
+
+TEST_CASE("enable false disables operation; true enables again", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  cmd.torque_Nm.fill(2.0);
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  cmd.enable = false;
+  for (int i = 0; i < 5; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK((fb.statusword[0] & 0x6F) == 0x23);
+  CHECK(out.torque_Nm[0] == 0);
+  cmd.enable = true;
+  for (int i = 0; i < 5; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK((fb.statusword[0] & 0x6F) == 0x27);
+  CHECK(out.torque_Nm[0] > 1.9);
+}
+
+TEST_CASE("identity mismatch: the master refuses, with a clear error", "[system]") {
+  CanopenDriveSystemConfig c;
+  c.master.nodes[4].product_code = 0x12345678;
+  CanopenDriveSystem s(c);
+  CHECK_FALSE(s.booted());
+  CHECK(s.master().state() == MasterState::kFailed);
+  CHECK(std::string(s.master().error()).find("node 5: identity mismatch") != std::string::npos);
+  CHECK(s.master().HasEvent(MasterEventKind::kIdentityMismatch, 5));
+  for (int k = 0; k < kNumJoints; ++k)
+    CHECK(s.drive(k).state() != rapr::cia402::State::kOperationEnabled);
+  CHECK(s.drive(4).nmt_state() == NmtState::kPreOperational);
+}
+
+TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  cmd.torque_Nm.fill(1.0);
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  Tick(s, cmd, plant, &out, &fb);
+  plant.velocity_rad_per_s[2] = 600 * 2 * M_PI / 60 / s.config().belt_ratio;  // overspeed q13
+  for (int i = 0; i < 6; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kSafeStop);
+  CHECK(s.master().HasEvent(MasterEventKind::kEmcy, 3));
+  CHECK(s.master().HasEvent(MasterEventKind::kQuickStopAll));
+  CHECK((fb.fault_mask & (1u << 2)) != 0);
+  CHECK(std::string(s.master().error()).find("node 3") != std::string::npos);
+  for (int i = 0; i < 6; ++i) Tick(s, cmd, plant, &out, &fb);
+  for (int k = 0; k < kNumJoints; ++k) {
+    CHECK(out.torque_Nm[k] == 0);  // quick stop at standstill done / faulted
+    CHECK(s.drive(k).state() != rapr::cia402::State::kOperationEnabled);
+  }
+  // Recovery: cause gone, enable false then true.
+  plant.velocity_rad_per_s[2] = 0;
+  cmd.enable = false;
+  Tick(s, cmd, plant, &out, &fb);
+  cmd.enable = true;
+  for (int i = 0; i < 20 && s.master().state() != MasterState::kOperational; ++i)
+    Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kOperational);
+  CHECK(s.master().HasEvent(MasterEventKind::kRecovery));
+}
+
+namespace {
+bool DropNode4Tpdo(void*, int, const Frame& f) { return f.cob_id() != 0x184; }
+bool DropNode6All(void*, int from, const Frame& f) { return from != 6; }
+}  // namespace
+
+TEST_CASE("missing TPDO -> fault reaction", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  s.bus().SetFilter(DropNode4Tpdo, nullptr);
+  Tick(s, cmd, plant, &out, &fb);
+  CHECK_FALSE(fb.all_fresh);
+  CHECK((fb.fault_mask & (1u << 3)) != 0);
+  CHECK(s.master().state() == MasterState::kOperational);  // one miss is tolerated
+  for (int i = 0; i < 3; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kSafeStop);
+  CHECK(s.master().HasEvent(MasterEventKind::kTpdoMissing, 4));
+}
+
+TEST_CASE("lost heartbeat of a drive -> fault reaction", "[system]") {
+  CanopenDriveSystemConfig c;
+  c.master.max_missed_tpdo_cycles = 1000;  // isolate the heartbeat monitor
+  CanopenDriveSystem s(c);
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  s.bus().SetFilter(DropNode6All, nullptr);
+  for (int i = 0; i < 100 && s.master().state() == MasterState::kOperational; ++i)
+    Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kSafeStop);
+  CHECK(s.master().HasEvent(MasterEventKind::kHeartbeatLost, 6));
+}
+
+TEST_CASE("orderly shutdown: disable, NMT stop", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  s.master().RequestShutdown();
+  for (int i = 0; i < 20 && s.master().state() != MasterState::kStopped; ++i)
+    Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kStopped);
+  Tick(s, cmd, plant, &out, &fb);
+  for (int k = 0; k < kNumJoints; ++k) {
+    CHECK(s.drive(k).nmt_state() == NmtState::kStopped);
+    CHECK(s.drive(k).state() == rapr::cia402::State::kReadyToSwitchOn);
+  }
+}
+
+TEST_CASE("the tick path allocates nothing (master + 9 drives + bus)", "[system][alloc]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  DriveSystem& ds = s;
+  for (int i = 0; i < 100; ++i) Tick(s, cmd, plant, &out, &fb);  // warm-up
+  uint64_t before = rapr::test::Allocations();
+  for (int i = 0; i < 5000; ++i) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      cmd.torque_Nm[k] = std::sin(i * 0.01 + k);
+      plant.position_rad[k] = 0.2 * std::sin(i * 0.002 + k);
+      plant.velocity_rad_per_s[k] = 0.4 * std::cos(i * 0.002 + k);
+    }
+    ds.WriteCommand(cmd);
+    ds.ProcessCycle(500, &out);
+    ds.SampleFeedback(plant);
+    ds.ReadFeedback(&fb);
+  }
+  // Faults and the fault reaction path too.
+  plant.velocity_rad_per_s[0] = 100;
+  for (int i = 0; i < 50; ++i) {
+    ds.WriteCommand(cmd);
+    ds.ProcessCycle(500, &out);
+    ds.SampleFeedback(plant);
+    ds.ReadFeedback(&fb);
+  }
+  ds.Reset();  // the boot too
+  uint64_t after = rapr::test::Allocations();
+  CHECK(s.master().cycle() > 5000);
+  CHECK(after - before == 0);
+  // The counter works: an allocation is seen.
+  auto* p = new int(3);
+  CHECK(rapr::test::Allocations() == after + 1);
+  delete p;
+}
