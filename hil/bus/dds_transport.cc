@@ -88,6 +88,12 @@ void DdsTransport::Open() {
     dds_delete(p);
     Fail("create writer/reader on " + topic_name_, options_, w < 0 ? w : r);
   }
+  dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
+  dds_entity_t ws = dds_create_waitset(p);
+  if (rc < 0 || ws < 0 || dds_waitset_attach(ws, rc, 0) != DDS_RETCODE_OK) {
+    dds_delete(p);
+    Fail("create waitset on " + topic_name_, options_, rc < 0 ? rc : ws);
+  }
   const size_t b = options_.batch;
   samples_.assign(b * sizeof(CanFrameSample), 0);
   sample_ptrs_.resize(b);
@@ -99,11 +105,18 @@ void DdsTransport::Open() {
   topic_ = t;
   writer_ = w;
   reader_ = r;
+  waitset_ = ws;
+  readcond_ = rc;
+}
+
+bool DdsTransport::WaitReadable(int64_t timeout_ns) noexcept {
+  if (participant_ <= 0) return false;
+  return dds_waitset_wait(waitset_, nullptr, 0, timeout_ns) > 0;
 }
 
 void DdsTransport::Close() noexcept {
   if (participant_ > 0) dds_delete(participant_);
-  participant_ = topic_ = writer_ = reader_ = 0;
+  participant_ = topic_ = writer_ = reader_ = waitset_ = readcond_ = 0;
 }
 
 size_t DdsTransport::Send(Span<const TimedFrame> frames) noexcept {

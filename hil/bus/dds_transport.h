@@ -27,6 +27,7 @@ class DdsTransport final : public Transport {
   bool is_open() const noexcept override { return participant_ > 0; }
   size_t Send(Span<const TimedFrame> frames) noexcept override;
   size_t Receive(Span<TimedFrame> out) noexcept override;
+  bool WaitReadable(int64_t timeout_ns) noexcept override;
 
   /// Waits until at least `peers` other endpoints' readers match our writer and their writers match our
   /// reader (DDS discovery), up to `timeout_ms`. Returns true when matched. Not for the cycle path.
@@ -39,7 +40,7 @@ class DdsTransport final : public Transport {
   DdsOptions options_;
   std::string topic_name_;
   uint32_t sender_id_ = 0;
-  int32_t participant_ = 0, topic_ = 0, writer_ = 0, reader_ = 0;
+  int32_t participant_ = 0, topic_ = 0, writer_ = 0, reader_ = 0, waitset_ = 0, readcond_ = 0;
   std::vector<unsigned char> samples_;  // batch * sizeof(CanFrame_), opaque here
   std::vector<void*> sample_ptrs_;
   std::vector<unsigned char> infos_;    // batch * sizeof(dds_sample_info_t)

@@ -17,6 +17,10 @@ void InProcessBus::AdvanceTo(int64_t now_ns) noexcept {
   int64_t cur = now_ns_.load(std::memory_order_relaxed);
   while (now_ns > cur && !now_ns_.compare_exchange_weak(cur, now_ns, std::memory_order_acq_rel)) {
   }
+  if (options_.model_wire_delay && waiters_.load(std::memory_order_acquire) > 0) {
+    std::lock_guard<std::mutex> lock(mu_);  // pairs with WaitReadable's predicate check
+    cv_.notify_all();
+  }
 }
 
 int64_t InProcessBus::busy_ns() const noexcept {
@@ -52,6 +56,7 @@ size_t InProcessBus::Deliver(InProcessTransport* from, Span<const TimedFrame> fr
     }
     ++n;
   }
+  if (n && waiters_.load(std::memory_order_relaxed) > 0) cv_.notify_all();  // mu_ held: no lost wake-up
   return n;
 }
 
@@ -124,6 +129,18 @@ size_t InProcessTransport::Receive(Span<TimedFrame> out) noexcept {
   stats_.rx_frames += n;
   if (n) ++stats_.rx_calls;
   return n;
+}
+
+bool InProcessTransport::WaitReadable(int64_t timeout_ns) noexcept {
+  if (!open_) return false;
+  std::unique_lock<std::mutex> lock(bus_.mu_);
+  auto ready = [&] {
+    return count_ > 0 && (!bus_.options_.model_wire_delay || ring_[head_].time_ns <= bus_.now_ns());
+  };
+  bus_.waiters_.fetch_add(1, std::memory_order_acq_rel);
+  const bool ok = bus_.cv_.wait_for(lock, std::chrono::nanoseconds(timeout_ns), ready);
+  bus_.waiters_.fetch_sub(1, std::memory_order_acq_rel);
+  return ok;
 }
 
 }  // namespace rapr::bus

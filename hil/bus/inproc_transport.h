@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <memory>
+#include <condition_variable>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -56,6 +57,8 @@ class InProcessBus {
   int64_t wire_free_ns_ = 0;                    // guarded by mu_
   int64_t busy_ns_ = 0;                         // guarded by mu_
   std::atomic<int64_t> now_ns_{0};
+  std::condition_variable cv_;  // notified when frames are delivered or the clock advances
+  std::atomic<int> waiters_{0};  // endpoints in WaitReadable: notify only when someone waits
 };
 
 /// One endpoint on an InProcessBus. See Transport for the contract.
@@ -69,6 +72,7 @@ class InProcessTransport final : public Transport {
   bool is_open() const noexcept override { return open_; }
   size_t Send(Span<const TimedFrame> frames) noexcept override;
   size_t Receive(Span<TimedFrame> out) noexcept override;
+  bool WaitReadable(int64_t timeout_ns) noexcept override;
 
  private:
   friend class InProcessBus;

@@ -5,6 +5,7 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <poll.h>
 #include <sys/ioctl.h>
 #include <time.h>
 #include <unistd.h>
@@ -226,6 +227,17 @@ size_t SocketCanTransport::Receive(Span<TimedFrame> out) noexcept {
   stats_.rx_frames += got;
   if (got) ++stats_.rx_calls;
   return got;
+}
+
+bool SocketCanTransport::WaitReadable(int64_t timeout_ns) noexcept {
+  if (fd_ < 0) return false;
+  pollfd p{fd_, POLLIN, 0};
+  const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
+  int rc;
+  do {
+    rc = ::ppoll(&p, 1, &ts, nullptr);
+  } while (rc < 0 && errno == EINTR);
+  return rc > 0;
 }
 
 }  // namespace rapr::bus

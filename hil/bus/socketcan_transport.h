@@ -42,6 +42,7 @@ class SocketCanTransport final : public Transport {
   /// Reads with recvmmsg (MSG_DONTWAIT) until `out` is full or the socket is empty. Kernel drops are read
   /// from SO_RXQ_OVFL into stats().rx_dropped.
   size_t Receive(Span<TimedFrame> out) noexcept override;
+  bool WaitReadable(int64_t timeout_ns) noexcept override;
 
   const std::string& ifname() const noexcept { return ifname_; }
   int fd() const noexcept { return fd_; }

@@ -104,6 +104,11 @@ class Transport {
   /// `time_ns` on return: in-process = sender's time (or modelled arrival time with wire delays);
   /// SocketCAN = CLOCK_MONOTONIC when read from the socket; DDS = sender's time.
   virtual size_t Receive(Span<TimedFrame> out) noexcept = 0;
+  /// Blocks until a frame may be receivable or `timeout_ns` passed; returns false on timeout (or when the
+  /// transport cannot wait: then it returns true at once and the caller polls). For split-process runs,
+  /// where spinning would starve the peer and the middleware's threads on a small machine.
+  /// SocketCAN: poll(); DDS: a waitset on a read condition; in-process: a condition variable.
+  virtual bool WaitReadable(int64_t timeout_ns) noexcept { return true; }
 
   const TransportStats& stats() const noexcept { return stats_; }
   /// The last per-cycle error (errno text and the call), or "" — fixed storage, no allocation.

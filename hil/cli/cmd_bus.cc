@@ -1,14 +1,29 @@
 // `rapr bus timing`: worst-case wire time and bus load per cycle for a topology.
 // `rapr bench transports`: us per cycle and frames/s per transport for nine drives' frames.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "hil/bus/bus_spec.h"
 #include "hil/bus/can_timing.h"
+#include "hil/bus/inproc_transport.h"
+#include "hil/bus/socketcan_transport.h"
 #include "hil/bus/transport.h"
 #include "hil/cli/command_registry.h"
+#ifdef RAPR_BUS_HAVE_DDS
+#include "hil/bus/dds_transport.h"
+#endif
 
 namespace rapr::cli {
 namespace {
@@ -97,6 +112,354 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     *exit_code = fit ? kExitOk : kExitFailed;
   });
 });
+
+// ---------------------------------------------------------------------------------------------------
+// rapr bench transports
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+TimedFrame Make(uint32_t cob, uint8_t len, uint32_t seq) {
+  TimedFrame t;
+  t.frame.can_id = cob;
+  t.frame.len = len;
+  t.frame.flags = (cob == 0x080) ? 0 : (canopen::kFlagFd | canopen::kFlagBrs);
+  for (uint8_t i = 0; i < len; ++i) t.frame.data[i] = static_cast<uint8_t>(seq + i);
+  t.time_ns = seq;
+  return t;
+}
+
+// The master's half of a cycle: SYNC + 9 RPDO (16 B) out. Returns false on timeout.
+bool SendCommands(Transport& m, uint32_t c, Clock::time_point deadline) {
+  TimedFrame out[10];
+  out[0] = Make(0x080, 0, c);
+  for (uint32_t n = 1; n <= 9; ++n) out[n] = Make(0x200 + n, 16, c);
+  size_t sent = 0;
+  while (sent < 10) {
+    sent += m.Send(Span<const TimedFrame>(out + sent, 10 - sent));
+    if (sent < 10 && Clock::now() > deadline) return false;
+  }
+  return true;
+}
+// Receives exactly `want` frames (spinning); false on timeout.
+// block: wait with Transport::WaitReadable (DDS, across processes) instead of spinning.
+// Spins `spin_us` before blocking: a wake-up through the middleware costs more than a short spin.
+int spin_us = 0;
+bool ReceiveN(Transport& t, size_t want, Clock::time_point deadline, bool block = false) {
+  TimedFrame in[32];
+  const auto spin_start = Clock::now();
+  size_t got = 0;
+  while (got < want) {
+    const size_t n = t.Receive(Span<TimedFrame>(in, std::min<size_t>(32, want - got)));
+    got += n;
+    if (n == 0) {
+      if (Clock::now() > deadline) return false;
+      if (!block) {
+        std::this_thread::yield();
+      } else if (Clock::now() - spin_start > std::chrono::microseconds(spin_us)) {
+        t.WaitReadable(100'000'000);
+      }
+    }
+  }
+  return true;
+}
+// The drives' half: 9 TPDO (12 B) back.
+bool SendReplies(Transport& d, uint32_t c, Clock::time_point deadline) {
+  TimedFrame out[9];
+  for (uint32_t n = 1; n <= 9; ++n) out[n - 1] = Make(0x180 + n, 12, c);
+  size_t sent = 0;
+  while (sent < 9) {
+    sent += d.Send(Span<const TimedFrame>(out + sent, 9 - sent));
+    if (sent < 9 && Clock::now() > deadline) return false;
+  }
+  return true;
+}
+
+struct Result {
+  bool ok = false;
+  std::string note;
+  double us_per_cycle = 0, frames_per_s = 0;
+  int cycles = 0;
+};
+
+// Lockstep in one thread: master -> drives -> master, `cycles` times.
+// With a wire-delay bus, its clock is put far ahead so that every frame is receivable at once: this
+// measures the transport's CPU cost; the modelled busy time is reported beside it.
+Result LockstepCycles(Transport& m, Transport& d, int cycles, InProcessBus* advance = nullptr) {
+  Result r;
+  if (advance) advance->AdvanceTo(INT64_MAX / 2);
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  const int warm = std::max(10, cycles / 20);
+  Clock::time_point t0;
+  for (int c = 0; c < warm + cycles; ++c) {
+    if (c == warm) t0 = Clock::now();
+    if (!SendCommands(m, c, deadline) || !ReceiveN(d, 10, deadline) || !SendReplies(d, c, deadline) ||
+        !ReceiveN(m, 9, deadline)) {
+      r.note = "cycle " + std::to_string(c) + " timed out";
+      return r;
+    }
+  }
+  const double s = Seconds(t0, Clock::now());
+  r.ok = true;
+  r.cycles = cycles;
+  r.us_per_cycle = 1e6 * s / cycles;
+  r.frames_per_s = 19.0 * cycles / s;
+  return r;
+}
+
+void PrintRow(const std::string& name, const Result& r, double baseline_us) {
+  if (!r.ok) {
+    std::printf("  %-34s not measured: %s\n", name.c_str(), r.note.c_str());
+    return;
+  }
+  std::printf("  %-34s %10.2f us/cycle %12.0f frames/s %8.1fx in-process   (%d cycles)%s%s\n", name.c_str(),
+              r.us_per_cycle, r.frames_per_s, baseline_us > 0 ? r.us_per_cycle / baseline_us : 1.0, r.cycles,
+              r.note.empty() ? "" : "  ", r.note.c_str());
+}
+
+#ifdef RAPR_BUS_HAVE_DDS
+// Runs `fn` in a child process (its own DDS participant); returns the pid.
+template <class Fn>
+pid_t Spawn(Fn fn) {
+  std::fflush(stdout);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    int rc = 1;
+    try {
+      rc = fn();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench child: %s\n", e.what());
+    }
+    std::fflush(stdout);
+    ::_exit(rc);
+  }
+  return pid;
+}
+
+int ReapChild(pid_t pid, int timeout_s) {
+  for (int i = 0; i < timeout_s * 100; ++i) {
+    int st = 0;
+    if (::waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+    ::usleep(10000);
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  return 124;
+}
+
+// The drives side in another process: answers each SYNC + 9 RPDO with 9 TPDO; "ping" frames 0x7E0 are
+// echoed as 0x7E1; a frame 0x7FF ends it.
+int DdsResponder(const DdsOptions& o) {
+  DdsTransport d("bench", "drives", {}, o);
+  d.Open();
+  if (!d.WaitForPeers(1, 20000)) return 2;
+  TimedFrame in[32];
+  int rpdos = 0;
+  uint32_t cycle = 0;
+  const auto deadline = Clock::now() + std::chrono::seconds(120);
+  auto last = Clock::now();
+  for (;;) {
+    const size_t n = d.Receive(Span<TimedFrame>(in, 32));
+    if (n) last = Clock::now();
+    for (size_t i = 0; i < n; ++i) {
+      const uint16_t id = in[i].frame.cob_id();
+      if (id == 0x7FF) return 0;
+      if (id == 0x7E0) {
+        TimedFrame e = in[i];
+        e.frame.can_id = 0x7E1;
+        while (d.Send(Span<const TimedFrame>(&e, 1)) != 1) std::this_thread::yield();
+      } else if (id == 0x080) {
+        cycle = static_cast<uint32_t>(in[i].time_ns);
+        rpdos = 0;
+      } else if (id >= 0x201 && id <= 0x209 && ++rpdos == 9) {
+        if (!SendReplies(d, cycle, deadline)) return 3;
+      }
+    }
+    if (n == 0) {
+      const auto now = Clock::now();
+      if (now > deadline) return 4;
+      if (now - last > std::chrono::microseconds(spin_us)) d.WaitReadable(100'000'000);
+    }
+  }
+}
+
+struct PingPong {
+  bool ok = false;
+  double median_us = 0, p90_us = 0;
+};
+
+PingPong DdsPingPong(Transport& m, int rounds) {
+  PingPong p;
+  std::vector<double> rtt;
+  rtt.reserve(rounds);
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  for (int i = 0; i < rounds + 100; ++i) {
+    TimedFrame f = Make(0x7E0, 64, i);
+    const auto t0 = Clock::now();
+    if (m.Send(Span<const TimedFrame>(&f, 1)) != 1) return p;
+    if (!ReceiveN(m, 1, deadline, true)) return p;
+    if (i >= 100) rtt.push_back(1e6 * Seconds(t0, Clock::now()));
+  }
+  std::sort(rtt.begin(), rtt.end());
+  p.ok = true;
+  p.median_us = rtt[rtt.size() / 2];
+  p.p90_us = rtt[rtt.size() * 9 / 10];
+  return p;
+}
+
+// ddsperf ping-pong (cyclonedds-tools) on the same config, domain `domain`: median of the per-second
+// medians its ping side prints. Returns <0 when it cannot be run.
+// mode: "listener" (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes an
+// application thread, as our transports' WaitReadable does).
+double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, std::string* why) {
+  if (std::system("command -v ddsperf >/dev/null 2>&1") != 0) {
+    *why = "ddsperf not found (apt-get install cyclonedds-tools)";
+    return -1;
+  }
+  const std::string d = std::to_string(domain), dur = std::to_string(seconds);
+  const std::string cmd = "(ddsperf -D " + std::to_string(seconds + 2) + " -i " + d + " pong " + mode +
+                          " >/dev/null 2>&1 &) ; ddsperf -D " + dur + " -i " + d + " ping size 88 " + mode + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) {
+    *why = "popen failed";
+    return -1;
+  }
+  std::vector<double> medians;
+  char line[512];
+  while (std::fgets(line, sizeof line, p)) {
+    const char* m = std::strstr(line, " 50% ");
+    if (m && std::strstr(line, " cnt ")) medians.push_back(std::atof(m + 5));
+  }
+  ::pclose(p);
+  if (medians.empty()) {
+    *why = "ddsperf printed no round-trip figures (no pong peer matched?)";
+    return -1;
+  }
+  std::sort(medians.begin(), medians.end());
+  return medians[medians.size() / 2];
+}
+#endif
+
+int BenchTransports(int scale) {
+  if (const char* e = std::getenv("RAPR_BENCH_SPIN_US")) spin_us = std::atoi(e);
+  std::printf("# nine drives per cycle: 1 SYNC + 9 RPDO (16 B FD) out, 9 TPDO (12 B FD) back = 19 frames; "
+              "lockstep (no wall-clock pacing); this machine, shared and noisy\n");
+  Result base;
+  {
+    InProcessBus bus("bench");
+    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}), d(bus, "drives");
+    m.Open();
+    d.Open();
+    base = LockstepCycles(m, d, 200000 * scale);
+    PrintRow("inproc (baseline)", base, 0);
+  }
+  {
+    InProcessBus::Options o;
+    o.model_wire_delay = true;
+    InProcessBus bus("bench", o);
+    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}), d(bus, "drives");
+    m.Open();
+    d.Open();
+    Result r = LockstepCycles(m, d, 200000 * scale, &bus);
+    if (r.ok) {
+      char note[96];
+      std::snprintf(note, sizeof note, "modelled wire busy %.1f us/cycle (all nine drives on one bus)",
+                    bus.busy_ns() / 1e3 / (r.cycles + std::max(10, r.cycles / 20)));
+      r.note = note;
+    }
+    PrintRow("inproc + modelled wire delays", r, base.us_per_cycle);
+  }
+  {
+    Result r;
+    try {
+      SocketCanTransport m("vcan0", ReceiveConfig{MasterFilters(), kCanErrMask}), d("vcan0");
+      m.Open();
+      d.Open();
+      r = LockstepCycles(m, d, 20000 * scale);
+      r.note = "(vcan0, both endpoints in this process)";
+    } catch (const BusError& e) {
+      r.note = std::string(e.what()) + " -- no SocketCAN figure from this host";
+    }
+    PrintRow("socketcan", r, base.us_per_cycle);
+  }
+#ifdef RAPR_BUS_HAVE_DDS
+  {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    if (!uri) {
+      ::setenv("CYCLONEDDS_URI", "file://" RAPR_DDS_LOOPBACK_XML_STR, 1);
+      uri = std::getenv("CYCLONEDDS_URI");
+    }
+    std::printf("  (dds: CYCLONEDDS_URI=%s; the drives side is a second process with its own participant)\n", uri);
+    DdsOptions o;
+    o.domain_id = 0;
+    o.partition = "rapr-bench-" + std::to_string(::getpid());
+    const pid_t child = Spawn([&] { return DdsResponder(o); });
+    Result r;
+    PingPong pp;
+    {
+      DdsTransport m("bench", "master", {}, o);
+      m.Open();
+      if (!m.WaitForPeers(1, 20000)) {
+        r.note = "no DDS peer matched within 20 s";
+      } else {
+        const auto deadline = Clock::now() + std::chrono::seconds(60);
+        const int cycles = 5000 * scale, warm = 200;
+        Clock::time_point t0;
+        r.ok = true;
+        for (int c = 0; c < warm + cycles && r.ok; ++c) {
+          if (c == warm) t0 = Clock::now();
+          TimedFrame in[32];
+          r.ok = SendCommands(m, c, deadline) && ReceiveN(m, 9, deadline, true);
+          (void)in;
+        }
+        if (r.ok) {
+          const double s = Seconds(t0, Clock::now());
+          r.cycles = cycles;
+          r.us_per_cycle = 1e6 * s / cycles;
+          r.frames_per_s = 19.0 * cycles / s;
+          r.note = "= the transport's whole share: no plant compute in this loop";
+        } else {
+          r.note = "a cycle timed out";
+        }
+        pp = DdsPingPong(m, 2000 * scale);
+      }
+      TimedFrame stop = Make(0x7FF, 0, 0);
+      m.Send(Span<const TimedFrame>(&stop, 1));
+      const int crc = ReapChild(child, 10);
+      if (crc != 0 && r.ok) r.note += " (responder exit " + std::to_string(crc) + ")";
+    }
+    PrintRow("dds (two processes, loopback)", r, base.us_per_cycle);
+    std::string why, why_ws;
+    const double ddsperf = DdsperfMedianUs(7, 3, "listener", &why);
+    ::usleep(300000);  // let the first pong exit
+    const double ddsperf_ws = DdsperfMedianUs(8, 3, "waitset", &why_ws);
+    if (pp.ok)
+      std::printf("  %-34s median %8.1f us  p90 %8.1f us (one 64-byte frame there and back)\n",
+                  "dds frame ping-pong", pp.median_us, pp.p90_us);
+    else
+      std::printf("  %-34s not measured: no echo\n", "dds frame ping-pong");
+    auto print_ddsperf = [&](const char* label, double v, const std::string& w) {
+      if (v > 0)
+        std::printf("  %-34s median %8.1f us  (ddsperf ping size 88 / pong, same run)\n", label, v);
+      else
+        std::printf("  %-34s not measured: %s\n", label, w.c_str());
+      if (pp.ok && v > 0)
+        std::printf("  %-34s %.2fx (target <= 2x)\n", (std::string("dds ping-pong / ") + label).c_str(),
+                    pp.median_us / v);
+    };
+    print_ddsperf("ddsperf listener", ddsperf, why);
+    print_ddsperf("ddsperf waitset", ddsperf_ws, why_ws);
+  }
+#else
+  std::printf("  %-34s not measured: built without DDS (RAPR_WITH_DDS=OFF)\n", "dds");
+#endif
+  return kExitOk;
+}
+
+BenchRegistrar bench_transports("transports",
+                                "per transport: us per cycle and frames/s for nine drives; DDS ping-pong vs ddsperf",
+                                BenchTransports);
 
 }  // namespace
 }  // namespace rapr::cli

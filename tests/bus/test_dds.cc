@@ -27,8 +27,13 @@ TEST_CASE("dds: two participants exchange 20000 frames, counted and exact", "[dd
   CHECK(a.topic() == "rt/rapr/leg0/can_frames");
   REQUIRE(a.WaitForPeers(1, 10000));
   REQUIRE(b.WaitForPeers(1, 10000));
+  CHECK_FALSE(b.WaitReadable(1'000'000));  // idle
+  TimedFrame one = MakeFrame(0x201, 4, true, 1);
+  REQUIRE(a.Send(Span<const TimedFrame>(&one, 1)) == 1);
+  CHECK(b.WaitReadable(5'000'000'000));
+  REQUIRE(b.Receive(Span<TimedFrame>(&one, 1)) == 1);
   CHECK(rapr::test::BulkExchange(a, b, 20000, 64, 60000) == "");
-  CHECK(b.stats().rx_frames == 20000);
+  CHECK(b.stats().rx_frames == 20001);
   TimedFrame in[4];
   CHECK(a.Receive(Span<TimedFrame>(in, 4)) == 0);  // no echo of own frames
 }

@@ -1,5 +1,7 @@
 // The in-process transport: delivery, filters, error frames, modelled wire delays, bus specs.
 #include <catch2/catch.hpp>
+#include <chrono>
+#include <thread>
 
 #include "hil/bus/bus_spec.h"
 #include "hil/bus/inproc_transport.h"
@@ -141,4 +143,21 @@ TEST_CASE("bus specs parse, name the problem, and make transports", "[spec]") {
   CHECK(a->Send(Span<const TimedFrame>(&f, 1)) == 1);
   CHECK(b->Receive(Span<TimedFrame>(&g, 1)) == 1);
   REQUIRE_THROWS_WITH(MakeTransport(ParseBusSpec("inproc:leg0"), "c", {}, nullptr), Catch::Contains("InProcessHub"));
+}
+
+TEST_CASE("inproc: WaitReadable times out when idle and wakes on a frame", "[inproc]") {
+  InProcessBus bus("legW");
+  InProcessTransport a(bus, "a"), b(bus, "b");
+  a.Open();
+  b.Open();
+  CHECK_FALSE(b.WaitReadable(2'000'000));  // 2 ms, nothing sent
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    TimedFrame f = MakeFrame(0x201, 4, true, 1);
+    a.Send(Span<const TimedFrame>(&f, 1));
+  });
+  CHECK(b.WaitReadable(5'000'000'000));
+  t.join();
+  TimedFrame g;
+  CHECK(b.Receive(Span<TimedFrame>(&g, 1)) == 1);
 }

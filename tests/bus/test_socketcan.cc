@@ -127,6 +127,11 @@ TEST_CASE("vcan: nine-drive cycles over SocketCAN", "[vcan]") {
   SocketCanTransport m("vcan0"), d("vcan0");
   m.Open();
   d.Open();
+  CHECK_FALSE(d.WaitReadable(1'000'000));  // idle: poll times out
+  TimedFrame f = MakeFrame(0x201, 4, true, 1);
+  REQUIRE(m.Send(Span<const TimedFrame>(&f, 1)) == 1);
+  CHECK(d.WaitReadable(1'000'000'000));
+  REQUIRE(d.Receive(Span<TimedFrame>(&f, 1)) == 1);
   for (uint32_t c = 0; c < 2000; ++c) REQUIRE(rapr::test::NineDriveCycle(m, d, c, 2000) == 19);
 }
 
