@@ -2,9 +2,10 @@
 # Installs exactly the Debian 12 packages rapr-bench needs. Idempotent: a no-op when all are present.
 # Usage: scripts/setup.sh [--with-vcan-guest]
 set -euo pipefail
+# libqhull-dev: libmujoco-dev's CMake config names /usr/include/libqhull_r in its include dirs.
 PKGS=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libmujoco-dev libceres-dev
+  libeigen3-dev libmujoco-dev libqhull-dev libceres-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
   can-utils iproute2 clang libfuzzer-14-dev

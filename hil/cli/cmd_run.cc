@@ -1,0 +1,76 @@
+// `rapr run SCENARIO.yaml [--out DIR]`: one scenario headless, in lockstep, as fast as possible.
+// Exit code: 0 the assertions held, 1 some failed (or the run faulted), 2 bad input, 130 interrupted.
+#include <csignal>
+#include <iomanip>
+#include <iostream>
+
+#include "hil/cli/command_registry.h"
+#include "hil/sim/runner.h"
+
+namespace rapr::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
+  auto* sub = app.add_subcommand("run", "Run a HIL scenario headless (lockstep) and check its assertions");
+  auto file = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
+  auto list = std::make_shared<bool>(false);
+  sub->add_option("scenario", *file, "Scenario file (scenes/scenarios/*.yaml)");
+  sub->add_option("--out", *out, "Output folder (default runs/<scenario name>)");
+  sub->add_flag("--quiet", *quiet, "No progress output");
+  sub->add_flag("--list-metrics", *list, "List the metric names assertions can use");
+  sub->callback([=]() {
+    if (*list) {
+      for (const auto& m : sim::KnownMetrics()) std::cout << m << "\n";
+      *exit_code = kExitOk;
+      return;
+    }
+    if (file->empty()) throw Exit{kExitBadInput, "run: a scenario file is required (see rapr run --help)"};
+    sim::Scenario sc;
+    try {
+      sc = sim::LoadScenario(*file, SourceDir());
+    } catch (const sim::ScenarioError& e) {
+      throw Exit{kExitBadInput, e.what()};
+    }
+    sim::RunOptions opt;
+    opt.out_dir = out->empty() ? "runs/" + sc.name : *out;
+    opt.progress = !*quiet;
+    opt.stop = &g_stop;
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    sim::RunResult r = sim::RunScenario(sc, opt);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (!r.error.empty() && r.ticks == 0) throw Exit{kExitBadInput, r.error};
+    std::cout << "scenario " << sc.name << ": " << r.ticks << " ticks, " << std::fixed
+              << std::setprecision(3) << r.sim_time_s << " s simulated in " << r.wall_time_s
+              << " s (real-time factor " << std::setprecision(1)
+              << (r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0) << ")\n";
+    std::cout << std::defaultfloat << std::setprecision(5);
+    for (const auto& [k, v] : r.metrics) std::cout << "  " << std::left << std::setw(34) << k << v << "\n";
+    for (const auto& c : r.checks)
+      std::cout << "  assert " << std::left << std::setw(34) << c.metric << c.value << " in ["
+                << c.min << ", " << c.max << "]  " << (c.pass ? "ok" : "FAILED") << "\n";
+    if (!r.log_path.empty()) std::cout << "log: " << r.log_path << "\nmetrics: " << r.metrics_path << "\n";
+    if (r.interrupted) {
+      std::cerr << "rapr: interrupted at t = " << r.sim_time_s << " s; the log is complete up to tick "
+                << r.ticks << ": " << r.log_path << "\n";
+      *exit_code = 130;
+      return;
+    }
+    if (!r.error.empty()) {
+      std::cerr << "rapr: " << r.error << "\n";
+      *exit_code = kExitFailed;
+      return;
+    }
+    std::cout << (r.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED") << "\n";
+    *exit_code = r.assertions_hold ? kExitOk : kExitFailed;
+  });
+});
+
+}  // namespace
+}  // namespace rapr::cli

@@ -1,0 +1,373 @@
+#include "hil/sim/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "plugin/robot/workspace.h"
+#include "plugin/robot/workspace_scan.h"
+
+namespace rapr::sim {
+
+ScenarioError::ScenarioError(const std::string& file, const std::string& key, int line,
+                             const std::string& what)
+    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) +
+                         (key.empty() ? std::string() : ": key '" + key + "'") + ": " + what) {}
+
+const std::vector<std::string>& KnownMetrics() {
+  static const std::vector<std::string> names = {
+      "tracking_error_max_m", "tracking_error_rms_m", "orientation_error_max_deg",
+      "final_position_error_m", "final_orientation_error_deg", "drift_max_m",
+      "wall_penetration_max_m", "wall_force_max_N", "peak_torque_Nm", "saturation_share",
+      "peak_linear_accel_mps2", "peak_angular_accel_rad_per_s2", "passivity_excess_J",
+      "fault_ticks", "closure_violation_max_m", "fk_error_max_m", "replay_error_max_m",
+      "force_velocity_phase_deg", "admittance_mass_kg", "admittance_damping_Ns_per_m",
+      "max_tilt_reached_deg", "max_torsion_reached_deg", "max_horizontal_offset_m",
+      "max_vertical_offset_m", "ticks"};
+  return names;
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+class Node {
+ public:
+  Node(YAML::Node n, const std::string& file, std::string path)
+      : n_(std::move(n)), file_(file), path_(std::move(path)) {}
+  [[noreturn]] void Fail(const std::string& what, const std::string& sub = "") const {
+    std::string key = sub.empty() ? path_ : (path_.empty() ? sub : path_ + "." + sub);
+    throw ScenarioError(file_, key, n_.IsDefined() ? n_.Mark().line + 1 : 0, what);
+  }
+  bool Has(const std::string& k) const { return n_.IsMap() && n_[k].IsDefined() && !n_[k].IsNull(); }
+  Node operator[](const std::string& k) const {
+    if (!n_.IsMap()) Fail("expected a mapping");
+    YAML::Node c = n_[k];
+    if (!c.IsDefined() || c.IsNull()) Fail("missing", k);
+    return Node(c, file_, path_.empty() ? k : path_ + "." + k);
+  }
+  Node At(size_t i) const { return Node(n_[i], file_, path_ + "[" + std::to_string(i) + "]"); }
+  size_t Size() const { return n_.size(); }
+  bool IsSeq() const { return n_.IsSequence(); }
+  bool IsMap() const { return n_.IsMap(); }
+  double Num() const {
+    if (!n_.IsScalar()) Fail("expected a number");
+    try {
+      double v = n_.as<double>();
+      if (!std::isfinite(v)) Fail("not a finite number");
+      return v;
+    } catch (const YAML::Exception&) {
+      Fail("expected a number, got '" + n_.as<std::string>() + "'");
+    }
+  }
+  double Positive() const {
+    double v = Num();
+    if (!(v > 0)) Fail("must be > 0");
+    return v;
+  }
+  double NonNeg() const {
+    double v = Num();
+    if (!(v >= 0)) Fail("must be >= 0");
+    return v;
+  }
+  bool Bool() const {
+    try {
+      return n_.as<bool>();
+    } catch (const YAML::Exception&) {
+      Fail("expected true or false");
+    }
+  }
+  std::string Str() const {
+    if (!n_.IsScalar()) Fail("expected a string");
+    return n_.as<std::string>();
+  }
+  template <int N>
+  Eigen::Matrix<double, N, 1> Vec() const {
+    if (!n_.IsSequence() || n_.size() != N) Fail("expected a list of " + std::to_string(N) + " numbers");
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v[i] = At(i).Num();
+    return v;
+  }
+  void Only(std::initializer_list<const char*> keys) const {
+    if (!n_.IsMap()) Fail("expected a mapping");
+    for (const auto& kv : n_) {
+      std::string k = kv.first.as<std::string>();
+      bool ok = false;
+      for (const char* a : keys) ok |= (k == a);
+      if (!ok) Node(kv.first, file_, path_).Fail("unknown key", k);
+    }
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  YAML::Node n_;
+  const std::string& file_;
+  std::string path_;
+};
+
+int Axis6(const Node& n) {
+  std::string a = n.Str();
+  const char* names[6] = {"x", "y", "z", "rx", "ry", "rz"};
+  for (int k = 0; k < 6; ++k)
+    if (a == names[k]) return k;
+  n.Fail("expected one of x, y, z, rx, ry, rz");
+}
+
+control::ControlMode Mode(const Node& n) {
+  std::string m = n.Str();
+  if (m == "task") return control::ControlMode::kTask;
+  if (m == "collaborative") return control::ControlMode::kCollaborative;
+  if (m == "virtual_wall") return control::ControlMode::kVirtualWall;
+  n.Fail("expected task, collaborative or virtual_wall");
+}
+
+Pose ReadPose(const Node& n, const Pose& home) {
+  n.Only({"position_m", "offset_m", "tilt", "torsion_deg", "duration_s"});
+  Pose p = home;
+  if (n.Has("position_m") && n.Has("offset_m")) n.Fail("give position_m or offset_m, not both");
+  if (n.Has("position_m")) p.p_WP_W = n["position_m"].Vec<3>();
+  if (n.Has("offset_m")) p.p_WP_W = home.p_WP_W + n["offset_m"].Vec<3>();
+  robot::Matrix3d R = home.R_WB;
+  if (n.Has("torsion_deg")) R = robot::AxisAngle(Vector3d::UnitZ(), n["torsion_deg"].Num() * kDeg) * R;
+  if (n.Has("tilt")) {
+    Node t = n["tilt"];
+    t.Only({"azimuth_deg", "angle_deg"});
+    double az = t["azimuth_deg"].Num() * kDeg;
+    R = robot::AxisAngle(Vector3d(std::cos(az), std::sin(az), 0), t["angle_deg"].Num() * kDeg) * R;
+  }
+  p.R_WB = R;
+  return p;
+}
+
+void CheckReachable(const robot::WorkspaceAnalyzer& wa, const Pose& p, const Node& at) {
+  robot::WorkspaceReport r = wa.Check(p);
+  if (!r.in_workspace) at.Fail("target not reachable: " + r.reason);
+}
+
+OperatorSpec ReadOperator(const Node& n) {
+  OperatorSpec o;
+  std::string type = n["type"].Str();
+  if (type == "none") {
+    n.Only({"type"});
+  } else if (type == "constant") {
+    n.Only({"type", "force_N", "start_s", "stop_s"});
+    o.kind = OperatorSpec::Kind::kConstant;
+    o.force_N = n["force_N"].Vec<3>();
+  } else if (type == "sinusoid") {
+    n.Only({"type", "axis", "amplitude_N", "frequency_hz", "start_s", "stop_s"});
+    o.kind = OperatorSpec::Kind::kSinusoid;
+    int a = Axis6(n["axis"]);
+    if (a > 2) n["axis"].Fail("the operator pushes along x, y or z");
+    o.axis = a;
+    o.amplitude_N = n["amplitude_N"].Num();
+    o.frequency_hz = n["frequency_hz"].Positive();
+  } else if (type == "hand") {
+    n.Only({"type", "stiffness_N_per_m", "damping_Ns_per_m", "path", "start_s", "stop_s"});
+    o.kind = OperatorSpec::Kind::kHand;
+    o.stiffness_N_per_m = n["stiffness_N_per_m"].Positive();
+    o.damping_Ns_per_m = n["damping_Ns_per_m"].NonNeg();
+    Node path = n["path"];
+    if (!path.IsSeq() || path.Size() == 0) path.Fail("expected a list of {offset_m, duration_s}");
+    for (size_t i = 0; i < path.Size(); ++i) {
+      Node w = path.At(i);
+      w.Only({"offset_m", "duration_s"});
+      o.hand_path.emplace_back(w["offset_m"].Vec<3>(), w["duration_s"].Positive());
+    }
+  } else {
+    n["type"].Fail("expected none, constant, sinusoid or hand");
+  }
+  if (n.Has("start_s")) o.start_s = n["start_s"].NonNeg();
+  if (n.Has("stop_s")) o.stop_s = n["stop_s"].NonNeg();
+  return o;
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ScenarioError(path, "", 0, "cannot open the scenario file");
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(path, "", e.mark.line + 1, "malformed YAML: " + e.msg);
+  }
+  Scenario s;
+  s.file = path;
+  Node top(root, path, "");
+  if (!top.IsMap()) top.Fail("expected a mapping at the top level");
+  top.Only({"name", "description", "robot", "scene", "period_us", "substeps", "seed", "drives",
+            "controller", "phases", "assertions"});
+  namespace fs = std::filesystem;
+  fs::path dir = fs::path(path).parent_path();
+  s.name = top["name"].Str();
+  if (top.Has("description")) s.description = top["description"].Str();
+  auto resolve = [&](const std::string& key, const std::string& def) {
+    if (!top.Has(key)) return (fs::path(source_dir) / def).lexically_normal().string();
+    fs::path p = top[key].Str();
+    if (p.is_relative()) p = dir / p;
+    if (!fs::exists(p)) top[key].Fail("file not found: " + p.string());
+    return p.lexically_normal().string();
+  };
+  s.robot_file = resolve("robot", "scenes/robot/rapr9.yaml");
+  s.scene_file = resolve("scene", "scenes/rapr9.xml");
+  if (top.Has("period_us")) s.period_us = static_cast<int>(top["period_us"].Positive());
+  if (top.Has("substeps")) {
+    double v = top["substeps"].Positive();
+    if (v != std::floor(v) || v > 50) top["substeps"].Fail("expected a whole number 1..50");
+    s.substeps = static_cast<int>(v);
+  }
+  if (top.Has("seed")) s.seed = static_cast<uint64_t>(top["seed"].NonNeg());
+  if (top.Has("drives")) {
+    s.drives = top["drives"].Str();
+    if (s.drives != "ideal" && s.drives != "canopen") top["drives"].Fail("expected ideal or canopen");
+  }
+
+  robot::RobotDescription robot;
+  try {
+    robot = robot::LoadRobotDescription(s.robot_file);
+  } catch (const robot::RobotFileError& e) {
+    throw ScenarioError(path, "robot", 0, e.what());
+  }
+  s.controller = control::ControllerConfig::FromDescription(robot);
+  if (top.Has("controller")) {
+    Node c = top["controller"];
+    c.Only({"include_link_gravity", "saturation", "velocity_filter_hz", "collaborative_damping",
+            "gains", "wall", "tau0_Nm"});
+    if (c.Has("include_link_gravity")) s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
+    if (c.Has("saturation")) {
+      std::string v = c["saturation"].Str();
+      if (v == "scale") s.controller.saturation = control::SaturationPolicy::kScaleUniform;
+      else if (v == "clip") s.controller.saturation = control::SaturationPolicy::kClipPerJoint;
+      else c["saturation"].Fail("expected scale or clip");
+    }
+    if (c.Has("velocity_filter_hz")) s.velocity_filter_hz = c["velocity_filter_hz"].NonNeg();
+    if (c.Has("collaborative_damping")) {
+      Eigen::Vector2d dd = c["collaborative_damping"].Vec<2>();
+      if (!(dd.minCoeff() >= 0)) c["collaborative_damping"].Fail("must be >= 0");
+      s.controller.collaborative_D.diagonal() << dd[0], dd[0], dd[0], dd[1], dd[1], dd[1];
+    }
+    if (c.Has("gains")) {
+      Node g = c["gains"];
+      g.Only({"K_translational_N_per_m", "K_rotational_Nm", "D_translational_Ns_per_m",
+              "D_rotational_Nms_per_rad"});
+      auto& G = robot.gains;
+      if (g.Has("K_translational_N_per_m")) G.K_translational_N_per_m = g["K_translational_N_per_m"].NonNeg();
+      if (g.Has("K_rotational_Nm")) G.K_rotational_Nm = g["K_rotational_Nm"].NonNeg();
+      if (g.Has("D_translational_Ns_per_m")) G.D_translational_Ns_per_m = g["D_translational_Ns_per_m"].NonNeg();
+      if (g.Has("D_rotational_Nms_per_rad")) G.D_rotational_Nms_per_rad = g["D_rotational_Nms_per_rad"].NonNeg();
+      s.controller.task_gains = control::ImpedanceGains::Diagonal(
+          G.K_translational_N_per_m, G.K_rotational_Nm, G.D_translational_Ns_per_m,
+          G.D_rotational_Nms_per_rad);
+    }
+    if (c.Has("wall")) {
+      Node w = c["wall"];
+      w.Only({"centre_xy_m", "radius_m"});
+      s.controller.wall.centre_xy_m = w["centre_xy_m"].Vec<2>();
+      s.controller.wall.radius_m = w["radius_m"].Positive();
+    }
+    if (c.Has("tau0_Nm")) s.controller.tau0_Nm = c["tau0_Nm"].Vec<9>();
+  }
+
+  robot::RobotKinematics kin(robot);
+  robot::WorkspaceAnalyzer wa(kin);
+  Node phases = top["phases"];
+  if (!phases.IsSeq() || phases.Size() == 0) phases.Fail("expected a non-empty list of phases");
+  Pose last = robot.home;
+  int recorded = 0;
+  for (size_t i = 0; i < phases.Size(); ++i) {
+    Node pn = phases.At(i);
+    pn.Only({"name", "mode", "duration_s", "trajectory", "operator", "record_at_s"});
+    Phase ph;
+    ph.name = pn.Has("name") ? pn["name"].Str() : "phase" + std::to_string(i);
+    ph.mode = Mode(pn["mode"]);
+    ph.duration_s = pn["duration_s"].Positive();
+    if (pn.Has("trajectory")) {
+      if (ph.mode != control::ControlMode::kTask) pn["trajectory"].Fail("only task-mode phases follow a trajectory");
+      Node tr = pn["trajectory"];
+      if (!tr.IsSeq()) tr.Fail("expected a list of segments");
+      double total = 0;
+      for (size_t k = 0; k < tr.Size(); ++k) {
+        Node sn = tr.At(k);
+        if (!sn.IsMap()) sn.Fail("expected a segment");
+        Segment seg;
+        seg.key = sn.path();
+        if (sn.Has("move")) {
+          sn.Only({"move"});
+          Node m = sn["move"];
+          seg.kind = Segment::Kind::kMove;
+          seg.to = ReadPose(m, robot.home);
+          seg.duration_s = m["duration_s"].Positive();
+          CheckReachable(wa, seg.to, m);
+          last = seg.to;
+        } else if (sn.Has("hold")) {
+          sn.Only({"hold"});
+          seg.kind = Segment::Kind::kHold;
+          seg.duration_s = sn["hold"].Positive();
+        } else if (sn.Has("sinusoid")) {
+          sn.Only({"sinusoid"});
+          Node m = sn["sinusoid"];
+          m.Only({"axis", "amplitude", "frequency_hz", "cycles"});
+          seg.kind = Segment::Kind::kSinusoid;
+          seg.axis = Axis6(m["axis"]);
+          seg.amplitude = m["amplitude"].Num() * (seg.axis >= 3 ? kDeg : 1.0);
+          seg.frequency_hz = m["frequency_hz"].Positive();
+          seg.duration_s = m["cycles"].Positive() / seg.frequency_hz;
+          Pose peak = last;
+          if (seg.axis < 3) peak.p_WP_W[seg.axis] += seg.amplitude;
+          else peak.R_WB = robot::AxisAngle(Vector3d::Unit(seg.axis - 3), seg.amplitude) * last.R_WB;
+          CheckReachable(wa, peak, m);
+        } else if (sn.Has("replay")) {
+          sn.Only({"replay"});
+          Node m = sn["replay"];
+          m.Only({"segment_duration_s", "hold_s"});
+          if (recorded == 0) m.Fail("nothing was recorded before this replay (record_at_s)");
+          seg.kind = Segment::Kind::kReplay;
+          seg.replay_segment_s = m["segment_duration_s"].Positive();
+          seg.replay_hold_s = m["hold_s"].NonNeg();
+          seg.duration_s = recorded * (seg.replay_segment_s + seg.replay_hold_s);
+        } else {
+          sn.Fail("expected one of move, hold, sinusoid, replay");
+        }
+        total += seg.duration_s;
+        ph.trajectory.push_back(seg);
+      }
+      if (total > ph.duration_s + 1e-9)
+        pn["duration_s"].Fail("shorter than its trajectory (" + std::to_string(total) + " s)");
+    }
+    if (pn.Has("operator")) ph.op = ReadOperator(pn["operator"]);
+    if (pn.Has("record_at_s")) {
+      Node r = pn["record_at_s"];
+      if (!r.IsSeq()) r.Fail("expected a list of times");
+      for (size_t k = 0; k < r.Size(); ++k) {
+        double t = r.At(k).NonNeg();
+        if (t > ph.duration_s) r.At(k).Fail("after the end of the phase");
+        ph.record_at_s.push_back(t);
+      }
+      recorded += static_cast<int>(r.Size());
+    }
+    s.phases.push_back(ph);
+  }
+  if (top.Has("assertions")) {
+    Node a = top["assertions"];
+    if (!a.IsMap()) a.Fail("expected a mapping metric: {min: v, max: v}");
+    for (const auto& kv : root["assertions"]) {
+      std::string metric = kv.first.as<std::string>();
+      Node m = a[metric];
+      bool known = false;
+      for (const auto& k : KnownMetrics()) known |= (k == metric);
+      if (!known) m.Fail("unknown metric (see rapr run --list-metrics)");
+      m.Only({"min", "max"});
+      Assertion as;
+      as.metric = metric;
+      if (m.Has("min")) as.min = m["min"].Num();
+      if (m.Has("max")) as.max = m["max"].Num();
+      s.assertions.push_back(as);
+    }
+  }
+  return s;
+}
+
+}  // namespace rapr::sim

@@ -1,0 +1,91 @@
+// Scenario files (scenes/scenarios/*.yaml): a sequence of phases, each with a control mode, a target
+// trajectory (task mode), a simulated operator and what to record; plus the metrics' assertions.
+// Validated like the robot file: unknown keys, wrong types and unreachable targets are errors that
+// name the file, the key path and the line.
+#pragma once
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "plugin/control/controller.h"
+
+namespace rapr::sim {
+
+using robot::Pose;
+using robot::Vector3d;
+using robot::Vector6d;
+
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& file, const std::string& key, int line, const std::string& what);
+};
+
+/// One piece of a task-mode trajectory.
+struct Segment {
+  enum class Kind { kMove, kHold, kSinusoid, kReplay };
+  Kind kind = Kind::kHold;
+  std::string key;           ///< e.g. phases[1].trajectory[0] (for messages)
+  double duration_s = 0;
+  Pose to;                   ///< kMove: target pose (absolute)
+  int axis = 0;              ///< kSinusoid: 0..5 = x y z rx ry rz (base frame)
+  double amplitude = 0;      ///< kSinusoid: m or rad; offset = A (1 - cos(2 pi f t)) / 2
+  double frequency_hz = 0;
+  double replay_segment_s = 1.0, replay_hold_s = 0.5;  ///< kReplay
+};
+
+struct OperatorSpec {
+  enum class Kind { kNone, kConstant, kSinusoid, kHand };
+  Kind kind = Kind::kNone;
+  Vector3d force_N = Vector3d::Zero();   ///< kConstant (world frame, at the handle)
+  double start_s = 0, stop_s = std::numeric_limits<double>::infinity();  ///< phase time
+  int axis = 0;                          ///< kSinusoid: 0..2
+  double amplitude_N = 0, frequency_hz = 0;
+  double stiffness_N_per_m = 0, damping_Ns_per_m = 0;  ///< kHand
+  std::vector<std::pair<Vector3d, double>> hand_path;  ///< kHand: (offset_m from start, duration_s)
+};
+
+struct Phase {
+  std::string name;
+  control::ControlMode mode = control::ControlMode::kTask;
+  double duration_s = 0;
+  std::vector<Segment> trajectory;
+  OperatorSpec op;
+  std::vector<double> record_at_s;       ///< teach: record the estimated pose at these phase times
+};
+
+struct Assertion {
+  std::string metric;
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+};
+
+struct Scenario {
+  std::string file, name, description;
+  std::string robot_file;   ///< resolved
+  std::string scene_file;   ///< resolved
+  int period_us = 500;
+  int substeps = 1;
+  uint64_t seed = 1;
+  std::string drives = "ideal";
+  double velocity_filter_hz = 400;
+  control::ControllerConfig controller;
+  std::vector<Phase> phases;
+  std::vector<Assertion> assertions;
+  double duration_s() const {
+    double t = 0;
+    for (const auto& p : phases) t += p.duration_s;
+    return t;
+  }
+};
+
+/// The metric names assertions may use (see metrics.h).
+const std::vector<std::string>& KnownMetrics();
+
+/// Loads and validates a scenario; `source_dir` is the repository root (for default robot/scene).
+/// @throws ScenarioError
+Scenario LoadScenario(const std::string& path, const std::string& source_dir);
+
+
+}  // namespace rapr::sim

@@ -1,0 +1,157 @@
+#include "plugin/mujoco/hil_plugin.h"
+
+#include "plugin/mujoco/ideal_drive.h"
+
+namespace rapr::plugin {
+
+namespace {
+const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22", "q23", "q31", "q32", "q33"};
+}
+
+std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d, const PluginConfig& config,
+                                             const control::ControllerConfig* controller_config,
+                                             std::string* error) {
+  std::unique_ptr<HilPlugin> p(new HilPlugin());
+  p->config_ = config;
+  try {
+    p->robot_ = robot::LoadRobotDescription(config.robot_file);
+  } catch (const robot::RobotFileError& e) {
+    *error = e.what();
+    return nullptr;
+  }
+  for (int k = 0; k < 9; ++k) {
+    int j = mj_name2id(m, mjOBJ_JOINT, kJointNames[k]);
+    if (j < 0 || m->jnt_type[j] != mjJNT_HINGE) {
+      *error = std::string("rapr plugin: the model has no hinge joint named '") + kJointNames[k] + "'";
+      return nullptr;
+    }
+    p->qpos_adr_[k] = m->jnt_qposadr[j];
+    p->dof_adr_[k] = m->jnt_dofadr[j];
+    std::string act = std::string("m_") + kJointNames[k];
+    int a = mj_name2id(m, mjOBJ_ACTUATOR, act.c_str());
+    if (a < 0 || m->actuator_trntype[a] != mjTRN_JOINT || m->actuator_trnid[2 * a] != j) {
+      *error = "rapr plugin: the model has no motor '" + act + "' on joint " + kJointNames[k];
+      return nullptr;
+    }
+    p->actuator_[k] = a;
+  }
+  p->platform_body_ = mj_name2id(m, mjOBJ_BODY, "platform");
+  if (p->platform_body_ < 0) {
+    *error = "rapr plugin: the model has no body named 'platform'";
+    return nullptr;
+  }
+  int pj = m->body_jntadr[p->platform_body_];
+  if (pj >= 0 && m->jnt_type[pj] == mjJNT_FREE) p->platform_qvel_adr_ = m->jnt_dofadr[pj];
+  p->handle_body_ = mj_name2id(m, mjOBJ_BODY, "handle");
+  int fs = mj_name2id(m, mjOBJ_SENSOR, "handle_force");
+  int ts = mj_name2id(m, mjOBJ_SENSOR, "handle_torque");
+  p->force_sensor_adr_ = fs >= 0 ? m->sensor_adr[fs] : -1;
+  p->torque_sensor_adr_ = ts >= 0 ? m->sensor_adr[ts] : -1;
+
+  control::ControllerConfig cc = controller_config
+                                     ? *controller_config
+                                     : control::ControllerConfig::FromDescription(p->robot_);
+  try {
+    p->controller_ = std::make_unique<control::Controller>(p->robot_, cc);
+  } catch (const std::invalid_argument& e) {
+    *error = std::string("rapr plugin: ") + e.what();
+    return nullptr;
+  }
+  p->encoder_.belt_ratio = p->robot_.actuation.belt_ratio;
+  IdealDriveSystem::Config dc;
+  dc.peak_torque_Nm = p->robot_.actuation.joint_peak_torque_Nm;
+  dc.encoder = p->encoder_;
+  dc.latency_cycles = config.latency_cycles;
+  p->drives_ = std::make_unique<IdealDriveSystem>(dc);
+  p->Reset(m, d);
+  return p;
+}
+
+void HilPlugin::Reset(const mjModel* m, mjData* d) noexcept {
+  drives_->Reset();
+  velocity_.Configure(config_.period_s(), config_.velocity_filter_hz);
+  velocity_.Reset();
+  step_count_ = 0;
+  ticked_ = false;
+  hold_target_set_ = false;
+  record_ = TickRecord{};
+  for (int k = 0; k < 9; ++k) d->ctrl[actuator_[k]] = 0;
+}
+
+void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
+  ticked_ = (step_count_ % static_cast<uint64_t>(config_.substeps)) == 0;
+  ++step_count_;
+  if (!ticked_) return;  // hold ctrl between ticks
+
+  // 1. Encoders sample the plant (state after the previous step); feedback goes to the master.
+  drives::PlantJointState plant;
+  for (int k = 0; k < 9; ++k) {
+    plant.position_rad[k] = d->qpos[qpos_adr_[k]] + config_.qpos_offset_rad[k];
+    plant.velocity_rad_per_s[k] = d->qvel[dof_adr_[k]];
+  }
+  drives_->SampleFeedback(plant);
+
+  // 2. Controller: what the real one sees.
+  drives::JointFeedback fb;
+  drives_->ReadFeedback(&fb);
+  std::array<double, 9> q;
+  for (int k = 0; k < 9; ++k) q[k] = encoder_.ToJointAngle(fb.motor_position_counts[k]);
+  const std::array<double, 9>& qdot = velocity_.Update(q);
+  robot::Vector9d qv = Eigen::Map<const robot::Vector9d>(q.data());
+  robot::Vector9d qdv = Eigen::Map<const robot::Vector9d>(qdot.data());
+  control::Target target;
+  if (target_source_) {
+    target_source_->Sample(d->time, &target);
+  } else {
+    if (!hold_target_set_) {  // no trajectory: hold the pose the robot starts in
+      robot::Pose p0;
+      hold_target_.pose = controller_->kinematics().ForwardKinematics(qv, &p0) ? p0 : robot_.home;
+      hold_target_set_ = true;
+    }
+    target = hold_target_;
+  }
+  controller_->StepFromJoints(qv, qdv, target, &out_);
+
+  // 3. Command -> drives -> MuJoCo ctrl.
+  drives::JointCommand cmd;
+  for (int k = 0; k < 9; ++k) cmd.torque_Nm[k] = out_.tau_Nm[k];
+  cmd.enable = true;
+  drives_->WriteCommand(cmd);
+  drives::PlantJointTorque applied;
+  drives_->ProcessCycle(static_cast<uint32_t>(config_.period_us), &applied);
+  for (int k = 0; k < 9; ++k) d->ctrl[actuator_[k]] = applied.torque_Nm[k];
+
+  // 4. The record (validation data from MuJoCo is only logged, never fed back).
+  TickRecord& r = record_;
+  ++r.tick;
+  r.time_s = d->time;
+  r.q_meas_rad = q;
+  r.qdot_est_rad_per_s = qdot;
+  r.q_true_rad = plant.position_rad;
+  for (int k = 0; k < 9; ++k) {
+    r.tau_cmd_Nm[k] = out_.tau_Nm[k];
+    r.tau_applied_Nm[k] = applied.torque_Nm[k];
+  }
+  r.pose_est = out_.pose;
+  r.twist_est = out_.twist;
+  r.pose_true.p_WP_W = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * platform_body_);
+  r.pose_true.R_WB = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+      d->xmat + 9 * platform_body_);
+  if (platform_qvel_adr_ >= 0) {
+    // Free joint: linear velocity in the world frame, angular velocity in the body frame.
+    r.twist_true.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_);
+    r.twist_true.tail<3>() =
+        r.pose_true.R_WB * Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_ + 3);
+  }
+  r.target = target;
+  if (force_sensor_adr_ >= 0)
+    r.ft_wrench.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->sensordata + force_sensor_adr_);
+  if (torque_sensor_adr_ >= 0)
+    r.ft_wrench.tail<3>() = Eigen::Map<const Eigen::Vector3d>(d->sensordata + torque_sensor_adr_);
+  r.saturation_scale = out_.saturation_scale;
+  r.mode = out_.active_mode;
+  r.controller_flags = out_.flags;
+  r.drive_fault_mask = fb.fault_mask;
+}
+
+}  // namespace rapr::plugin
