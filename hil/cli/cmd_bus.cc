@@ -30,12 +30,14 @@ namespace {
 
 using namespace rapr::bus;
 
+// Computes every bus first (so bad input fails before anything is printed), then prints the table.
 void PrintTiming(const std::vector<BusTopology>& buses, const CycleTraffic& t, double period_us, bool* all_fit) {
+  std::vector<CycleLoad> loads;
+  for (const BusTopology& b : buses) loads.push_back(ComputeCycleLoad(b, t, period_us));
   std::printf("%-6s %6s %9s %9s %9s %9s %9s %10s %9s %7s  %s\n", "bus", "drives", "sync_us", "rpdo_B",
               "rpdo_us", "tpdo_B", "tpdo_us", "cycle_us", "budget", "load", "fits");
   *all_fit = true;
-  for (const BusTopology& b : buses) {
-    const CycleLoad c = ComputeCycleLoad(b, t, period_us);
+  for (const CycleLoad& c : loads) {
     std::printf("%-6s %6d %9.3f %9u %9.3f %9u %9.3f %10.3f %9.1f %6.1f%%  %s\n", c.bus.c_str(), c.drives,
                 c.sync_us, c.rpdo_wire_len, c.rpdo_us, c.tpdo_wire_len, c.tpdo_us, c.total_us, c.budget_us,
                 100.0 * c.load, c.fits() ? "yes" : "NO");
@@ -96,18 +98,19 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     t.tpdo_len = kTpdoCompactLen;
     t.sync_fd = o->sync_fd;
     t.sync_len = static_cast<uint8_t>(o->sync_len);
+    bool fit = true;
+    try {
+      for (const BusTopology& b : buses) ComputeCycleLoad(b, t, o->period_us);  // validate first
+    } catch (const BusError& e) {
+      throw Exit{kExitBadInput, std::string("bus timing: ") + e.what()};
+    }
     std::printf("# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
                 o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"), o->nominal_bps,
                 o->data_bps);
     std::printf("# per cycle and bus: 1 SYNC (%u B, %s) + per drive 1 RPDO (%s, %u B) + 1 TPDO "
                 "(6041h,6064h,606Ch,6077h, %u B)\n",
                 t.sync_len, t.sync_fd && !o->classic ? "FD" : "classic", o->rpdo.c_str(), t.rpdo_len, t.tpdo_len);
-    bool fit = true;
-    try {
-      PrintTiming(buses, t, o->period_us, &fit);
-    } catch (const BusError& e) {
-      throw Exit{kExitBadInput, std::string("bus timing: ") + e.what()};
-    }
+    PrintTiming(buses, t, o->period_us, &fit);
     std::printf("%s\n", fit ? "all buses fit the cycle" : "a bus does NOT fit the cycle");
     *exit_code = fit ? kExitOk : kExitFailed;
   });
@@ -341,12 +344,20 @@ double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, st
 }
 #endif
 
+// $RAPR_BENCH_TRANSPORTS (e.g. "inproc,socketcan") limits the transports measured; default all.
+bool Wanted(const char* name) {
+  const char* e = std::getenv("RAPR_BENCH_TRANSPORTS");
+  if (!e || !*e) return true;
+  const std::string list = std::string(",") + e + ",";
+  return list.find(std::string(",") + name + ",") != std::string::npos;
+}
+
 int BenchTransports(int scale) {
   if (const char* e = std::getenv("RAPR_BENCH_SPIN_US")) spin_us = std::atoi(e);
   std::printf("# nine drives per cycle: 1 SYNC + 9 RPDO (16 B FD) out, 9 TPDO (12 B FD) back = 19 frames; "
               "lockstep (no wall-clock pacing); this machine, shared and noisy\n");
   Result base;
-  {
+  {  // always: the baseline
     InProcessBus bus("bench");
     InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}), d(bus, "drives");
     m.Open();
@@ -354,7 +365,7 @@ int BenchTransports(int scale) {
     base = LockstepCycles(m, d, 200000 * scale);
     PrintRow("inproc (baseline)", base, 0);
   }
-  {
+  if (Wanted("inproc")) {
     InProcessBus::Options o;
     o.model_wire_delay = true;
     InProcessBus bus("bench", o);
@@ -370,7 +381,7 @@ int BenchTransports(int scale) {
     }
     PrintRow("inproc + modelled wire delays", r, base.us_per_cycle);
   }
-  {
+  if (Wanted("socketcan")) {
     Result r;
     try {
       SocketCanTransport m("vcan0", ReceiveConfig{MasterFilters(), kCanErrMask}), d("vcan0");
@@ -384,7 +395,7 @@ int BenchTransports(int scale) {
     PrintRow("socketcan", r, base.us_per_cycle);
   }
 #ifdef RAPR_BUS_HAVE_DDS
-  {
+  if (Wanted("dds")) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
     if (!uri) {
       ::setenv("CYCLONEDDS_URI", "file://" RAPR_DDS_LOOPBACK_XML_STR, 1);

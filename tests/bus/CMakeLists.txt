@@ -20,3 +20,15 @@ add_test(NAME bus.vcan.guest
                  --include $<TARGET_FILE:test_bus> --include ${PROJECT_SOURCE_DIR}/hil/vcan-guest/vcan_checks.sh
                  -- /bin/sh ${PROJECT_SOURCE_DIR}/hil/vcan-guest/vcan_checks.sh $<TARGET_FILE:test_bus>)
 set_tests_properties(bus.vcan.guest PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The `rapr bus timing` command (hil/cli/cmd_bus.cc): the default topology fits, one bus for nine does not.
+if(TARGET rapr)
+  add_test(NAME bus.cli.timing_default COMMAND $<TARGET_FILE:rapr> bus timing)
+  set_tests_properties(bus.cli.timing_default PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "leg2 +3 +55\\.000 +16 +58\\.125 +12 +53\\.125 +388\\.750 +500\\.0 +77\\.8%  yes.*all buses fit")
+  add_test(NAME bus.cli.timing_single_bus COMMAND $<TARGET_FILE:rapr> bus timing --topology single)
+  set_tests_properties(bus.cli.timing_single_bus PROPERTIES LABELS "unit" WILL_FAIL TRUE)  # exit 1: does not fit
+  add_test(NAME bus.cli.timing_classic_rejected COMMAND $<TARGET_FILE:rapr> bus timing --classic)
+  set_tests_properties(bus.cli.timing_classic_rejected PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "bus 'leg0' is classic CAN: RPDO of 15 bytes does not fit in 8 bytes")
+endif()
