@@ -4,7 +4,8 @@ add_library(rapr_bus STATIC
   can_timing.cc
   inproc_transport.cc
   socketcan_transport.cc
-  bus_spec.cc)
+  bus_spec.cc
+  transport_port.cc)
 add_library(rapr::bus ALIAS rapr_bus)
 target_include_directories(rapr_bus PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rapr_bus PUBLIC rapr::drives_api Threads::Threads PRIVATE rapr::warnings)

@@ -161,3 +161,40 @@ TEST_CASE("inproc: WaitReadable times out when idle and wakes on a frame", "[inp
   TimedFrame g;
   CHECK(b.Receive(Span<TimedFrame>(&g, 1)) == 1);
 }
+
+#include "alloc_counter.h"
+#include "hil/bus/transport_port.h"
+
+TEST_CASE("TransportPort: CANopen FrameSink over a transport, batched per flush, allocation-free", "[inproc][alloc]") {
+  InProcessBus bus("legP");
+  InProcessTransport mt(bus, "master"), dt(bus, "drives");
+  mt.Open();
+  dt.Open();
+  TransportPort master(mt, 16, 8), drives(dt);
+  rapr::canopen::FrameSink& sink = master;  // what the CANopen objects see
+  const uint8_t cw[4] = {0x0F, 0x00, 0x10, 0x00};
+  rapr::test::AllocScope scope;
+  for (int cycle = 0; cycle < 100; ++cycle) {
+    master.SetTime(cycle * 500'000);
+    REQUIRE(sink.Send(rapr::canopen::MakeFrame(0x080, nullptr, 0)));
+    for (uint16_t n = 1; n <= 9; ++n) REQUIRE(sink.Send(rapr::canopen::MakeFrame(0x200 + n, cw, 4, true)));
+    CHECK(master.queued() == 10);
+    REQUIRE(master.Flush() == 10);
+    int got = 0;
+    rapr::canopen::Frame f;
+    int64_t t = -1;
+    while (drives.Receive(&f, &t)) {
+      if (got == 0) CHECK(f.can_id == 0x080);
+      if (got == 5) CHECK((f.can_id == 0x205 && f.len == 4 && f.is_fd() && f.data[0] == 0x0F));
+      CHECK(t == cycle * 500'000);
+      ++got;
+    }
+    CHECK(got == 10);
+  }
+  CHECK(scope.news() == 0);
+  CHECK(scope.mallocs() == 0);
+  // A full outbox refuses and counts (16 slots).
+  for (int i = 0; i < 17; ++i) sink.Send(rapr::canopen::MakeFrame(0x181, nullptr, 0));
+  CHECK(master.dropped() == 1);
+  CHECK(master.Flush() == 16);
+}
