@@ -1,0 +1,421 @@
+// The generated MuJoCo scene: committed file == generator, MuJoCo 2.2 loads it assembled, MuJoCo's
+// platform pose == the model's FK, closures stay stiff under a 2g motion, bad MJCF gives an error.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "plugin/control/torque_distribution.h"
+#include "plugin/robot/dynamics.h"
+#include "plugin/robot/kinematics.h"
+#include "plugin/robot/robot_description.h"
+#include "plugin/scene/mjcf_io.h"
+#include "plugin/scene/scene_generator.h"
+
+namespace {
+
+using namespace rapr;
+using robot::Matrix96d;
+using robot::Pose;
+using robot::Vector3d;
+using robot::Vector6d;
+using robot::Vector9d;
+
+const std::string kSource = RAPR_SOURCE_DIR_STR;
+const std::string kRobotFile = kSource + "/scenes/robot/rapr9.yaml";
+const std::string kSceneFile = kSource + "/scenes/rapr9.xml";
+const char* kJointNames[9] = {"q11", "q12", "q13", "q21", "q22", "q23", "q31", "q32", "q33"};
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+const robot::RobotDescription& Desc() {
+  static const robot::RobotDescription d = robot::LoadRobotDescription(kRobotFile);
+  return d;
+}
+
+int FirstDifferentLine(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  for (int line = 1;; ++line) {
+    bool ga = static_cast<bool>(std::getline(sa, la)), gb = static_cast<bool>(std::getline(sb, lb));
+    if (!ga && !gb) return 0;
+    if (ga != gb || la != lb) return line;
+  }
+}
+
+// Owns a model and its data.
+struct Sim {
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  int qadr[9], dadr[9];
+  int platform = -1;
+  explicit Sim(const std::string& xml) {
+    std::string err;
+    m = scene::LoadMjcfString(xml, "scene", &err);
+    INFO(err);
+    REQUIRE(m != nullptr);
+    d = mj_makeData(m);
+    for (int k = 0; k < 9; ++k) {
+      int j = mj_name2id(m, mjOBJ_JOINT, kJointNames[k]);
+      REQUIRE(j >= 0);
+      qadr[k] = m->jnt_qposadr[j];
+      dadr[k] = m->jnt_dofadr[j];
+    }
+    platform = mj_name2id(m, mjOBJ_BODY, "platform");
+    REQUIRE(platform >= 0);
+  }
+  ~Sim() {
+    mj_deleteData(d);
+    mj_deleteModel(m);
+  }
+  Vector9d q() const {
+    Vector9d v;
+    for (int k = 0; k < 9; ++k) v[k] = d->qpos[qadr[k]];
+    return v;
+  }
+  Vector9d qdot() const {
+    Vector9d v;
+    for (int k = 0; k < 9; ++k) v[k] = d->qvel[dadr[k]];
+    return v;
+  }
+  Pose platform_pose() const {
+    Pose p;
+    p.p_WP_W = Vector3d(d->xpos[3 * platform], d->xpos[3 * platform + 1], d->xpos[3 * platform + 2]);
+    const mjtNum* q = d->xquat + 4 * platform;
+    p.R_WB = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+    return p;
+  }
+};
+
+// Position (m) and rotation (rad) distance between two poses.
+std::pair<double, double> PoseError(const Pose& a, const Pose& b) {
+  double dp = (a.p_WP_W - b.p_WP_W).norm();
+  double dr = Eigen::AngleAxisd(a.R_WB.transpose() * b.R_WB).angle();
+  return {dp, dr};
+}
+
+// FK of MuJoCo's nine hinge angles vs MuJoCo's platform pose.
+std::pair<double, double> FkError(const robot::RobotKinematics& kin, const Sim& s) {
+  Pose fk;
+  REQUIRE(kin.ForwardKinematics(s.q(), &fk));
+  return PoseError(fk, s.platform_pose());
+}
+
+// A desired platform state.
+struct Desired {
+  Pose pose;
+  Vector6d twist = Vector6d::Zero();   // [v; w], base frame
+  Vector6d accel = Vector6d::Zero();
+};
+
+// Quintic 0 -> 1 over T: s, s', s''.
+void Quintic(double t, double T, double* s, double* sd, double* sdd) {
+  double x = std::min(std::max(t / T, 0.0), 1.0);
+  *s = x * x * x * (10 - 15 * x + 6 * x * x);
+  *sd = (t < 0 || t > T) ? 0 : 30 * x * x * (1 - x) * (1 - x) / T;
+  *sdd = (t < 0 || t > T) ? 0 : 60 * x * (1 - x) * (1 - 2 * x) / (T * T);
+}
+
+// Computed-torque feed-forward of the model (tau = T (M a + C t + g), eq. 18 with W = I) plus a stiff
+// joint-space PD about the model's IK of the desired pose. Returns false when the IK fails.
+struct Tracker {
+  robot::RobotKinematics kin{Desc()};
+  robot::RobotDynamics dyn{Desc()};
+  control::TorqueDistribution dist;
+  double kp_Nm_per_rad = 3000, kd_Nms_per_rad = 12;
+  bool Apply(const Desired& des, Sim* s) {
+    Vector9d qd;
+    if (kin.InverseKinematics(des.pose, &qd) != robot::IkStatus::kOk) return false;
+    robot::KinematicState st;
+    kin.Evaluate(des.pose, qd, &st);
+    if (!st.valid) return false;
+    Matrix96d Jdot;
+    kin.JacobianDerivative(st, des.twist, &Jdot);
+    robot::DynamicsTerms terms;
+    dyn.Compute(st, des.twist, Jdot, robot::DynamicsOptions{}, &terms);
+    Vector6d u = terms.M * des.accel + terms.C * des.twist + terms.g;
+    Vector9d tau_ff;
+    if (!dist.Distribute(st.J, u, Vector9d::Zero(), &tau_ff)) return false;
+    Vector9d qdot_d = st.J * des.twist;
+    Vector9d tau = tau_ff + kp_Nm_per_rad * (qd - s->q()) + kd_Nms_per_rad * (qdot_d - s->qdot());
+    for (int k = 0; k < 9; ++k) s->d->ctrl[k] = tau[k];
+    return true;
+  }
+};
+
+Pose Offset(const Pose& home, const Vector3d& dp, const Vector3d& axis, double angle) {
+  Pose p;
+  p.p_WP_W = home.p_WP_W + dp;
+  p.R_WB = (angle == 0 ? Eigen::Matrix3d::Identity()
+                       : Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix()) *
+           home.R_WB;
+  return p;
+}
+
+// Smooth (quintic) motion from a to b over T, the rotation about a fixed axis.
+Desired Interpolate(const Pose& a, const Pose& b, double t, double T) {
+  double s, sd, sdd;
+  Quintic(t, T, &s, &sd, &sdd);
+  Eigen::AngleAxisd aa(b.R_WB * a.R_WB.transpose());
+  Desired des;
+  Vector3d dp = b.p_WP_W - a.p_WP_W;
+  des.pose.p_WP_W = a.p_WP_W + s * dp;
+  des.pose.R_WB = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * a.R_WB;
+  des.twist << sd * dp, sd * aa.angle() * aa.axis();
+  des.accel << sdd * dp, sdd * aa.angle() * aa.axis();
+  return des;
+}
+
+}  // namespace
+
+TEST_CASE("the committed scene equals the generator's output", "[scene]") {
+  const std::string xml = scene::GenerateMjcf(Desc(), scene::SceneOptions{});
+  const std::string committed = ReadFile(kSceneFile);
+  INFO("scenes/rapr9.xml differs from the generator at line " << FirstDifferentLine(committed, xml)
+       << "; regenerate with `rapr scene`");
+  CHECK(committed == xml);
+  // Deterministic, and sensitive to the robot file (the check above can fail).
+  CHECK(scene::GenerateMjcf(Desc(), scene::SceneOptions{}) == xml);
+  robot::RobotDescription other = Desc();
+  other.links.rod_mass_kg[1] *= 1.5;
+  CHECK(scene::GenerateMjcf(other, scene::SceneOptions{}) != xml);
+}
+
+TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names and values", "[scene]") {
+  const auto& D = Desc();
+  Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
+  const mjModel* m = s.m;
+  CHECK(m->opt.timestep == Approx(0.0005));
+  CHECK(m->opt.solver == mjSOL_NEWTON);
+  CHECK(m->opt.jacobian == mjJAC_SPARSE);
+  CHECK(m->nu == 9);
+  CHECK(m->neq == 9);
+  robot::RobotKinematics kin(D);
+  Vector9d q_home;
+  REQUIRE(kin.InverseKinematics(D.home, &q_home) == robot::IkStatus::kOk);
+  for (int k = 0; k < 9; ++k) {
+    const auto& J = D.legs[k / 3].joints[k % 3];
+    int j = mj_name2id(m, mjOBJ_JOINT, kJointNames[k]);
+    INFO(kJointNames[k]);
+    CHECK(m->jnt_type[j] == mjJNT_HINGE);
+    CHECK(m->jnt_limited[j] == 1);
+    CHECK(m->jnt_range[2 * j] == Approx(J.limit_lower_rad).margin(1e-12));
+    CHECK(m->jnt_range[2 * j + 1] == Approx(J.limit_upper_rad).margin(1e-12));
+    CHECK(m->qpos0[m->jnt_qposadr[j]] == Approx(q_home[k]).margin(1e-11));  // ref: qpos == q
+    int dof = m->jnt_dofadr[j];
+    CHECK(m->dof_armature[dof] == Approx(D.actuation.joint_side_inertia_kgm2));
+    CHECK(m->dof_damping[dof] == Approx(D.friction.viscous_Nms_per_rad));
+    CHECK(m->dof_frictionloss[dof] == Approx(D.friction.coulomb_Nm));
+    // Actuator k drives joint k, gear 1, +- peak torque.
+    CHECK(std::string(mj_id2name(m, mjOBJ_ACTUATOR, k)) == std::string("m_") + kJointNames[k]);
+    CHECK(m->actuator_trntype[k] == mjTRN_JOINT);
+    CHECK(m->actuator_trnid[2 * k] == j);
+    CHECK(m->actuator_gear[6 * k] == 1.0);
+    CHECK(m->actuator_ctrllimited[k] == 1);
+    CHECK(m->actuator_ctrlrange[2 * k + 1] == Approx(D.actuation.joint_peak_torque_Nm));
+    CHECK(m->actuator_ctrlrange[2 * k] == Approx(-D.actuation.joint_peak_torque_Nm));
+  }
+  // The nine actuated hinges are the only damped / frictional ones.
+  int damped = 0;
+  for (int v = 0; v < m->nv; ++v) damped += m->dof_damping[v] > 0 || m->dof_frictionloss[v] > 0;
+  CHECK(damped == 9);
+  for (const char* b : {"platform", "handle", "leg1_distal", "leg2_rod2", "leg3_rod3", "leg1_crank1"})
+    CHECK(mj_name2id(m, mjOBJ_BODY, b) >= 0);
+  for (const char* site : {"platform_com", "handle_ft"}) CHECK(mj_name2id(m, mjOBJ_SITE, site) >= 0);
+  for (const char* cam : {"overview", "top"}) CHECK(mj_name2id(m, mjOBJ_CAMERA, cam) >= 0);
+  CHECK(mj_name2id(m, mjOBJ_SENSOR, "handle_force") >= 0);
+  CHECK(mj_name2id(m, mjOBJ_SENSOR, "handle_torque") >= 0);
+  int period = mj_name2id(m, mjOBJ_NUMERIC, "rapr_period_us");
+  REQUIRE(period >= 0);
+  CHECK(m->numeric_data[m->numeric_adr[period]] == 500);
+  int sub = mj_name2id(m, mjOBJ_NUMERIC, "rapr_substeps");
+  REQUIRE(sub >= 0);
+  CHECK(m->numeric_data[m->numeric_adr[sub]] == 1);
+  int qh = mj_name2id(m, mjOBJ_NUMERIC, "rapr_q_home");
+  REQUIRE(qh >= 0);
+  REQUIRE(m->numeric_size[qh] == 9);
+  for (int k = 0; k < 9; ++k) CHECK(m->numeric_data[m->numeric_adr[qh] + k] == Approx(q_home[k]));
+  int rf = mj_name2id(m, mjOBJ_TEXT, "rapr_robot_file");
+  REQUIRE(rf >= 0);
+  CHECK(std::string(m->text_data + m->text_adr[rf]) == "robot/rapr9.yaml");
+  // Platform + handle carry exactly the YAML's platform mass; the links' masses are the YAML's.
+  int platform = mj_name2id(m, mjOBJ_BODY, "platform");
+  CHECK(m->body_subtreemass[platform] == Approx(D.platform.mass_kg).epsilon(1e-12));
+  double links = 0;
+  for (int k = 0; k < 3; ++k) links += D.links.crank_mass_kg[k];
+  links += D.links.distal_link_mass_kg + D.links.rod_mass_kg[0] + D.links.rod_mass_kg[1];
+  CHECK(m->body_subtreemass[0] == Approx(D.platform.mass_kg + 3 * links).epsilon(1e-12));
+  // No contacts anywhere.
+  for (int g = 0; g < m->ngeom; ++g) CHECK((m->geom_contype[g] | m->geom_conaffinity[g]) == 0);
+
+  // At qpos0 the closures hold (anchor distances and MuJoCo's own equality residuals).
+  mj_forward(s.m, s.d);
+  CHECK(scene::MaxConnectViolation_m(s.m, s.d) < 1e-9);
+  double efc_max = 0;
+  int eq_rows = 0;
+  for (int r = 0; r < s.d->nefc; ++r)
+    if (s.d->efc_type[r] == mjCNSTR_EQUALITY) {
+      efc_max = std::max(efc_max, std::abs(s.d->efc_pos[r]));
+      ++eq_rows;
+    }
+  CHECK(eq_rows == 27);
+  CHECK(efc_max < 1e-9);
+  // And the platform sits at the home pose, which the model's FK of qpos0 reproduces.
+  auto [dp, dr] = PoseError(s.platform_pose(), D.home);
+  CHECK(dp < 1e-9);
+  CHECK(dr < 1e-9);
+  auto [fp, fr] = FkError(kin, s);
+  CHECK(fp < 1e-9);
+  CHECK(fr < 1e-9);
+}
+
+TEST_CASE("MuJoCo's platform pose equals the model's FK of the nine joint angles", "[scene]") {
+  const auto& D = Desc();
+  Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
+  Tracker tr;
+  const Pose home = D.home;
+  const std::vector<Pose> targets = {
+      Offset(home, Vector3d(0.05, 0.03, 0.03), Vector3d::UnitZ(), 0),
+      Offset(home, Vector3d(0, 0, 0), Vector3d::UnitX(), 25 * M_PI / 180),
+      Offset(home, Vector3d(-0.04, 0.02, -0.05), Vector3d(1, 1, 0), 20 * M_PI / 180),
+      Offset(home, Vector3d(0, 0, 0.02), Vector3d::UnitZ(), 40 * M_PI / 180),
+      home,
+  };
+  double max_dp = 0, max_dr = 0, max_closure = 0, final_target_dp = 0;
+  Pose from = home;
+  mj_forward(s.m, s.d);
+  for (const Pose& to : targets) {
+    const double T = 0.6, hold = 0.3;
+    for (double t = 0; t < T + hold; t += s.m->opt.timestep) {
+      REQUIRE(tr.Apply(Interpolate(from, to, t, T), &s));
+      mj_step(s.m, s.d);
+      mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
+      auto [dp, dr] = FkError(tr.kin, s);
+      max_dp = std::max(max_dp, dp);
+      max_dr = std::max(max_dr, dr);
+      max_closure = std::max(max_closure, scene::MaxConnectViolation_m(s.m, s.d));
+    }
+    // The robot really went there (the comparison is not made at home only).
+    final_target_dp = std::max(final_target_dp, PoseError(s.platform_pose(), to).first);
+    from = to;
+  }
+  std::printf("[scene] FK vs MuJoCo over 5 poses: max %.4g mm, %.4g mrad; closure max %.4g mm; "
+              "pose reached within %.3g mm\n",
+              max_dp * 1e3, max_dr * 1e3, max_closure * 1e3, final_target_dp * 1e3);
+  CHECK(final_target_dp < 2e-3);
+  CHECK(max_dp < 1e-4);
+  CHECK(max_dr < 1e-3);
+}
+
+TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 ms", "[scene]") {
+  const auto& D = Desc();
+  Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
+  REQUIRE(s.m->opt.timestep == Approx(0.0005));
+  Tracker tr;
+  const Pose home = D.home;
+  // Quintic segments in x and z, peak 5.77 D / T^2 >= 2.3 g.
+  struct Seg {
+    Vector3d to;
+    double T;
+  };
+  const std::vector<Seg> segs = {{{0.06, 0, 0}, 0.12},  {{-0.06, 0, 0}, 0.17}, {{0, 0, 0}, 0.12},
+                                 {{0, 0, 0.06}, 0.12},  {{0, 0, -0.06}, 0.17}, {{0, 0, 0}, 0.12},
+                                 {{0.04, 0, 0.04}, 0.1}, {{0, 0, 0}, 0.1}};
+  double max_closure = 0, max_fk_dp = 0, peak_acc = 0, peak_acc_cmd = 0, peak_tau = 0, step_s = 0;
+  long steps = 0;
+  Pose from = home;
+  mj_forward(s.m, s.d);
+  std::vector<Vector3d> vel;
+  const int free_joint = mj_name2id(s.m, mjOBJ_JOINT, "platform_free");
+  REQUIRE(free_joint >= 0);
+  REQUIRE(s.m->jnt_type[free_joint] == mjJNT_FREE);
+  const int free_dof = s.m->jnt_dofadr[free_joint];
+  double peak_acc_1 = 0;
+  const double dt = s.m->opt.timestep;
+  for (const Seg& sg : segs) {
+    Pose to = Offset(home, sg.to, Vector3d::UnitZ(), 0);
+    for (double t = 0; t < sg.T + 0.02; t += dt) {
+      Desired des = Interpolate(from, to, t, sg.T);
+      peak_acc_cmd = std::max(peak_acc_cmd, des.accel.head<3>().norm());
+      REQUIRE(tr.Apply(des, &s));
+      for (int k = 0; k < 9; ++k) peak_tau = std::max(peak_tau, std::abs(s.d->ctrl[k]));
+      auto t0 = std::chrono::steady_clock::now();
+      mj_step(s.m, s.d);
+      step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      ++steps;
+      mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
+      // Platform acceleration (freejoint linear velocity is that of P, base frame), averaged over
+      // 5 ms so that single-step solver noise does not count.
+      const mjtNum* v = s.d->qvel + free_dof;
+      vel.push_back(Vector3d(v[0], v[1], v[2]));
+      if (vel.size() > 10) peak_acc = std::max(peak_acc, (vel.back() - vel[vel.size() - 11]).norm() / (10 * dt));
+      const mjtNum* a = s.d->qacc + free_dof;
+      peak_acc_1 = std::max(peak_acc_1, Vector3d(a[0], a[1], a[2]).norm());
+      max_closure = std::max(max_closure, scene::MaxConnectViolation_m(s.m, s.d));
+      max_fk_dp = std::max(max_fk_dp, FkError(tr.kin, s).first);
+    }
+    from = to;
+  }
+  std::printf("[scene] 2g motion: commanded peak %.3g g, measured peak %.3g g (5 ms mean; %.3g g single step), peak |tau| %.3g Nm, "
+              "closure max %.4g mm, FK vs MuJoCo max %.4g mm, mj_step %.1f us\n",
+              peak_acc_cmd / 9.81, peak_acc / 9.81, peak_acc_1 / 9.81, peak_tau, max_closure * 1e3, max_fk_dp * 1e3,
+              1e6 * step_s / steps);
+  CHECK(peak_acc_cmd >= 2 * 9.81);
+  CHECK(peak_acc >= 2 * 9.81);   // the plant really moved at 2g
+  CHECK(max_closure < 1e-4);
+  CHECK(max_fk_dp < 1e-4);
+}
+
+TEST_CASE("bad MJCF gives a clear MuJoCo load error, no crash", "[scene]") {
+  const std::string xml = scene::GenerateMjcf(Desc(), scene::SceneOptions{});
+  std::string err;
+  // Truncated in the middle of the worldbody.
+  CHECK(scene::LoadMjcfString(xml.substr(0, xml.size() / 2), "truncated.xml", &err) == nullptr);
+  CHECK(err.find("truncated.xml") == 0);
+  CHECK(err.size() > std::string("truncated.xml: ").size());
+  // A truncated file on disk.
+  const std::string path = "test_scene_truncated.xml";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << xml.substr(0, xml.size() / 3);
+  }
+  err.clear();
+  CHECK(scene::LoadMjcfFile(path, &err) == nullptr);
+  CHECK(err.find(path) == 0);
+  std::remove(path.c_str());
+  // A missing file and an unknown joint in an actuator.
+  err.clear();
+  CHECK(scene::LoadMjcfFile("does_not_exist.xml", &err) == nullptr);
+  CHECK(err.find("does_not_exist.xml") != std::string::npos);
+  std::string bad = xml;
+  bad.replace(bad.find("joint=\"q22\""), 11, "joint=\"qXX\"");
+  err.clear();
+  CHECK(scene::LoadMjcfString(bad, "bad.xml", &err) == nullptr);
+  INFO(err);
+  CHECK(err.find("qXX") != std::string::npos);
+}
+
+TEST_CASE("the generator rejects an unreachable home pose and bad options", "[scene]") {
+  robot::RobotDescription d = Desc();
+  d.home.p_WP_W.z() = 2.0;
+  CHECK_THROWS_AS(scene::GenerateMjcf(d, scene::SceneOptions{}), scene::SceneError);
+  scene::SceneOptions o;
+  o.timestep_s = 0.0003;   // 300 us x 1 is fine
+  CHECK_NOTHROW(scene::GenerateMjcf(Desc(), o));
+  o.timestep_s = 0.00033333;
+  CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
+  o = scene::SceneOptions{};
+  o.handle_mass_kg = 10;
+  CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
+}
