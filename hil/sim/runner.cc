@@ -125,6 +125,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     return res;
   }
   plugin::HilPlugin* P = plugin::Instance(handle);
+  mj_kinematics(m, d);  // body poses at qpos0 (mj_forward would run a tick through mjcb_control)
   const int handle_body = P->handle_body();
   const int platform_dof = m->body_dofadr[P->platform_body()];
   const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
