@@ -318,13 +318,20 @@ TEST_CASE("MuJoCo's platform pose equals the model's FK of the nine joint angles
   CHECK(max_dr < 1e-3);
 }
 
-TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 ms", "[scene]") {
-  const auto& D = Desc();
-  Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
-  REQUIRE(s.m->opt.timestep == Approx(0.0005));
+namespace {
+
+struct MotionResult {
+  double peak_acc_cmd_mps2 = 0, peak_acc_mps2 = 0, peak_tau_Nm = 0;
+  double max_closure_m = 0, max_fk_dp_m = 0, max_fk_dr_rad = 0, step_us = 0;
+  bool ok = true;   // the IK/model held along the path and nothing went NaN
+};
+
+// Quintic segments in x and z (peak 5.77 D / T^2 between 2.3 and 3.3 g), tracked with the model's
+// computed torque + joint PD; closure violation and FK error measured after every step.
+MotionResult Run2gMotion(Sim& s) {
+  MotionResult r;
   Tracker tr;
-  const Pose home = D.home;
-  // Quintic segments in x and z, peak 5.77 D / T^2 >= 2.3 g.
+  const Pose home = Desc().home;
   struct Seg {
     Vector3d to;
     double T;
@@ -332,49 +339,151 @@ TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 m
   const std::vector<Seg> segs = {{{0.06, 0, 0}, 0.12},  {{-0.06, 0, 0}, 0.17}, {{0, 0, 0}, 0.12},
                                  {{0, 0, 0.06}, 0.12},  {{0, 0, -0.06}, 0.17}, {{0, 0, 0}, 0.12},
                                  {{0.04, 0, 0.04}, 0.1}, {{0, 0, 0}, 0.1}};
-  double max_closure = 0, max_fk_dp = 0, peak_acc = 0, peak_acc_cmd = 0, peak_tau = 0, step_s = 0;
+  const int free_joint = mj_name2id(s.m, mjOBJ_JOINT, "platform_free");
+  if (free_joint < 0 || s.m->jnt_type[free_joint] != mjJNT_FREE) return r.ok = false, r;
+  const int free_dof = s.m->jnt_dofadr[free_joint];
+  const double dt = s.m->opt.timestep;
+  std::vector<Vector3d> vel;
+  double step_s = 0;
   long steps = 0;
   Pose from = home;
+  mj_resetData(s.m, s.d);
   mj_forward(s.m, s.d);
-  std::vector<Vector3d> vel;
-  const int free_joint = mj_name2id(s.m, mjOBJ_JOINT, "platform_free");
-  REQUIRE(free_joint >= 0);
-  REQUIRE(s.m->jnt_type[free_joint] == mjJNT_FREE);
-  const int free_dof = s.m->jnt_dofadr[free_joint];
-  double peak_acc_1 = 0;
-  const double dt = s.m->opt.timestep;
   for (const Seg& sg : segs) {
     Pose to = Offset(home, sg.to, Vector3d::UnitZ(), 0);
     for (double t = 0; t < sg.T + 0.02; t += dt) {
       Desired des = Interpolate(from, to, t, sg.T);
-      peak_acc_cmd = std::max(peak_acc_cmd, des.accel.head<3>().norm());
-      REQUIRE(tr.Apply(des, &s));
-      for (int k = 0; k < 9; ++k) peak_tau = std::max(peak_tau, std::abs(s.d->ctrl[k]));
+      r.peak_acc_cmd_mps2 = std::max(r.peak_acc_cmd_mps2, des.accel.head<3>().norm());
+      if (!tr.Apply(des, &s)) return r.ok = false, r;
+      for (int k = 0; k < 9; ++k) r.peak_tau_Nm = std::max(r.peak_tau_Nm, std::abs(s.d->ctrl[k]));
       auto t0 = std::chrono::steady_clock::now();
       mj_step(s.m, s.d);
       step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++steps;
       mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
-      // Platform acceleration (freejoint linear velocity is that of P, base frame), averaged over
-      // 5 ms so that single-step solver noise does not count.
+      // Platform acceleration (the freejoint's linear velocity is that of P, base frame), as the
+      // mean over 5 ms so that single-step solver noise does not count.
       const mjtNum* v = s.d->qvel + free_dof;
-      vel.push_back(Vector3d(v[0], v[1], v[2]));
-      if (vel.size() > 10) peak_acc = std::max(peak_acc, (vel.back() - vel[vel.size() - 11]).norm() / (10 * dt));
-      const mjtNum* a = s.d->qacc + free_dof;
-      peak_acc_1 = std::max(peak_acc_1, Vector3d(a[0], a[1], a[2]).norm());
-      max_closure = std::max(max_closure, scene::MaxConnectViolation_m(s.m, s.d));
-      max_fk_dp = std::max(max_fk_dp, FkError(tr.kin, s).first);
+      vel.emplace_back(v[0], v[1], v[2]);
+      if (vel.size() > 10)
+        r.peak_acc_mps2 = std::max(r.peak_acc_mps2, (vel.back() - vel[vel.size() - 11]).norm() / (10 * dt));
+      double c = scene::MaxConnectViolation_m(s.m, s.d);
+      if (!(c == c)) return r.ok = false, r;
+      r.max_closure_m = std::max(r.max_closure_m, c);
+      Pose fk;
+      if (!tr.kin.ForwardKinematics(s.q(), &fk)) return r.ok = false, r;
+      auto [dp, dr] = PoseError(fk, s.platform_pose());
+      r.max_fk_dp_m = std::max(r.max_fk_dp_m, dp);
+      r.max_fk_dr_rad = std::max(r.max_fk_dr_rad, dr);
     }
     from = to;
   }
-  std::printf("[scene] 2g motion: commanded peak %.3g g, measured peak %.3g g (5 ms mean; %.3g g single step), peak |tau| %.3g Nm, "
-              "closure max %.4g mm, FK vs MuJoCo max %.4g mm, mj_step %.1f us\n",
-              peak_acc_cmd / 9.81, peak_acc / 9.81, peak_acc_1 / 9.81, peak_tau, max_closure * 1e3, max_fk_dp * 1e3,
-              1e6 * step_s / steps);
-  CHECK(peak_acc_cmd >= 2 * 9.81);
-  CHECK(peak_acc >= 2 * 9.81);   // the plant really moved at 2g
-  CHECK(max_closure < 1e-4);
-  CHECK(max_fk_dp < 1e-4);
+  r.step_us = 1e6 * step_s / steps;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 ms", "[scene]") {
+  Sim s(scene::GenerateMjcf(Desc(), scene::SceneOptions{}));
+  REQUIRE(s.m->opt.timestep == Approx(0.0005));
+  MotionResult r = Run2gMotion(s);
+  std::printf("[scene] 2g motion: commanded peak %.3g g, measured peak %.3g g (5 ms mean), peak |tau| "
+              "%.3g Nm, closure max %.4g mm, FK vs MuJoCo max %.4g mm / %.4g mrad, mj_step %.1f us\n",
+              r.peak_acc_cmd_mps2 / 9.81, r.peak_acc_mps2 / 9.81, r.peak_tau_Nm, r.max_closure_m * 1e3,
+              r.max_fk_dp_m * 1e3, r.max_fk_dr_rad * 1e3, r.step_us);
+  REQUIRE(r.ok);
+  CHECK(r.peak_acc_cmd_mps2 >= 2 * 9.81);
+  CHECK(r.peak_acc_mps2 >= 2 * 9.81);   // the plant really moved at 2g
+  CHECK(r.max_closure_m < 1e-4);
+  CHECK(r.max_fk_dp_m < 1e-4);
+  CHECK(r.max_fk_dr_rad < 1e-3);
+}
+
+// Not run by ctest (hidden tag): the solver study behind the scene's settings, reported in
+// plugin/scene/README.md. Run with `test_scene "[study]"`.
+TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion", "[.][study]") {
+  struct Variant {
+    const char* name;
+    double timeconst, dampratio;
+    std::array<double, 5> solimp;
+    int solver, jacobian;
+  };
+  const std::vector<Variant> variants = {
+      {"MuJoCo defaults (0.02 1 / 0.9 0.95 0.001), Newton, sparse", 0.02, 1, {0.9, 0.95, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
+      {"solref 0.005 1, solimp 0.99 0.999, Newton, sparse", 0.005, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
+      {"chosen: solref 0.001 1, solimp 0.99 0.999, Newton, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
+      {"solref 0.001 1, solimp 0.99 0.999, Newton, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_DENSE},
+      {"solref 0.001 1, solimp 0.99 0.999, CG, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_CG, mjJAC_SPARSE},
+      {"solref 0.001 1, solimp 0.99 0.999, PGS, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_PGS, mjJAC_DENSE},
+  };
+  for (const Variant& v : variants) {
+    scene::SceneOptions o;
+    o.closure_timeconst_s = v.timeconst;
+    o.closure_dampratio = v.dampratio;
+    o.closure_solimp = v.solimp;
+    Sim s(scene::GenerateMjcf(Desc(), o));
+    s.m->opt.solver = v.solver;
+    s.m->opt.jacobian = v.jacobian;
+    MotionResult best;
+    for (int rep = 0; rep < 3; ++rep) {  // the machine is shared: keep the fastest of three runs
+      MotionResult r = Run2gMotion(s);
+      if (rep == 0 || r.step_us < best.step_us) best = r;
+    }
+    std::printf("[study] %-60s closure max %8.4f mm  FK %8.4f mm %7.4f mrad  mj_step %6.1f us  %s\n", v.name,
+                best.max_closure_m * 1e3, best.max_fk_dp_m * 1e3, best.max_fk_dr_rad * 1e3, best.step_us,
+                best.ok ? "" : "(FAILED: NaN or IK failure)");
+  }
+  SUCCEED();
+}
+
+TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses and COMs agree)", "[scene]") {
+  const auto& D = Desc();
+  Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
+  for (int v = 0; v < s.m->nv; ++v) s.m->dof_frictionloss[v] = 0;  // statics without stiction
+  robot::RobotKinematics kin(D);
+  robot::RobotDynamics dyn(D);
+  Vector9d q;
+  REQUIRE(kin.InverseKinematics(D.home, &q) == robot::IkStatus::kOk);
+  robot::KinematicState st;
+  kin.Evaluate(D.home, q, &st);
+  Matrix96d Jdot = Matrix96d::Zero();
+  robot::DynamicsTerms terms;
+  dyn.Compute(st, Vector6d::Zero(), Jdot, robot::DynamicsOptions{}, &terms);
+  Vector9d tau;
+  control::TorqueDistribution dist;
+  REQUIRE(dist.Distribute(st.J, terms.g, Vector9d::Zero(), &tau));
+  CHECK(tau[0] == Approx(0.561418816).epsilon(1e-6));   // scenes/robot/README.md check values
+  CHECK(tau[1] == Approx(0.667311237).epsilon(1e-6));
+  CHECK(tau[2] == Approx(0.649061171).epsilon(1e-6));
+  // The closures are soft (impedance 0.99 at zero violation), so MuJoCo's instantaneous qacc is not
+  // exactly zero even under exact torques; hold for 0.3 s and measure the drift instead, with and
+  // without the links' weight in the model's torques.
+  auto hold = [&](const Vector9d& t, double* force_z) {
+    mj_resetData(s.m, s.d);
+    for (int k = 0; k < 9; ++k) s.d->ctrl[k] = t[k];
+    for (int n = 0; n < 600; ++n) mj_step(s.m, s.d);
+    mj_forward(s.m, s.d);
+    const int fs = mj_name2id(s.m, mjOBJ_SENSOR, "handle_force");
+    const mjtNum* f = s.d->sensordata + s.m->sensor_adr[fs];
+    if (force_z) *force_z = f[2];
+    return PoseError(s.platform_pose(), D.home);
+  };
+  double fz = 0;
+  auto [dp, dr] = hold(tau, &fz);
+  robot::DynamicsOptions no_links;
+  no_links.include_link_gravity = false;
+  dyn.Compute(st, Vector6d::Zero(), Jdot, no_links, &terms);
+  Vector9d tau_platform_only;
+  REQUIRE(dist.Distribute(st.J, terms.g, Vector9d::Zero(), &tau_platform_only));
+  auto [dp0, dr0] = hold(tau_platform_only, nullptr);
+  std::printf("[scene] held 0.3 s by the model's tau (no friction): drift %.4g mm %.4g mrad; without "
+              "the links in g: %.4g mm\n", dp * 1e3, dr * 1e3, dp0 * 1e3);
+  CHECK(dp < 0.1e-3);
+  CHECK(dr < 1e-3);
+  CHECK(dp0 > 10 * dp);
+  // The handle's F/T sensor (site frame = base frame at home) carries the handle's weight.
+  CHECK(fz == Approx(scene::SceneOptions{}.handle_mass_kg * 9.81).epsilon(0.01));
 }
 
 TEST_CASE("bad MJCF gives a clear MuJoCo load error, no crash", "[scene]") {
