@@ -45,7 +45,9 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
     fs::path out_dir = fs::weakly_canonical(fs::absolute(*out)).parent_path();
     fs::path robot_abs = fs::weakly_canonical(fs::absolute(*robot));
     fs::path rel = robot_abs.lexically_relative(out_dir);
-    opt.robot_file_relative = rel.empty() ? robot_abs.generic_string() : rel.generic_string();
+    // Relative when the robot file lies below the MJCF's directory (the committed scene), else absolute.
+    const bool below = !rel.empty() && rel.begin()->string() != "..";
+    opt.robot_file_relative = below ? rel.generic_string() : robot_abs.generic_string();
     std::string xml;
     try {
       xml = scene::GenerateMjcf(desc, opt);

@@ -323,6 +323,7 @@ namespace {
 struct MotionResult {
   double peak_acc_cmd_mps2 = 0, peak_acc_mps2 = 0, peak_tau_Nm = 0;
   double max_closure_m = 0, max_fk_dp_m = 0, max_fk_dr_rad = 0, step_us = 0;
+  double mean_solver_iter = 0;
   bool ok = true;   // the IK/model held along the path and nothing went NaN
 };
 
@@ -360,6 +361,7 @@ MotionResult Run2gMotion(Sim& s) {
       mj_step(s.m, s.d);
       step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++steps;
+      r.mean_solver_iter += s.d->solver_iter;
       mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
       // Platform acceleration (the freejoint's linear velocity is that of P, base frame), as the
       // mean over 5 ms so that single-step solver noise does not count.
@@ -379,6 +381,7 @@ MotionResult Run2gMotion(Sim& s) {
     from = to;
   }
   r.step_us = 1e6 * step_s / steps;
+  r.mean_solver_iter /= steps;
   return r;
 }
 
@@ -408,11 +411,13 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
     double timeconst, dampratio;
     std::array<double, 5> solimp;
     int solver, jacobian;
+    double tolerance = 1e-10;
   };
   const std::vector<Variant> variants = {
       {"MuJoCo defaults (0.02 1 / 0.9 0.95 0.001), Newton, sparse", 0.02, 1, {0.9, 0.95, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
       {"solref 0.005 1, solimp 0.99 0.999, Newton, sparse", 0.005, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
       {"chosen: solref 0.001 1, solimp 0.99 0.999, Newton, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
+      {"chosen but tolerance 1e-8", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-8},
       {"solref 0.001 1, solimp 0.99 0.999, Newton, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_DENSE},
       {"solref 0.001 1, solimp 0.99 0.999, CG, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_CG, mjJAC_SPARSE},
       {"solref 0.001 1, solimp 0.99 0.999, PGS, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_PGS, mjJAC_DENSE},
@@ -425,14 +430,15 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
     Sim s(scene::GenerateMjcf(Desc(), o));
     s.m->opt.solver = v.solver;
     s.m->opt.jacobian = v.jacobian;
+    s.m->opt.tolerance = v.tolerance;
     MotionResult best;
     for (int rep = 0; rep < 3; ++rep) {  // the machine is shared: keep the fastest of three runs
       MotionResult r = Run2gMotion(s);
       if (rep == 0 || r.step_us < best.step_us) best = r;
     }
-    std::printf("[study] %-60s closure max %8.4f mm  FK %8.4f mm %7.4f mrad  mj_step %6.1f us  %s\n", v.name,
+    std::printf("[study] %-60s closure max %8.4f mm  FK %8.4f mm %7.4f mrad  mj_step %6.1f us  %4.1f iter  %s\n", v.name,
                 best.max_closure_m * 1e3, best.max_fk_dp_m * 1e3, best.max_fk_dr_rad * 1e3, best.step_us,
-                best.ok ? "" : "(FAILED: NaN or IK failure)");
+                best.mean_solver_iter, best.ok ? "" : "(FAILED: NaN or IK failure)");
   }
   SUCCEED();
 }
@@ -486,7 +492,7 @@ TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses
   CHECK(fz == Approx(scene::SceneOptions{}.handle_mass_kg * 9.81).epsilon(0.01));
 }
 
-TEST_CASE("bad MJCF gives a clear MuJoCo load error, no crash", "[scene]") {
+TEST_CASE("bad MJCF gives a clear MuJoCo load error and no crash", "[scene]") {
   const std::string xml = scene::GenerateMjcf(Desc(), scene::SceneOptions{});
   std::string err;
   // Truncated in the middle of the worldbody.
