@@ -392,8 +392,10 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   }
   bool qs_done = std::fabs(motor_velocity_) < cfg_.motor.standstill_rad_per_s ||
                  quick_stop_option_ == cia402::kQsDisable;
-  cia402::StepResult r =
-      sm_.Step(controlword_, quick_stop_option_, fault_now, cleared, qs_done, true);
+  if (before == State::kFaultReactionActive) fra_us_ += elapsed_us;
+  else fra_us_ = 0;
+  cia402::StepResult r = sm_.Step(controlword_, quick_stop_option_, fault_now, cleared, qs_done,
+                                  fra_us_ >= cfg_.fault_reaction_time_us);
   if (r.transition >= 0) last_transition_ = r.transition;
   if (r.transition == 13) {
     error_code_ = pending_fault_;

@@ -32,6 +32,8 @@ struct Sgd7sConfig {
   DriveIdentity identity;
   MotorConfig motor;
   bool main_power_on = true;  ///< statusword bit 4 (voltage enabled)
+  /// Time in Fault reaction active (torque off, coasting) before Fault, µs.
+  uint32_t fault_reaction_time_us = 2000;
 };
 
 /// Modes of operation (0x6060 / 0x6061); bus values.
@@ -154,6 +156,7 @@ class Sgd7sNode {
   uint16_t injected_fault_ = 0;
   int last_transition_ = -1;
   bool hb_lost_ = false;
+  uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
 };
 
 }  // namespace rapr::drives

@@ -127,7 +127,10 @@ TEST_CASE("overspeed -> fault 0x8400, EMCY, 0x603F, reset on rising edge", "[dri
   h.motor_velocity_rad_per_s = 600 * 2 * M_PI / 60;  // 600 rpm > 550
   h.Cycle(0x0F, 0);
   h.Cycle(0x0F, 0);
-  h.Cycle(0x0F, 0);
+  CHECK(h.node().state() == State::kFaultReactionActive);
+  CHECK((h.node().statusword() & 0x4F) == 0x0F);
+  CHECK(h.node().applied_torque_Nm() == 0);  // torque off during the reaction
+  h.Steps(4);                                 // 2 ms reaction time
   CHECK(h.node().state() == State::kFault);
   CHECK((h.node().statusword() & 0x4F) == 0x08);
   CHECK(h.SawEmcy(kEmcyOverspeed));
@@ -205,7 +208,9 @@ TEST_CASE("SYNC loss in operation -> fault 0x8100", "[drive][fault]") {
   h.Nmt(1, 1);
   h.Cycle(0x0F, 0);
   h.ClearRx();
-  h.Steps(3);  // no SYNC for 1.5 ms
+  h.Steps(2);  // no SYNC for 1 ms > 1.5 periods
+  CHECK(h.node().state() == State::kFaultReactionActive);
+  h.Steps(4);
   CHECK(h.node().state() == State::kFault);
   CHECK(h.SawEmcy(kEmcyCommunication));
 }
@@ -240,7 +245,7 @@ TEST_CASE("CSV and CSP loops follow; following error -> 0x8611", "[drive][csv][c
   h.Cycle(0x0F, 0, 8, 50000);  // detected in the loop
   h.Cycle(0x0F, 0, 8, 50000);  // transition 13: fault reaction active
   CHECK(h.node().state() == State::kFaultReactionActive);
-  h.Cycle(0x0F, 0, 8, 50000);  // transition 14
+  for (int i = 0; i < 5; ++i) h.Cycle(0x0F, 0, 8, 50000);  // transition 14 after 2 ms
   CHECK(h.node().state() == State::kFault);
   CHECK(h.SawEmcy(kEmcyFollowingError));
 }
@@ -250,7 +255,7 @@ TEST_CASE("fault injection over SDO 0x2F00", "[drive][fault]") {
   EnableCst(h);
   h.ClearRx();
   REQUIRE(h.DownloadU32(0x2F00, 0, 0x5555, 2) == 0);
-  h.Cycle(0x0F, 0);
+  h.Steps(5);
   h.Cycle(0x0F, 0);
   CHECK(h.node().state() == State::kFault);
   CHECK(h.SawEmcy(0x5555));

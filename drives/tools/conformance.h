@@ -1,0 +1,30 @@
+// The conformance suite `rapr conform` runs against one node over the bus interface (the tester only
+// sends and receives frames; it reads the node's state only through SDO, PDO, EMCY and heartbeat).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "drives/sgd7s/sgd7s_node.h"
+
+namespace rapr::drives {
+
+struct ConformanceCheck {
+  std::string group;
+  std::string name;
+  bool pass = false;
+  std::string detail;
+};
+
+struct ConformanceOptions {
+  uint8_t node_id = 1;
+  Sgd7sConfig node_config;   ///< the emulated node under test
+  DriveIdentity expected;    ///< the identity the suite expects
+};
+
+/// Runs every check; returns true when all pass. Simulated time, a few seconds of CPU at most.
+bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCheck>* checks);
+/// The checks as a text table.
+std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks);
+
+}  // namespace rapr::drives
