@@ -197,6 +197,9 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     const uint64_t n = static_cast<uint64_t>(std::llround(ph.duration_s / T));
     Vector3d handle_start = handle_body >= 0 ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body)) : Vector3d::Zero();
     Vector3d p_phase_start = Eigen::Map<const Vector3d>(d->xpos + 3 * P->platform_body());
+    Eigen::Matrix3d R_grip = Eigen::Matrix3d::Identity();
+    if (handle_body >= 0)
+      R_grip = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * handle_body);
     double S0 = NAN, W_op = 0;
     size_t rec_idx = 0;
     const bool fit_phase = ph.op.kind == OperatorSpec::Kind::kSinusoid;
@@ -220,7 +223,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
           case OperatorSpec::Kind::kNone: break;
           case OperatorSpec::Kind::kConstant: F = op.force_N; break;
           case OperatorSpec::Kind::kSinusoid:
-            F[op.axis] = op.amplitude_N * std::sin(2 * M_PI * op.frequency_hz * (tp - op.start_s));
+            F[op.axis] = op.amplitude_N * std::sin(2 * M_PI * op.frequency_hz * (tp - op.start_s) + op.phase_deg * M_PI / 180);
             break;
           case OperatorSpec::Kind::kHand: {
             Vector3d hv;
@@ -233,8 +236,21 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
           }
         }
       }
+      Vector3d Tq = Vector3d::Zero();
+      if (handle_body >= 0 && op.kind != OperatorSpec::Kind::kNone && tp >= op.start_s && tp < op.stop_s) {
+        // The grip: the hand holds the handle's orientation like a wrist.
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rh(d->xmat + 9 * handle_body);
+        Eigen::AngleAxisd aa(Eigen::Matrix3d(R_grip * Rh.transpose()));
+        mjtNum v6[6];
+        mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
+        Tq = op.wrist_stiffness_Nm_per_rad * aa.angle() * aa.axis() -
+             op.wrist_damping_Nms_per_rad * Vector3d(v6[0], v6[1], v6[2]);
+      }
       if (handle_body >= 0)
-        for (int c = 0; c < 3; ++c) d->xfrc_applied[6 * handle_body + c] = F[c];
+        for (int c = 0; c < 3; ++c) {
+          d->xfrc_applied[6 * handle_body + c] = F[c];
+          d->xfrc_applied[6 * handle_body + 3 + c] = Tq[c];
+        }
       for (int s = 0; s < sc.substeps; ++s) mj_step(m, d);
       if (!std::isfinite(d->qpos[0]) || !std::isfinite(d->qvel[0])) {
         res.error = "the simulation diverged at t = " + std::to_string(d->time) + " s";
@@ -296,7 +312,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
         if (std::isnan(S0)) S0 = S;
         mjtNum v6[6] = {0, 0, 0, 0, 0, 0};
         if (handle_body >= 0) mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
-        W_op += F.dot(Vector3d(v6[3], v6[4], v6[5])) * T;
+        W_op += (F.dot(Vector3d(v6[3], v6[4], v6[5])) + Tq.dot(Vector3d(v6[0], v6[1], v6[2]))) * T;
         passivity_excess = std::max(passivity_excess, S - S0 - W_op);
         if (op.kind == OperatorSpec::Kind::kNone)
           drift_max = std::max(drift_max, (p - p_phase_start).norm());

@@ -152,19 +152,20 @@ OperatorSpec ReadOperator(const Node& n) {
   if (type == "none") {
     n.Only({"type"});
   } else if (type == "constant") {
-    n.Only({"type", "force_N", "start_s", "stop_s"});
+    n.Only({"type", "force_N", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kConstant;
     o.force_N = n["force_N"].Vec<3>();
   } else if (type == "sinusoid") {
-    n.Only({"type", "axis", "amplitude_N", "frequency_hz", "start_s", "stop_s"});
+    n.Only({"type", "axis", "amplitude_N", "frequency_hz", "phase_deg", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kSinusoid;
     int a = Axis6(n["axis"]);
     if (a > 2) n["axis"].Fail("the operator pushes along x, y or z");
     o.axis = a;
     o.amplitude_N = n["amplitude_N"].Num();
     o.frequency_hz = n["frequency_hz"].Positive();
+    if (n.Has("phase_deg")) o.phase_deg = n["phase_deg"].Num();
   } else if (type == "hand") {
-    n.Only({"type", "stiffness_N_per_m", "damping_Ns_per_m", "path", "start_s", "stop_s"});
+    n.Only({"type", "stiffness_N_per_m", "damping_Ns_per_m", "path", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kHand;
     o.stiffness_N_per_m = n["stiffness_N_per_m"].Positive();
     o.damping_Ns_per_m = n["damping_Ns_per_m"].NonNeg();
@@ -178,6 +179,8 @@ OperatorSpec ReadOperator(const Node& n) {
   } else {
     n["type"].Fail("expected none, constant, sinusoid or hand");
   }
+  if (n.Has("wrist_stiffness_Nm_per_rad")) o.wrist_stiffness_Nm_per_rad = n["wrist_stiffness_Nm_per_rad"].NonNeg();
+  if (n.Has("wrist_damping_Nms_per_rad")) o.wrist_damping_Nms_per_rad = n["wrist_damping_Nms_per_rad"].NonNeg();
   if (n.Has("start_s")) o.start_s = n["start_s"].NonNeg();
   if (n.Has("stop_s")) o.stop_s = n["stop_s"].NonNeg();
   return o;

@@ -41,9 +41,12 @@ struct OperatorSpec {
   Vector3d force_N = Vector3d::Zero();   ///< kConstant (world frame, at the handle)
   double start_s = 0, stop_s = std::numeric_limits<double>::infinity();  ///< phase time
   int axis = 0;                          ///< kSinusoid: 0..2
-  double amplitude_N = 0, frequency_hz = 0;
+  double amplitude_N = 0, frequency_hz = 0, phase_deg = 0;  ///< kSinusoid: A sin(2 pi f t + phase)
   double stiffness_N_per_m = 0, damping_Ns_per_m = 0;  ///< kHand
   std::vector<std::pair<Vector3d, double>> hand_path;  ///< kHand: (offset_m from start, duration_s)
+  /// The operator's grip on the handle holds its orientation (any kind but kNone): a torque
+  /// k (rotation vector of R_start R^T) - c w about the handle, as a wrist would.
+  double wrist_stiffness_Nm_per_rad = 2.0, wrist_damping_Nms_per_rad = 0.1;
 };
 
 struct Phase {
