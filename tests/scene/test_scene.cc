@@ -412,6 +412,7 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
     std::array<double, 5> solimp;
     int solver, jacobian;
     double tolerance = 1e-10;
+    double timestep = 0.0005;
   };
   const std::vector<Variant> variants = {
       {"MuJoCo defaults (0.02 1 / 0.9 0.95 0.001), Newton, sparse", 0.02, 1, {0.9, 0.95, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
@@ -421,12 +422,16 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
       {"solref 0.001 1, solimp 0.99 0.999, Newton, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_DENSE},
       {"solref 0.001 1, solimp 0.99 0.999, CG, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_CG, mjJAC_SPARSE},
       {"solref 0.001 1, solimp 0.99 0.999, PGS, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_PGS, mjJAC_DENSE},
+      // refsafe: at dt = 1 ms MuJoCo raises timeconst to 2 dt, so these two rows should be identical.
+      {"dt 1 ms, solref 0.001 1 (refsafe -> 0.002)", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-10, 0.001},
+      {"dt 1 ms, solref 0.002 1", 0.002, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-10, 0.001},
   };
   for (const Variant& v : variants) {
     scene::SceneOptions o;
     o.closure_timeconst_s = v.timeconst;
     o.closure_dampratio = v.dampratio;
     o.closure_solimp = v.solimp;
+    o.timestep_s = v.timestep;
     Sim s(scene::GenerateMjcf(Desc(), o));
     s.m->opt.solver = v.solver;
     s.m->opt.jacobian = v.jacobian;
