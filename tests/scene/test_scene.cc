@@ -535,6 +535,26 @@ TEST_CASE("the generator rejects an unreachable home pose and bad options", "[sc
   CHECK_NOTHROW(scene::GenerateMjcf(Desc(), o));
   o.timestep_s = 0.00033333;
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
+  // Two substeps of 0.25 ms still make a 500 us period, recorded for the plugin.
+  o.timestep_s = 0.00025;
+  o.substeps = 2;
+  {
+    Sim s(scene::GenerateMjcf(Desc(), o));
+    CHECK(s.m->opt.timestep == Approx(0.00025));
+    int period = mj_name2id(s.m, mjOBJ_NUMERIC, "rapr_period_us");
+    int sub = mj_name2id(s.m, mjOBJ_NUMERIC, "rapr_substeps");
+    REQUIRE(period >= 0);
+    REQUIRE(sub >= 0);
+    CHECK(s.m->numeric_data[s.m->numeric_adr[period]] == 500);
+    CHECK(s.m->numeric_data[s.m->numeric_adr[sub]] == 2);
+  }
+  o = scene::SceneOptions{};
+  o.substeps = 0;
+  CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
+  // A NaN in the links section is refused, not written.
+  robot::RobotDescription nan_links = Desc();
+  nan_links.links.rod_inertia_perp_com_kgm2[0] = std::nan("");
+  CHECK_THROWS_AS(scene::GenerateMjcf(nan_links, scene::SceneOptions{}), scene::SceneError);
   o = scene::SceneOptions{};
   o.handle_mass_kg = 10;
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
