@@ -1,0 +1,149 @@
+// The impedance law (17) with K~ of (21), and the torque distribution (18).
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "plugin/control/impedance.h"
+#include "plugin/control/torque_distribution.h"
+#include "tests/common/robot_test_util.h"
+
+using namespace rapr::robot;
+using rapr::control::ComputeImpedance;
+using rapr::control::ImpedanceGains;
+using rapr::control::ImpedanceOutput;
+using rapr::control::KTilde;
+using rapr::control::OrientationError;
+using rapr::control::Target;
+using rapr::control::TorqueDistribution;
+using rapr::test::Move;
+using rapr::test::Rapr9;
+
+namespace {
+
+template <int N>
+Eigen::Matrix<double, N, N> RandomSpd(std::mt19937& rng, double min_eig = 0.1) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix<double, N, N> A;
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) A(r, c) = u(rng);
+  return A * A.transpose() + min_eig * Eigen::Matrix<double, N, N>::Identity();
+}
+
+// zeta = [p* - p; mu] computed here from its definition (quaternion of R^T R*, eta >= 0).
+Vector6d Zeta(const Pose& x, const Pose& xs) {
+  Eigen::Quaterniond q(Matrix3d(x.R_WB.transpose() * xs.R_WB));
+  if (q.w() < 0) q.coeffs() *= -1;
+  Vector6d z;
+  z.head<3>() = xs.p_WP_W - x.p_WP_W;
+  z.tail<3>() = q.vec();
+  return z;
+}
+
+}  // namespace
+
+TEST_CASE("(t* - t)^T K~ = zeta_dot^T K by central differences", "[impedance]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(23);
+  const double h = 1e-6;
+  for (int n = 0; n < 100; ++n) {
+    Pose x, xs;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    xs = rapr::test::RandomPoseNear(x, rng, 1.2, 1.2, 0.05);  // target up to ~70 deg away
+    Vector6d t = rapr::test::RandomTwist(rng), ts = rapr::test::RandomTwist(rng);
+    Matrix6d K = RandomSpd<6>(rng);
+    double eta;
+    Vector3d mu;
+    OrientationError(x.R_WB, xs.R_WB, &eta, &mu);
+    CHECK(eta >= 0);
+    CHECK_THAT(eta * eta + mu.squaredNorm(), Catch::Matchers::WithinAbs(1.0, 1e-12));
+    CHECK((mu - Zeta(x, xs).tail<3>()).norm() <= 1e-12);
+    Matrix6d Kt = KTilde(x.R_WB, eta, mu, K);
+    Vector6d zdot = (Zeta(Move(x, t, h), Move(xs, ts, h)) - Zeta(Move(x, t, -h), Move(xs, ts, -h))) / (2 * h);
+    Eigen::Matrix<double, 1, 6> lhs = (ts - t).transpose() * Kt, rhs = zdot.transpose() * K;
+    INFO("sample " << n << "\nlhs " << lhs << "\nrhs " << rhs);
+    CHECK((lhs - rhs).norm() <= 1e-7 * (1 + rhs.norm()));
+  }
+}
+
+TEST_CASE("the impedance law (17) adds up its terms", "[impedance]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(29);
+  for (int n = 0; n < 20; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    Target tg;
+    tg.pose = rapr::test::RandomPoseNear(x, rng, 0.5, 0.5, 0.02);
+    tg.twist = rapr::test::RandomTwist(rng);
+    tg.accel = rapr::test::RandomTwist(rng, 5, 20);
+    Vector6d t = rapr::test::RandomTwist(rng);
+    DynamicsTerms dyn;
+    dyn.M = RandomSpd<6>(rng);
+    dyn.C = RandomSpd<6>(rng) - RandomSpd<6>(rng);
+    dyn.g = rapr::test::RandomTwist(rng, 10, 1);
+    ImpedanceGains gains{RandomSpd<6>(rng), RandomSpd<6>(rng)};
+    ImpedanceOutput out;
+    ComputeImpedance(x, t, tg, gains, dyn, &out);
+    Vector6d zeta = Zeta(x, tg.pose);
+    CHECK((out.zeta - zeta).norm() <= 1e-12);
+    Matrix6d T = Matrix6d::Zero();
+    T.topLeftCorner<3, 3>().setIdentity();
+    T.bottomRightCorner<3, 3>() = 0.5 * x.R_WB * (out.eta * Matrix3d::Identity() + Skew(zeta.tail<3>()));
+    Vector6d u = dyn.M * tg.accel + dyn.C * tg.twist + dyn.g + gains.D * (tg.twist - t) + T * gains.K * zeta;
+    CHECK((out.u - u).norm() <= 1e-10 * (1 + u.norm()));
+    CHECK((out.Ktilde - T * gains.K).norm() <= 1e-12 * (1 + gains.K.norm()));
+  }
+}
+
+TEST_CASE("torque distribution: J^T tau = u for random SPD W, J^T N_J tau0 = 0", "[distribution]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(31);
+  for (int n = 0; n < 100; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    KinematicState st;
+    kin.Evaluate(x, q, &st);
+    REQUIRE(st.valid);
+    TorqueDistribution dist;
+    Matrix9d W = RandomSpd<9>(rng);
+    REQUIRE(dist.SetWeight(W));
+    Vector6d u = rapr::test::RandomTwist(rng, 20, 2);
+    std::uniform_real_distribution<double> ud(-5, 5);
+    Vector9d tau0;
+    for (int k = 0; k < 9; ++k) tau0[k] = ud(rng);
+    Vector9d tau, tau_p;
+    Matrix9d N;
+    REQUIRE(dist.Distribute(st.J, u, tau0, &tau, &N));
+    CHECK((st.J.transpose() * tau - u).norm() <= 1e-10 * (1 + u.norm()));
+    CHECK((st.J.transpose() * N * tau0).norm() <= 1e-10 * (1 + tau0.norm()));
+    CHECK((st.J.transpose() * N).norm() <= 1e-10);
+    // N_J is the orthogonal projector onto ker J^T.
+    CHECK((N * N - N).norm() <= 1e-10);
+    CHECK((N - N.transpose()).norm() <= 1e-10);
+    CHECK_THAT(N.trace(), Catch::Matchers::WithinAbs(3.0, 1e-9));
+    // The prestress is the projection: tau - tau(tau0 = 0) = N tau0.
+    REQUIRE(dist.Distribute(st.J, u, Vector9d::Zero(), &tau_p));
+    CHECK((tau - tau_p - N * tau0).norm() <= 1e-10 * (1 + tau0.norm()));
+    // The particular solution is the W-weighted least-norm one: any null-space change costs more.
+    for (int k = 0; k < 5; ++k) {
+      Vector9d dn;
+      for (int c = 0; c < 9; ++c) dn[c] = ud(rng);
+      Vector9d other = tau_p + N * dn;
+      CHECK(other.dot(W * other) >= tau_p.dot(W * tau_p) - 1e-9);
+    }
+  }
+  // A W that is not SPD is refused and the previous one kept.
+  TorqueDistribution dist;
+  Matrix9d bad = Matrix9d::Identity();
+  bad(4, 4) = -1;
+  CHECK_FALSE(dist.SetWeight(bad));
+  Matrix9d asym = Matrix9d::Identity();
+  asym(0, 1) = 0.5;
+  CHECK_FALSE(dist.SetWeight(asym));
+  CHECK(dist.weight_inverse().isApprox(Matrix9d::Identity()));
+  Vector9d w = Vector9d::Ones();
+  w[3] = 0;
+  CHECK_FALSE(dist.SetWeightDiagonal(w));
+}
