@@ -12,7 +12,8 @@ namespace rapr::bus {
 BusSpec ParseBusSpec(const std::string& text) {
   const auto colon = text.find(':');
   if (colon == std::string::npos)
-    throw BusError("bus '" + text + "': expected <kind>:<name> with kind inproc, socketcan or dds "
+    throw BusError("bus '" + text +
+                   "': expected <kind>:<name> with kind inproc, socketcan or dds "
                    "(e.g. socketcan:vcan0)");
   const std::string kind = text.substr(0, colon);
   std::string rest = text.substr(colon + 1);
@@ -30,9 +31,11 @@ BusSpec ParseBusSpec(const std::string& text) {
       size_t pos = 0;
       while (pos <= params.size()) {
         const auto amp = params.find('&', pos);
-        const std::string kv = params.substr(pos, amp == std::string::npos ? std::string::npos : amp - pos);
+        const std::string kv =
+            params.substr(pos, amp == std::string::npos ? std::string::npos : amp - pos);
         const auto eq = kv.find('=');
-        const std::string k = kv.substr(0, eq), v = eq == std::string::npos ? "" : kv.substr(eq + 1);
+        const std::string k = kv.substr(0, eq),
+                          v = eq == std::string::npos ? "" : kv.substr(eq + 1);
         if (k == "domain") {
           char* end = nullptr;
           const long d = std::strtol(v.c_str(), &end, 10);
@@ -64,7 +67,8 @@ std::string ToString(const BusSpec& s) {
     case BusSpec::Kind::kSocketCan:
       return "socketcan:" + s.bus;
     case BusSpec::Kind::kDds:
-      return "dds:" + s.bus + "?domain=" + std::to_string(s.dds.domain_id) + "&partition=" + s.dds.partition;
+      return "dds:" + s.bus + "?domain=" + std::to_string(s.dds.domain_id) +
+             "&partition=" + s.dds.partition;
   }
   return "?";
 }
@@ -75,11 +79,12 @@ InProcessBus& InProcessHub::Get(const std::string& name) {
   return *p;
 }
 
-std::unique_ptr<Transport> MakeTransport(const BusSpec& spec, const std::string& node, ReceiveConfig rx,
-                                         InProcessHub* hub) {
+std::unique_ptr<Transport> MakeTransport(const BusSpec& spec, const std::string& node,
+                                         ReceiveConfig rx, InProcessHub* hub) {
   switch (spec.kind) {
     case BusSpec::Kind::kInProcess:
-      if (!hub) throw BusError("bus '" + ToString(spec) + "': an in-process bus needs an InProcessHub");
+      if (!hub)
+        throw BusError("bus '" + ToString(spec) + "': an in-process bus needs an InProcessHub");
       return std::make_unique<InProcessTransport>(hub->Get(spec.bus), node, std::move(rx));
     case BusSpec::Kind::kSocketCan:
       return std::make_unique<SocketCanTransport>(spec.bus, std::move(rx));
@@ -87,7 +92,8 @@ std::unique_ptr<Transport> MakeTransport(const BusSpec& spec, const std::string&
 #ifdef RAPR_BUS_HAVE_DDS
       return std::make_unique<DdsTransport>(spec.bus, node, std::move(rx), spec.dds);
 #else
-      throw BusError("bus '" + ToString(spec) + "': this build has no DDS transport (RAPR_WITH_DDS=OFF)");
+      throw BusError("bus '" + ToString(spec) +
+                     "': this build has no DDS transport (RAPR_WITH_DDS=OFF)");
 #endif
   }
   throw BusError("bus: bad kind");

@@ -1,5 +1,6 @@
-// "--bus" strings and the factory that turns one into a transport endpoint, so `rapr plant --bus ...`,
-// `rapr controller --bus ...` and `rapr run` can pick a transport per bus without knowing the classes.
+// "--bus" strings and the factory that turns one into a transport endpoint, so `rapr plant --bus
+// ...`, `rapr controller --bus ...` and `rapr run` can pick a transport per bus without knowing the
+// classes.
 #pragma once
 
 #include <map>
@@ -40,8 +41,8 @@ class InProcessHub {
 
 /// A (not yet opened) endpoint called `node` on the bus `spec`. `hub` is needed for kInProcess.
 /// @throws BusError (no hub for inproc; DDS not built in).
-std::unique_ptr<Transport> MakeTransport(const BusSpec& spec, const std::string& node, ReceiveConfig rx,
-                                         InProcessHub* hub);
+std::unique_ptr<Transport> MakeTransport(const BusSpec& spec, const std::string& node,
+                                         ReceiveConfig rx, InProcessHub* hub);
 
 /// True when the library was built with the Cyclone DDS transport.
 bool HaveDds() noexcept;

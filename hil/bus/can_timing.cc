@@ -10,7 +10,8 @@ FrameBits WorstCaseFrameBits(bool fd, bool brs, bool extended_id, uint8_t len) n
   const uint32_t total = LinuxCanFrameBits(fd, extended_id, true, true, len);
   if (!fd || !brs) return {total, 0};
   // Nominal phase before the switch: SOF, identifier, RRS/SRR/IDE(/ID ext), FDF, res, BRS.
-  const uint32_t arbitration = extended_id ? 1 + 11 + 1 + 1 + 18 + 1 + 1 + 1 + 1 : 1 + 11 + 1 + 1 + 1 + 1 + 1;
+  const uint32_t arbitration =
+      extended_id ? 1 + 11 + 1 + 1 + 18 + 1 + 1 + 1 + 1 : 1 + 11 + 1 + 1 + 1 + 1 + 1;
   const uint32_t stuffed_all =
       StuffedLength((extended_id ? kCanFdFrameHeaderEffBits : kCanFdFrameHeaderSffBits) + len * 8u);
   const uint32_t stuffed_arbitration = StuffedLength(arbitration);
@@ -22,8 +23,8 @@ FrameBits WorstCaseFrameBits(bool fd, bool brs, bool extended_id, uint8_t len) n
 }
 
 FrameBits WorstCaseFrameBits(const canopen::Frame& f) noexcept {
-  return WorstCaseFrameBits(f.is_fd(), (f.flags & canopen::kFlagBrs) != 0, (f.can_id & kCanEffFlag) != 0,
-                            f.is_rtr() ? 0 : f.len);
+  return WorstCaseFrameBits(f.is_fd(), (f.flags & canopen::kFlagBrs) != 0,
+                            (f.can_id & kCanEffFlag) != 0, f.is_rtr() ? 0 : f.len);
 }
 
 double WireTime_us(const FrameBits& bits, const BitRates& rates) noexcept {
@@ -36,8 +37,10 @@ double WireTime_us(const FrameBits& bits, const BitRates& rates) noexcept {
 int64_t WireTime_ns(const FrameBits& bits, const BitRates& rates) noexcept {
   // Exact rational arithmetic: bits * 1e9 / bps, rounded up.
   int64_t t = 0;
-  if (rates.nominal_bps) t += (int64_t{bits.nominal_bits} * 1'000'000'000 + rates.nominal_bps - 1) / rates.nominal_bps;
-  if (rates.data_bps) t += (int64_t{bits.data_bits} * 1'000'000'000 + rates.data_bps - 1) / rates.data_bps;
+  if (rates.nominal_bps)
+    t += (int64_t{bits.nominal_bits} * 1'000'000'000 + rates.nominal_bps - 1) / rates.nominal_bps;
+  if (rates.data_bps)
+    t += (int64_t{bits.data_bits} * 1'000'000'000 + rates.data_bps - 1) / rates.data_bps;
   return t;
 }
 
@@ -82,6 +85,8 @@ std::vector<BusTopology> DefaultTopology() {
           {"leg2", {}, true, true, {7, 8, 9}}};
 }
 
-std::vector<BusTopology> SingleBusTopology() { return {{"bus0", {}, true, true, {1, 2, 3, 4, 5, 6, 7, 8, 9}}}; }
+std::vector<BusTopology> SingleBusTopology() {
+  return {{"bus0", {}, true, true, {1, 2, 3, 4, 5, 6, 7, 8, 9}}};
+}
 
 }  // namespace rapr::bus

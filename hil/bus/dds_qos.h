@@ -2,19 +2,27 @@
 //
 // Topics (names the ROS 2 way: "rt/" prefix = a ROS 2 topic; types rapr_msgs::msg::dds_::<T>_):
 //   rt/rapr/<bus>/can_frames      CanFrame_      every frame of bus <bus>, mirroring SocketCAN
-//   rt/rapr/<bus>/drive_command   DriveCommand_  observers only: what the master commanded (6040h ...)
-//   rt/rapr/<bus>/drive_state     DriveState_    observers only: what each drive reported (6041h ...)
+//   rt/rapr/<bus>/drive_command   DriveCommand_  observers only: what the master commanded (6040h
+//   ...) rt/rapr/<bus>/drive_state     DriveState_    observers only: what each drive reported
+//   (6041h ...)
 //
 // Frame topic QoS (the bus itself):
-//   RELIABLE, max_blocking_time 0  a CAN bus retransmits until acknowledged; lockstep needs every frame.
-//                                  Writers never block (KEEP_LAST below), so Send stays non-blocking.
-//   KEEP_LAST(kFrameHistoryDepth)  writer and reader history; one cycle is ~19 frames per bus, the depth
-//                                  covers more than 50 cycles of backlog before the oldest are replaced.
-//   VOLATILE                       a late joiner must not replay old cycles (CAN has no memory either).
-//   ignore_local = PARTICIPANT     like CAN_RAW_RECV_OWN_MSGS=0: an endpoint does not get its own frames
+//   RELIABLE, max_blocking_time 0  a CAN bus retransmits until acknowledged; lockstep needs every
+//   frame.
+//                                  Writers never block (KEEP_LAST below), so Send stays
+//                                  non-blocking.
+//   KEEP_LAST(kFrameHistoryDepth)  writer and reader history; one cycle is ~19 frames per bus, the
+//   depth
+//                                  covers more than 50 cycles of backlog before the oldest are
+//                                  replaced.
+//   VOLATILE                       a late joiner must not replay old cycles (CAN has no memory
+//   either). ignore_local = PARTICIPANT     like CAN_RAW_RECV_OWN_MSGS=0: an endpoint does not get
+//   its own frames
 //                                  (each DdsTransport has its own participant).
-//   partition = DdsOptions::partition and domain = DdsOptions::domain_id, so two benches on one host
-//                                  never cross (set both per bench; e.g. partition "rapr-<user>-<bench>").
+//   partition = DdsOptions::partition and domain = DdsOptions::domain_id, so two benches on one
+//   host
+//                                  never cross (set both per bench; e.g. partition
+//                                  "rapr-<user>-<bench>").
 //
 // Observer topic QoS: BEST_EFFORT, KEEP_LAST(1), VOLATILE — observers must never slow the bus down.
 #pragma once

@@ -13,20 +13,25 @@
 namespace rapr::bus {
 
 using CanFrameSample = rapr_msgs_msg_dds__CanFrame_;
-static_assert(sizeof(CanFrameSample().data) == canopen::kFdMaxLen, "IDL data[] must hold a CAN FD payload");
+static_assert(sizeof(CanFrameSample().data) == canopen::kFdMaxLen,
+              "IDL data[] must hold a CAN FD payload");
 
 std::string DdsFrameTopicName(const std::string& bus) { return "rt/rapr/" + bus + "/can_frames"; }
-std::string DdsCommandTopicName(const std::string& bus) { return "rt/rapr/" + bus + "/drive_command"; }
+std::string DdsCommandTopicName(const std::string& bus) {
+  return "rt/rapr/" + bus + "/drive_command";
+}
 std::string DdsStateTopicName(const std::string& bus) { return "rt/rapr/" + bus + "/drive_state"; }
 
 namespace {
 
 std::string Where(const std::string& what, const DdsOptions& o) {
-  return "dds: " + what + " (domain " + std::to_string(o.domain_id) + ", partition '" + o.partition + "')";
+  return "dds: " + what + " (domain " + std::to_string(o.domain_id) + ", partition '" +
+         o.partition + "')";
 }
 
 [[noreturn]] void Fail(const std::string& what, const DdsOptions& o, dds_return_t rc) {
-  std::string uri = std::getenv("CYCLONEDDS_URI") ? std::getenv("CYCLONEDDS_URI") : "(CYCLONEDDS_URI unset)";
+  std::string uri =
+      std::getenv("CYCLONEDDS_URI") ? std::getenv("CYCLONEDDS_URI") : "(CYCLONEDDS_URI unset)";
   throw BusError(Where(what, o) + " failed: " + dds_strretcode(rc) + "; config " + uri);
 }
 
@@ -71,7 +76,8 @@ void DdsTransport::Open() {
   if (participant_ > 0) return;
   dds_entity_t pub = 0, sub = 0;
   dds_entity_t p = MakeParticipant(options_, &pub, &sub);
-  dds_entity_t t = dds_create_topic(p, &rapr_msgs_msg_dds__CanFrame__desc, topic_name_.c_str(), nullptr, nullptr);
+  dds_entity_t t = dds_create_topic(p, &rapr_msgs_msg_dds__CanFrame__desc, topic_name_.c_str(),
+                                    nullptr, nullptr);
   if (t < 0) {
     dds_delete(p);
     Fail("create topic " + topic_name_, options_, t);
@@ -141,7 +147,8 @@ size_t DdsTransport::Send(Span<const TimedFrame> frames) noexcept {
     s.sender_id = sender_id_;
     const dds_return_t rc = dds_write(writer_, &s);
     if (rc != DDS_RETCODE_OK) {
-      std::snprintf(last_error_, sizeof last_error_, "%s: dds_write: %s", name_.c_str(), dds_strretcode(rc));
+      std::snprintf(last_error_, sizeof last_error_, "%s: dds_write: %s", name_.c_str(),
+                    dds_strretcode(rc));
       break;
     }
     ++n;
@@ -158,9 +165,11 @@ size_t DdsTransport::Receive(Span<TimedFrame> out) noexcept {
   auto* infos = reinterpret_cast<dds_sample_info_t*>(infos_.data());
   while (got < out.size()) {
     const size_t want = std::min(options_.batch, out.size() - got);
-    const dds_return_t n = dds_take(reader_, sample_ptrs_.data(), infos, want, static_cast<uint32_t>(want));
+    const dds_return_t n =
+        dds_take(reader_, sample_ptrs_.data(), infos, want, static_cast<uint32_t>(want));
     if (n < 0) {
-      std::snprintf(last_error_, sizeof last_error_, "%s: dds_take: %s", name_.c_str(), dds_strretcode(n));
+      std::snprintf(last_error_, sizeof last_error_, "%s: dds_take: %s", name_.c_str(),
+                    dds_strretcode(n));
       break;
     }
     if (n == 0) break;
@@ -199,7 +208,8 @@ bool DdsTransport::WaitForPeers(int peers, int timeout_ms) noexcept {
     dds_subscription_matched_status_t sm{};
     dds_get_publication_matched_status(writer_, &pm);
     dds_get_subscription_matched_status(reader_, &sm);
-    if (static_cast<int>(pm.current_count) >= peers && static_cast<int>(sm.current_count) >= peers) return true;
+    if (static_cast<int>(pm.current_count) >= peers && static_cast<int>(sm.current_count) >= peers)
+      return true;
     if (MonotonicNs() > deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -217,8 +227,10 @@ void DdsObserver::Open() {
   dds_entity_t pub = 0, sub = 0;
   dds_entity_t p = MakeParticipant(options_, &pub, &sub);
   const std::string cn = DdsCommandTopicName(bus_), sn = DdsStateTopicName(bus_);
-  dds_entity_t ct = dds_create_topic(p, &rapr_msgs_msg_dds__DriveCommand__desc, cn.c_str(), nullptr, nullptr);
-  dds_entity_t st = dds_create_topic(p, &rapr_msgs_msg_dds__DriveState__desc, sn.c_str(), nullptr, nullptr);
+  dds_entity_t ct =
+      dds_create_topic(p, &rapr_msgs_msg_dds__DriveCommand__desc, cn.c_str(), nullptr, nullptr);
+  dds_entity_t st =
+      dds_create_topic(p, &rapr_msgs_msg_dds__DriveState__desc, sn.c_str(), nullptr, nullptr);
   if (ct < 0 || st < 0) {
     dds_delete(p);
     Fail("create topics " + cn + ", " + sn, options_, ct < 0 ? ct : st);
@@ -238,7 +250,10 @@ void DdsObserver::Open() {
   }
   dds_delete_qos(q);
   if (cmd_writer_ < 0 || state_writer_ < 0 || cmd_reader_ < 0 || state_reader_ < 0) {
-    dds_return_t rc = cmd_writer_ < 0 ? cmd_writer_ : state_writer_ < 0 ? state_writer_ : cmd_reader_ < 0 ? cmd_reader_ : state_reader_;
+    dds_return_t rc = cmd_writer_ < 0     ? cmd_writer_
+                      : state_writer_ < 0 ? state_writer_
+                      : cmd_reader_ < 0   ? cmd_reader_
+                                          : state_reader_;
     dds_delete(p);
     cmd_writer_ = state_writer_ = cmd_reader_ = state_reader_ = 0;
     Fail("create observer writers/readers", options_, rc);
@@ -253,15 +268,16 @@ void DdsObserver::Close() noexcept {
 
 bool DdsObserver::Publish(const DriveCommandSample& s) noexcept {
   if (participant_ <= 0) return false;
-  rapr_msgs_msg_dds__DriveCommand_ m{s.node_id, s.controlword, s.mode_of_operation, s.target_position,
-                                     s.target_velocity, s.target_torque, s.time_ns};
+  rapr_msgs_msg_dds__DriveCommand_ m{s.node_id,         s.controlword,     s.mode_of_operation,
+                                     s.target_position, s.target_velocity, s.target_torque,
+                                     s.time_ns};
   return dds_write(cmd_writer_, &m) == DDS_RETCODE_OK;
 }
 
 bool DdsObserver::Publish(const DriveStateSample& s) noexcept {
   if (participant_ <= 0) return false;
-  rapr_msgs_msg_dds__DriveState_ m{s.node_id, s.statusword, s.position_actual, s.velocity_actual,
-                                   s.torque_actual, s.time_ns};
+  rapr_msgs_msg_dds__DriveState_ m{s.node_id,         s.statusword,    s.position_actual,
+                                   s.velocity_actual, s.torque_actual, s.time_ns};
   return dds_write(state_writer_, &m) == DDS_RETCODE_OK;
 }
 
@@ -274,8 +290,9 @@ size_t DdsObserver::Take(Span<DriveCommandSample> out) noexcept {
     dds_sample_info_t info;
     if (dds_take(cmd_reader_, &ptr, &info, 1, 1) <= 0) break;
     if (!info.valid_data) continue;
-    out[got++] = {m.node_id, m.controlword, m.mode_of_operation, m.target_position, m.target_velocity,
-                  m.target_torque, m.time_ns};
+    out[got++] = {m.node_id,         m.controlword,     m.mode_of_operation,
+                  m.target_position, m.target_velocity, m.target_torque,
+                  m.time_ns};
   }
   return got;
 }
@@ -289,7 +306,8 @@ size_t DdsObserver::Take(Span<DriveStateSample> out) noexcept {
     dds_sample_info_t info;
     if (dds_take(state_reader_, &ptr, &info, 1, 1) <= 0) break;
     if (!info.valid_data) continue;
-    out[got++] = {m.node_id, m.statusword, m.position_actual, m.velocity_actual, m.torque_actual, m.time_ns};
+    out[got++] = {m.node_id,         m.statusword,    m.position_actual,
+                  m.velocity_actual, m.torque_actual, m.time_ns};
   }
   return got;
 }

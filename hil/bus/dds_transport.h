@@ -1,5 +1,6 @@
-// Cyclone DDS transport: the frames of one bus on the topic rt/rapr/<bus>/can_frames (QoS: dds_qos.h),
-// and the typed observer topics (DdsObserver). Needs RAPR_WITH_DDS (RAPR_BUS_HAVE_DDS defined).
+// Cyclone DDS transport: the frames of one bus on the topic rt/rapr/<bus>/can_frames (QoS:
+// dds_qos.h), and the typed observer topics (DdsObserver). Needs RAPR_WITH_DDS (RAPR_BUS_HAVE_DDS
+// defined).
 #pragma once
 
 #include <cstdint>
@@ -11,17 +12,18 @@
 
 namespace rapr::bus {
 
-/// One endpoint (one DDS participant) on one bus. See Transport for the contract. Send uses dds_write
-/// (reliable, non-blocking); Receive uses dds_take into preallocated samples and applies the
-/// ReceiveConfig filters in software (after the take, so filtered frames cost a take but are not returned).
-/// Our code allocates nothing per cycle; Cyclone's C core uses malloc internally for serialised samples.
+/// One endpoint (one DDS participant) on one bus. See Transport for the contract. Send uses
+/// dds_write (reliable, non-blocking); Receive uses dds_take into preallocated samples and applies
+/// the ReceiveConfig filters in software (after the take, so filtered frames cost a take but are
+/// not returned). Our code allocates nothing per cycle; Cyclone's C core uses malloc internally for
+/// serialised samples.
 class DdsTransport final : public Transport {
  public:
   DdsTransport(std::string bus, std::string node, ReceiveConfig rx = {}, DdsOptions options = {});
   ~DdsTransport() override;
 
-  /// Creates the participant, topic, writer and reader. @throws BusError naming the domain, partition and
-  /// topic with Cyclone's error text (e.g. a bad CYCLONEDDS_URI).
+  /// Creates the participant, topic, writer and reader. @throws BusError naming the domain,
+  /// partition and topic with Cyclone's error text (e.g. a bad CYCLONEDDS_URI).
   void Open() override;
   void Close() noexcept override;
   bool is_open() const noexcept override { return participant_ > 0; }
@@ -29,8 +31,9 @@ class DdsTransport final : public Transport {
   size_t Receive(Span<TimedFrame> out) noexcept override;
   bool WaitReadable(int64_t timeout_ns) noexcept override;
 
-  /// Waits until at least `peers` other endpoints' readers match our writer and their writers match our
-  /// reader (DDS discovery), up to `timeout_ms`. Returns true when matched. Not for the cycle path.
+  /// Waits until at least `peers` other endpoints' readers match our writer and their writers match
+  /// our reader (DDS discovery), up to `timeout_ms`. Returns true when matched. Not for the cycle
+  /// path.
   bool WaitForPeers(int peers, int timeout_ms) noexcept;
   const std::string& topic() const noexcept { return topic_name_; }
 
@@ -43,30 +46,30 @@ class DdsTransport final : public Transport {
   int32_t participant_ = 0, topic_ = 0, writer_ = 0, reader_ = 0, waitset_ = 0, readcond_ = 0;
   std::vector<unsigned char> samples_;  // batch * sizeof(CanFrame_), opaque here
   std::vector<void*> sample_ptrs_;
-  std::vector<unsigned char> infos_;    // batch * sizeof(dds_sample_info_t)
+  std::vector<unsigned char> infos_;  // batch * sizeof(dds_sample_info_t)
 };
 
 /// The decoded observer samples (rapr_msgs::msg::dds_::DriveCommand_ / DriveState_).
 struct DriveCommandSample {
   uint8_t node_id = 0;
-  uint16_t controlword = 0;         ///< 6040h
-  int8_t mode_of_operation = 0;     ///< 6060h
-  int32_t target_position = 0;      ///< 607Ah
-  int32_t target_velocity = 0;      ///< 60FFh
-  int16_t target_torque = 0;        ///< 6071h
+  uint16_t controlword = 0;      ///< 6040h
+  int8_t mode_of_operation = 0;  ///< 6060h
+  int32_t target_position = 0;   ///< 607Ah
+  int32_t target_velocity = 0;   ///< 60FFh
+  int16_t target_torque = 0;     ///< 6071h
   int64_t time_ns = 0;
 };
 struct DriveStateSample {
   uint8_t node_id = 0;
-  uint16_t statusword = 0;          ///< 6041h
-  int32_t position_actual = 0;      ///< 6064h
-  int32_t velocity_actual = 0;      ///< 606Ch
-  int16_t torque_actual = 0;        ///< 6077h
+  uint16_t statusword = 0;      ///< 6041h
+  int32_t position_actual = 0;  ///< 6064h
+  int32_t velocity_actual = 0;  ///< 606Ch
+  int16_t torque_actual = 0;    ///< 6077h
   int64_t time_ns = 0;
 };
 
-/// Publishes (or, with `subscribe`, also reads) the typed observer topics of one bus, for ROS 2 tools and
-/// loggers. Best effort; Publish* never block, never allocate in our code, never throw.
+/// Publishes (or, with `subscribe`, also reads) the typed observer topics of one bus, for ROS 2
+/// tools and loggers. Best effort; Publish* never block, never allocate in our code, never throw.
 class DdsObserver {
  public:
   DdsObserver(std::string bus, DdsOptions options = {}, bool subscribe = false);

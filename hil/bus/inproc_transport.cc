@@ -4,8 +4,10 @@
 
 namespace rapr::bus {
 
-InProcessBus::InProcessBus(std::string name, Options options) : name_(std::move(name)), options_(options) {
-  if (options_.queue_capacity == 0) throw BusError("inproc bus '" + name_ + "': queue_capacity must be > 0");
+InProcessBus::InProcessBus(std::string name, Options options)
+    : name_(std::move(name)), options_(options) {
+  if (options_.queue_capacity == 0)
+    throw BusError("inproc bus '" + name_ + "': queue_capacity must be > 0");
   if (options_.model_wire_delay && options_.rates.nominal_bps == 0)
     throw BusError("inproc bus '" + name_ + "': wire-delay model needs a nominal bit rate > 0");
   endpoints_.reserve(16);
@@ -30,7 +32,8 @@ int64_t InProcessBus::busy_ns() const noexcept {
 
 void InProcessBus::Attach(InProcessTransport* t) {
   std::lock_guard<std::mutex> lock(mu_);
-  if (std::find(endpoints_.begin(), endpoints_.end(), t) == endpoints_.end()) endpoints_.push_back(t);
+  if (std::find(endpoints_.begin(), endpoints_.end(), t) == endpoints_.end())
+    endpoints_.push_back(t);
 }
 
 void InProcessBus::Detach(InProcessTransport* t) noexcept {
@@ -56,7 +59,8 @@ size_t InProcessBus::Deliver(InProcessTransport* from, Span<const TimedFrame> fr
     }
     ++n;
   }
-  if (n && waiters_.load(std::memory_order_relaxed) > 0) cv_.notify_all();  // mu_ held: no lost wake-up
+  if (n && waiters_.load(std::memory_order_relaxed) > 0)
+    cv_.notify_all();  // mu_ held: no lost wake-up
   return n;
 }
 

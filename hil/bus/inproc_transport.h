@@ -1,11 +1,12 @@
 // In-process bus: endpoints in one process exchange frames through preallocated queues (the default
-// transport, and the fastest). Optionally models the wire: frames are serialised on the bus and become
-// receivable only when their worst-case wire time (can_timing.h) has elapsed on the bus clock.
+// transport, and the fastest). Optionally models the wire: frames are serialised on the bus and
+// become receivable only when their worst-case wire time (can_timing.h) has elapsed on the bus
+// clock.
 #pragma once
 
 #include <atomic>
-#include <memory>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -17,8 +18,8 @@ namespace rapr::bus {
 
 class InProcessTransport;
 
-/// One simulated bus. Endpoints (InProcessTransport) attach to it; it must outlive them. Thread-safe:
-/// endpoints may be used from different threads (one thread per endpoint).
+/// One simulated bus. Endpoints (InProcessTransport) attach to it; it must outlive them.
+/// Thread-safe: endpoints may be used from different threads (one thread per endpoint).
 class InProcessBus {
  public:
   struct Options {
@@ -38,7 +39,8 @@ class InProcessBus {
   const Options& options() const noexcept { return options_; }
 
   /// With wire delays: frames whose arrival time <= now_ns become receivable. The lockstep driver
-  /// advances this (e.g. to each SYNC's time plus the cycle period). Monotonic; earlier values are ignored.
+  /// advances this (e.g. to each SYNC's time plus the cycle period). Monotonic; earlier values are
+  /// ignored.
   void AdvanceTo(int64_t now_ns) noexcept;
   int64_t now_ns() const noexcept { return now_ns_.load(std::memory_order_acquire); }
   /// Sum of the modelled wire time of every frame sent so far, ns (bus busy time).
@@ -57,7 +59,7 @@ class InProcessBus {
   int64_t wire_free_ns_ = 0;                    // guarded by mu_
   int64_t busy_ns_ = 0;                         // guarded by mu_
   std::atomic<int64_t> now_ns_{0};
-  std::condition_variable cv_;  // notified when frames are delivered or the clock advances
+  std::condition_variable cv_;   // notified when frames are delivered or the clock advances
   std::atomic<int> waiters_{0};  // endpoints in WaitReadable: notify only when someone waits
 };
 

@@ -22,12 +22,15 @@ static_assert(CANFD_MTU == 72 && CAN_MTU == 16, "unexpected kernel MTUs");
 #endif
 
 std::string VcanCreateHint(const std::string& ifname) {
-  return "create a virtual CAN FD interface with: sudo modprobe vcan; sudo ip link add dev " + ifname +
-         " type vcan; sudo ip link set " + ifname + " mtu 72 up";
+  return "create a virtual CAN FD interface with: sudo modprobe vcan; sudo ip link add dev " +
+         ifname + " type vcan; sudo ip link set " + ifname + " mtu 72 up";
 }
 
 SocketCanTransport::SocketCanTransport(std::string ifname, ReceiveConfig rx, Options options)
-    : Transport("socketcan:" + ifname), ifname_(std::move(ifname)), rx_(std::move(rx)), options_(options) {
+    : Transport("socketcan:" + ifname),
+      ifname_(std::move(ifname)),
+      rx_(std::move(rx)),
+      options_(options) {
   if (options_.batch == 0) options_.batch = 1;
 }
 
@@ -36,17 +39,18 @@ SocketCanTransport::~SocketCanTransport() { Close(); }
 void SocketCanTransport::Open() {
   if (fd_ >= 0) return;
   if (ifname_.empty() || ifname_.size() >= IFNAMSIZ)
-    throw BusError("socketcan: bad interface name '" + ifname_ + "' (1.." + std::to_string(IFNAMSIZ - 1) +
-                   " characters)");
+    throw BusError("socketcan: bad interface name '" + ifname_ + "' (1.." +
+                   std::to_string(IFNAMSIZ - 1) + " characters)");
   int s = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (s < 0) {
     const int err = errno;
     if (err == EAFNOSUPPORT)
-      throw BusError("socketcan:" + ifname_ + ": socket(PF_CAN, SOCK_RAW, CAN_RAW) failed: " +
-                     std::strerror(err) +
-                     " -- this kernel has no CAN support (CONFIG_CAN unset). On a normal Linux: sudo modprobe "
-                     "can-raw vcan. Here: run the SocketCAN tests in the QEMU guest (hil/vcan-guest/run -- "
-                     "COMMAND...)");
+      throw BusError(
+          "socketcan:" + ifname_ +
+          ": socket(PF_CAN, SOCK_RAW, CAN_RAW) failed: " + std::strerror(err) +
+          " -- this kernel has no CAN support (CONFIG_CAN unset). On a normal Linux: sudo modprobe "
+          "can-raw vcan. Here: run the SocketCAN tests in the QEMU guest (hil/vcan-guest/run -- "
+          "COMMAND...)");
     throw BusError("socketcan:" + ifname_ + ": socket(PF_CAN) failed: " + std::strerror(err));
   }
   auto fail = [&](const std::string& msg) {
@@ -55,11 +59,13 @@ void SocketCanTransport::Open() {
   };
   const unsigned ifindex = ::if_nametoindex(ifname_.c_str());
   if (ifindex == 0)
-    fail("no such network interface '" + ifname_ + "' (" + std::strerror(errno) + "); " + VcanCreateHint(ifname_));
+    fail("no such network interface '" + ifname_ + "' (" + std::strerror(errno) + "); " +
+         VcanCreateHint(ifname_));
   ifreq ifr{};
   std::strncpy(ifr.ifr_name, ifname_.c_str(), IFNAMSIZ - 1);
   if (::ioctl(s, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP))
-    fail("interface '" + ifname_ + "' is down; bring it up with: sudo ip link set " + ifname_ + " up");
+    fail("interface '" + ifname_ + "' is down; bring it up with: sudo ip link set " + ifname_ +
+         " up");
   if (options_.fd) {
     if (::ioctl(s, SIOCGIFMTU, &ifr) == 0 && ifr.ifr_mtu != CANFD_MTU)
       fail("interface '" + ifname_ + "' has MTU " + std::to_string(ifr.ifr_mtu) +
@@ -194,7 +200,8 @@ size_t SocketCanTransport::Receive(Span<TimedFrame> out) noexcept {
     const int64_t now = int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
     for (int i = 0; i < n; ++i) {
       const msghdr& h = rx_msgs_[i].msg_hdr;
-      for (cmsghdr* c = CMSG_FIRSTHDR(const_cast<msghdr*>(&h)); c; c = CMSG_NXTHDR(const_cast<msghdr*>(&h), c)) {
+      for (cmsghdr* c = CMSG_FIRSTHDR(const_cast<msghdr*>(&h)); c;
+           c = CMSG_NXTHDR(const_cast<msghdr*>(&h), c)) {
         if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
           uint32_t drops;
           std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
@@ -232,7 +239,8 @@ size_t SocketCanTransport::Receive(Span<TimedFrame> out) noexcept {
 bool SocketCanTransport::WaitReadable(int64_t timeout_ns) noexcept {
   if (fd_ < 0) return false;
   pollfd p{fd_, POLLIN, 0};
-  const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
+  const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000),
+                    static_cast<long>(timeout_ns % 1'000'000'000)};
   int rc;
   do {
     rc = ::ppoll(&p, 1, &ts, nullptr);

@@ -20,9 +20,9 @@ std::string VcanCreateHint(const std::string& ifname);
 class SocketCanTransport final : public Transport {
  public:
   struct Options {
-    bool fd = true;              ///< CAN_RAW_FD_FRAMES; the interface must have MTU 72 (CANFD_MTU)
-    bool recv_own = false;       ///< CAN_RAW_RECV_OWN_MSGS
-    size_t batch = 64;           ///< frames per sendmmsg/recvmmsg call (buffers preallocated at Open)
+    bool fd = true;         ///< CAN_RAW_FD_FRAMES; the interface must have MTU 72 (CANFD_MTU)
+    bool recv_own = false;  ///< CAN_RAW_RECV_OWN_MSGS
+    size_t batch = 64;      ///< frames per sendmmsg/recvmmsg call (buffers preallocated at Open)
     int rcvbuf_bytes = 1 << 20;  ///< SO_RCVBUF request (the kernel may cap it)
   };
   SocketCanTransport(std::string ifname, ReceiveConfig rx, Options options);
@@ -31,16 +31,17 @@ class SocketCanTransport final : public Transport {
   ~SocketCanTransport() override;
 
   /// Opens and binds the socket.
-  /// @throws BusError: PF_CAN unsupported by this kernel (EAFNOSUPPORT: no CONFIG_CAN), the interface does
+  /// @throws BusError: PF_CAN unsupported by this kernel (EAFNOSUPPORT: no CONFIG_CAN), the
+  /// interface does
   ///   not exist (with VcanCreateHint), is down, or has a classic MTU while fd is requested.
   void Open() override;
   void Close() noexcept override;
   bool is_open() const noexcept override { return fd_ >= 0; }
-  /// Sends with sendmmsg in chunks of `batch`; stops at the first frame with an invalid length or when the
-  /// kernel queue is full (EAGAIN/ENOBUFS: counted in tx_failed, last_error set).
+  /// Sends with sendmmsg in chunks of `batch`; stops at the first frame with an invalid length or
+  /// when the kernel queue is full (EAGAIN/ENOBUFS: counted in tx_failed, last_error set).
   size_t Send(Span<const TimedFrame> frames) noexcept override;
-  /// Reads with recvmmsg (MSG_DONTWAIT) until `out` is full or the socket is empty. Kernel drops are read
-  /// from SO_RXQ_OVFL into stats().rx_dropped.
+  /// Reads with recvmmsg (MSG_DONTWAIT) until `out` is full or the socket is empty. Kernel drops
+  /// are read from SO_RXQ_OVFL into stats().rx_dropped.
   size_t Receive(Span<TimedFrame> out) noexcept override;
   bool WaitReadable(int64_t timeout_ns) noexcept override;
 

@@ -18,11 +18,13 @@ class Span {
   constexpr Span(T (&a)[N]) noexcept : data_(a), size_(N) {}
   template <class U, size_t N, class = std::enable_if_t<std::is_convertible_v<U (*)[], T (*)[]>>>
   constexpr Span(std::array<U, N>& a) noexcept : data_(a.data()), size_(N) {}
-  template <class U, size_t N, class = std::enable_if_t<std::is_convertible_v<const U (*)[], T (*)[]>>>
+  template <class U, size_t N,
+            class = std::enable_if_t<std::is_convertible_v<const U (*)[], T (*)[]>>>
   constexpr Span(const std::array<U, N>& a) noexcept : data_(a.data()), size_(N) {}
   template <class U, class A, class = std::enable_if_t<std::is_convertible_v<U (*)[], T (*)[]>>>
   Span(std::vector<U, A>& v) noexcept : data_(v.data()), size_(v.size()) {}
-  template <class U, class A, class = std::enable_if_t<std::is_convertible_v<const U (*)[], T (*)[]>>>
+  template <class U, class A,
+            class = std::enable_if_t<std::is_convertible_v<const U (*)[], T (*)[]>>>
   Span(const std::vector<U, A>& v) noexcept : data_(v.data()), size_(v.size()) {}
   /// Span<T> converts to Span<const T>.
   template <class U, class = std::enable_if_t<std::is_convertible_v<U (*)[], T (*)[]>>>

@@ -22,8 +22,8 @@ constexpr uint32_t kFunction = kCanEffFlag | kCanRtrFlag | 0x780u;
 }  // namespace
 
 std::vector<Filter> DriveNodeFilters(uint8_t node_id) {
-  if (node_id < 1 || node_id > 127) throw BusError("DriveNodeFilters: node id " + std::to_string(node_id) +
-                                                   " is outside 1..127");
+  if (node_id < 1 || node_id > 127)
+    throw BusError("DriveNodeFilters: node id " + std::to_string(node_id) + " is outside 1..127");
   return {
       {0x000u, kExact},            // NMT
       {0x080u, kExact},            // SYNC

@@ -22,8 +22,8 @@ size_t TransportPort::Flush(bool keep_unsent) noexcept {
   if (out_count_ == 0) return 0;
   const size_t n = transport_.Send(Span<const TimedFrame>(out_.data(), out_count_));
   if (n < out_count_ && keep_unsent) {
-    std::copy(out_.begin() + static_cast<std::ptrdiff_t>(n), out_.begin() + static_cast<std::ptrdiff_t>(out_count_),
-              out_.begin());
+    std::copy(out_.begin() + static_cast<std::ptrdiff_t>(n),
+              out_.begin() + static_cast<std::ptrdiff_t>(out_count_), out_.begin());
     out_count_ -= n;
   } else {
     dropped_ += out_count_ - n;

@@ -1,6 +1,6 @@
-// Adapter from a Transport to the drives' CANopen objects: a canopen::FrameSink (what NMT, SYNC, PDO, SDO
-// objects send into) plus a Receive(Frame*) like canopen::MemoryBus::Port's, so a master or a set of
-// emulated drives built on MemoryBus ports can run over SocketCAN or DDS unchanged.
+// Adapter from a Transport to the drives' CANopen objects: a canopen::FrameSink (what NMT, SYNC,
+// PDO, SDO objects send into) plus a Receive(Frame*) like canopen::MemoryBus::Port's, so a master
+// or a set of emulated drives built on MemoryBus ports can run over SocketCAN or DDS unchanged.
 #pragma once
 
 #include <cstdint>
@@ -11,15 +11,16 @@
 
 namespace rapr::bus {
 
-/// Buffers sent frames until Flush() (one batched Transport::Send per cycle, e.g. after the SYNC and
-/// the RPDOs are queued) and hands received frames out one by one. Fixed capacities (set at
+/// Buffers sent frames until Flush() (one batched Transport::Send per cycle, e.g. after the SYNC
+/// and the RPDOs are queued) and hands received frames out one by one. Fixed capacities (set at
 /// construction); Send/Flush/Receive allocate nothing and never throw. Does not own the transport.
 class TransportPort final : public canopen::FrameSink {
  public:
   /// `outbox` frames can be queued between flushes; Receive pulls up to `inbox` frames per refill.
   explicit TransportPort(Transport& transport, size_t outbox = 256, size_t inbox = 256);
 
-  /// Queues `frame` with the time set by SetTime(); false (frame lost, counted) when the outbox is full.
+  /// Queues `frame` with the time set by SetTime(); false (frame lost, counted) when the outbox is
+  /// full.
   bool Send(const canopen::Frame& frame) noexcept override;
   /// Hands the queued frames to the transport; returns how many it took. Frames it did not take are
   /// kept for the next Flush when `keep_unsent`, else dropped and counted.

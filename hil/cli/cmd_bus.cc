@@ -31,16 +31,17 @@ namespace {
 using namespace rapr::bus;
 
 // Computes every bus first (so bad input fails before anything is printed), then prints the table.
-void PrintTiming(const std::vector<BusTopology>& buses, const CycleTraffic& t, double period_us, bool* all_fit) {
+void PrintTiming(const std::vector<BusTopology>& buses, const CycleTraffic& t, double period_us,
+                 bool* all_fit) {
   std::vector<CycleLoad> loads;
   for (const BusTopology& b : buses) loads.push_back(ComputeCycleLoad(b, t, period_us));
-  std::printf("%-6s %6s %9s %9s %9s %9s %9s %10s %9s %7s  %s\n", "bus", "drives", "sync_us", "rpdo_B",
-              "rpdo_us", "tpdo_B", "tpdo_us", "cycle_us", "budget", "load", "fits");
+  std::printf("%-6s %6s %9s %9s %9s %9s %9s %10s %9s %7s  %s\n", "bus", "drives", "sync_us",
+              "rpdo_B", "rpdo_us", "tpdo_B", "tpdo_us", "cycle_us", "budget", "load", "fits");
   *all_fit = true;
   for (const CycleLoad& c : loads) {
-    std::printf("%-6s %6d %9.3f %9u %9.3f %9u %9.3f %10.3f %9.1f %6.1f%%  %s\n", c.bus.c_str(), c.drives,
-                c.sync_us, c.rpdo_wire_len, c.rpdo_us, c.tpdo_wire_len, c.tpdo_us, c.total_us, c.budget_us,
-                100.0 * c.load, c.fits() ? "yes" : "NO");
+    std::printf("%-6s %6d %9.3f %9u %9.3f %9u %9.3f %10.3f %9.1f %6.1f%%  %s\n", c.bus.c_str(),
+                c.drives, c.sync_us, c.rpdo_wire_len, c.rpdo_us, c.tpdo_wire_len, c.tpdo_us,
+                c.total_us, c.budget_us, 100.0 * c.load, c.fits() ? "yes" : "NO");
     *all_fit = *all_fit && c.fits();
   }
 }
@@ -48,7 +49,8 @@ void PrintTiming(const std::vector<BusTopology>& buses, const CycleTraffic& t, d
 CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
   auto* bus = app.add_subcommand("bus", "Bus topology tools");
   bus->require_subcommand(1);
-  auto* timing = bus->add_subcommand("timing", "Worst-case wire time and bus load per cycle (Linux can/length.h bit counts)");
+  auto* timing = bus->add_subcommand(
+      "timing", "Worst-case wire time and bus load per cycle (Linux can/length.h bit counts)");
   struct Opts {
     std::string topology = "default";
     int buses = 0, drives_per_bus = 0;
@@ -58,19 +60,31 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     int sync_len = 0;
   };
   auto o = std::make_shared<Opts>();
-  timing->add_option("--topology", o->topology, "default (one CAN FD bus per leg, 3 drives each), single (9 drives on one bus), or custom (--buses, --drives-per-bus)")
+  timing
+      ->add_option("--topology", o->topology,
+                   "default (one CAN FD bus per leg, 3 drives each), single (9 drives on one bus), "
+                   "or custom (--buses, --drives-per-bus)")
       ->check(CLI::IsMember({"default", "single", "custom"}));
   timing->add_option("--buses", o->buses, "custom: number of buses")->check(CLI::Range(1, 16));
-  timing->add_option("--drives-per-bus", o->drives_per_bus, "custom: drives on each bus")->check(CLI::Range(1, 127));
-  timing->add_option("--nominal", o->nominal_bps, "nominal bit rate, bit/s")->check(CLI::Range(1e3, 1e7));
-  timing->add_option("--data", o->data_bps, "CAN FD data bit rate, bit/s")->check(CLI::Range(1e3, 2e7));
-  timing->add_option("--period-us", o->period_us, "cycle period (budget), us")->check(CLI::Range(1.0, 1e6));
-  timing->add_option("--rpdo", o->rpdo, "RPDO map: full (6040h,607Ah,60FFh,6071h,6072h,6060h = 15 B) or compact (6040h,6071h = 4 B)")
+  timing->add_option("--drives-per-bus", o->drives_per_bus, "custom: drives on each bus")
+      ->check(CLI::Range(1, 127));
+  timing->add_option("--nominal", o->nominal_bps, "nominal bit rate, bit/s")
+      ->check(CLI::Range(1e3, 1e7));
+  timing->add_option("--data", o->data_bps, "CAN FD data bit rate, bit/s")
+      ->check(CLI::Range(1e3, 2e7));
+  timing->add_option("--period-us", o->period_us, "cycle period (budget), us")
+      ->check(CLI::Range(1.0, 1e6));
+  timing
+      ->add_option("--rpdo", o->rpdo,
+                   "RPDO map: full (6040h,607Ah,60FFh,6071h,6072h,6060h = 15 B) or compact "
+                   "(6040h,6071h = 4 B)")
       ->check(CLI::IsMember({"full", "compact"}));
   timing->add_flag("--classic", o->classic, "classic CAN instead of CAN FD");
   timing->add_flag("--no-brs", o->no_brs, "CAN FD without bit-rate switch");
-  timing->add_flag("--sync-fd", o->sync_fd, "send SYNC as a CAN FD frame (default: classic, CiA 301)");
-  timing->add_option("--sync-len", o->sync_len, "SYNC payload bytes (0, or 1 with a counter)")->check(CLI::Range(0, 1));
+  timing->add_flag("--sync-fd", o->sync_fd,
+                   "send SYNC as a CAN FD frame (default: classic, CiA 301)");
+  timing->add_option("--sync-len", o->sync_len, "SYNC payload bytes (0, or 1 with a counter)")
+      ->check(CLI::Range(0, 1));
   timing->callback([o, exit_code]() {
     std::vector<BusTopology> buses;
     if (o->topology == "default") {
@@ -79,7 +93,8 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
       buses = SingleBusTopology();
     } else {
       if (o->buses == 0 || o->drives_per_bus == 0)
-        throw Exit{kExitBadInput, "bus timing: --topology custom needs --buses and --drives-per-bus"};
+        throw Exit{kExitBadInput,
+                   "bus timing: --topology custom needs --buses and --drives-per-bus"};
       uint8_t node = 1;
       for (int i = 0; i < o->buses; ++i) {
         BusTopology b;
@@ -104,12 +119,15 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     } catch (const BusError& e) {
       throw Exit{kExitBadInput, std::string("bus timing: ") + e.what()};
     }
-    std::printf("# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
-                o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"), o->nominal_bps,
-                o->data_bps);
-    std::printf("# per cycle and bus: 1 SYNC (%u B, %s) + per drive 1 RPDO (%s, %u B) + 1 TPDO "
-                "(6041h,6064h,606Ch,6077h, %u B)\n",
-                t.sync_len, t.sync_fd && !o->classic ? "FD" : "classic", o->rpdo.c_str(), t.rpdo_len, t.tpdo_len);
+    std::printf(
+        "# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
+        o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"),
+        o->nominal_bps, o->data_bps);
+    std::printf(
+        "# per cycle and bus: 1 SYNC (%u B, %s) + per drive 1 RPDO (%s, %u B) + 1 TPDO "
+        "(6041h,6064h,606Ch,6077h, %u B)\n",
+        t.sync_len, t.sync_fd && !o->classic ? "FD" : "classic", o->rpdo.c_str(), t.rpdo_len,
+        t.tpdo_len);
     PrintTiming(buses, t, o->period_us, &fit);
     std::printf("%s\n", fit ? "all buses fit the cycle" : "a bus does NOT fit the cycle");
     *exit_code = fit ? kExitOk : kExitFailed;
@@ -121,7 +139,9 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
 
 using Clock = std::chrono::steady_clock;
 
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 TimedFrame Make(uint32_t cob, uint8_t len, uint32_t seq) {
   TimedFrame t;
@@ -197,8 +217,8 @@ Result LockstepCycles(Transport& m, Transport& d, int cycles, InProcessBus* adva
   Clock::time_point t0;
   for (int c = 0; c < warm + cycles; ++c) {
     if (c == warm) t0 = Clock::now();
-    if (!SendCommands(m, c, deadline) || !ReceiveN(d, 10, deadline) || !SendReplies(d, c, deadline) ||
-        !ReceiveN(m, 9, deadline)) {
+    if (!SendCommands(m, c, deadline) || !ReceiveN(d, 10, deadline) ||
+        !SendReplies(d, c, deadline) || !ReceiveN(m, 9, deadline)) {
       r.note = "cycle " + std::to_string(c) + " timed out";
       return r;
     }
@@ -216,8 +236,9 @@ void PrintRow(const std::string& name, const Result& r, double baseline_us) {
     std::printf("  %-34s not measured: %s\n", name.c_str(), r.note.c_str());
     return;
   }
-  std::printf("  %-34s %10.2f us/cycle %12.0f frames/s %8.1fx in-process   (%d cycles)%s%s\n", name.c_str(),
-              r.us_per_cycle, r.frames_per_s, baseline_us > 0 ? r.us_per_cycle / baseline_us : 1.0, r.cycles,
+  std::printf("  %-34s %10.2f us/cycle %12.0f frames/s %8.1fx in-process   (%d cycles)%s%s\n",
+              name.c_str(), r.us_per_cycle, r.frames_per_s,
+              baseline_us > 0 ? r.us_per_cycle / baseline_us : 1.0, r.cycles,
               r.note.empty() ? "" : "  ", r.note.c_str());
 }
 
@@ -251,8 +272,8 @@ int ReapChild(pid_t pid, int timeout_s) {
   return 124;
 }
 
-// The drives side in another process: answers each SYNC + 9 RPDO with 9 TPDO; "ping" frames 0x7E0 are
-// echoed as 0x7E1; a frame 0x7FF ends it.
+// The drives side in another process: answers each SYNC + 9 RPDO with 9 TPDO; "ping" frames 0x7E0
+// are echoed as 0x7E1; a frame 0x7FF ends it.
 int DdsResponder(const DdsOptions& o) {
   DdsTransport d("bench", "drives", {}, o);
   d.Open();
@@ -311,18 +332,19 @@ PingPong DdsPingPong(Transport& m, int rounds) {
   return p;
 }
 
-// ddsperf ping-pong (cyclonedds-tools) on the same config, domain `domain`: median of the per-second
-// medians its ping side prints. Returns <0 when it cannot be run.
-// mode: "listener" (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes an
-// application thread, as our transports' WaitReadable does).
+// ddsperf ping-pong (cyclonedds-tools) on the same config, domain `domain`: median of the
+// per-second medians its ping side prints. Returns <0 when it cannot be run. mode: "listener"
+// (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes an application
+// thread, as our transports' WaitReadable does).
 double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, std::string* why) {
   if (std::system("command -v ddsperf >/dev/null 2>&1") != 0) {
     *why = "ddsperf not found (apt-get install cyclonedds-tools)";
     return -1;
   }
   const std::string d = std::to_string(domain), dur = std::to_string(seconds);
-  const std::string cmd = "(ddsperf -D " + std::to_string(seconds + 2) + " -i " + d + " pong " + mode +
-                          " >/dev/null 2>&1 &) ; ddsperf -D " + dur + " -i " + d + " ping size 88 " + mode + " 2>&1";
+  const std::string cmd = "(ddsperf -D " + std::to_string(seconds + 2) + " -i " + d + " pong " +
+                          mode + " >/dev/null 2>&1 &) ; ddsperf -D " + dur + " -i " + d +
+                          " ping size 88 " + mode + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) {
     *why = "popen failed";
@@ -354,12 +376,14 @@ bool Wanted(const char* name) {
 
 int BenchTransports(int scale) {
   if (const char* e = std::getenv("RAPR_BENCH_SPIN_US")) spin_us = std::atoi(e);
-  std::printf("# nine drives per cycle: 1 SYNC + 9 RPDO (16 B FD) out, 9 TPDO (12 B FD) back = 19 frames; "
-              "lockstep (no wall-clock pacing); this machine, shared and noisy\n");
+  std::printf(
+      "# nine drives per cycle: 1 SYNC + 9 RPDO (16 B FD) out, 9 TPDO (12 B FD) back = 19 frames; "
+      "lockstep (no wall-clock pacing); this machine, shared and noisy\n");
   Result base;
   {  // always: the baseline
     InProcessBus bus("bench");
-    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}), d(bus, "drives");
+    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}),
+        d(bus, "drives");
     m.Open();
     d.Open();
     base = LockstepCycles(m, d, 200000 * scale);
@@ -369,13 +393,15 @@ int BenchTransports(int scale) {
     InProcessBus::Options o;
     o.model_wire_delay = true;
     InProcessBus bus("bench", o);
-    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}), d(bus, "drives");
+    InProcessTransport m(bus, "master", ReceiveConfig{MasterFilters(), kCanErrMask}),
+        d(bus, "drives");
     m.Open();
     d.Open();
     Result r = LockstepCycles(m, d, 200000 * scale, &bus);
     if (r.ok) {
       char note[96];
-      std::snprintf(note, sizeof note, "modelled wire busy %.1f us/cycle (all nine drives on one bus)",
+      std::snprintf(note, sizeof note,
+                    "modelled wire busy %.1f us/cycle (all nine drives on one bus)",
                     bus.busy_ns() / 1e3 / (r.cycles + std::max(10, r.cycles / 20)));
       r.note = note;
     }
@@ -401,7 +427,10 @@ int BenchTransports(int scale) {
       ::setenv("CYCLONEDDS_URI", "file://" RAPR_DDS_LOOPBACK_XML_STR, 1);
       uri = std::getenv("CYCLONEDDS_URI");
     }
-    std::printf("  (dds: CYCLONEDDS_URI=%s; the drives side is a second process with its own participant)\n", uri);
+    std::printf(
+        "  (dds: CYCLONEDDS_URI=%s; the drives side is a second process with its own "
+        "participant)\n",
+        uri);
     DdsOptions o;
     o.domain_id = 0;
     o.partition = "rapr-bench-" + std::to_string(::getpid());
@@ -456,8 +485,8 @@ int BenchTransports(int scale) {
       else
         std::printf("  %-34s not measured: %s\n", label, w.c_str());
       if (pp.ok && v > 0)
-        std::printf("  %-34s %.2fx (target <= 2x)\n", (std::string("dds ping-pong / ") + label).c_str(),
-                    pp.median_us / v);
+        std::printf("  %-34s %.2fx (target <= 2x)\n",
+                    (std::string("dds ping-pong / ") + label).c_str(), pp.median_us / v);
     };
     print_ddsperf("ddsperf listener", ddsperf, why);
     print_ddsperf("ddsperf waitset", ddsperf_ws, why_ws);
@@ -468,9 +497,10 @@ int BenchTransports(int scale) {
   return kExitOk;
 }
 
-BenchRegistrar bench_transports("transports",
-                                "per transport: us per cycle and frames/s for nine drives; DDS ping-pong vs ddsperf",
-                                BenchTransports);
+BenchRegistrar bench_transports(
+    "transports",
+    "per transport: us per cycle and frames/s for nine drives; DDS ping-pong vs ddsperf",
+    BenchTransports);
 
 }  // namespace
 }  // namespace rapr::cli

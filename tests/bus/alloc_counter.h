@@ -1,5 +1,6 @@
-// Counts heap allocations made by the current thread: global operator new is replaced in this test binary
-// (alloc_counter.cc), and glibc's malloc/calloc/realloc are interposed so C libraries are counted too.
+// Counts heap allocations made by the current thread: global operator new is replaced in this test
+// binary (alloc_counter.cc), and glibc's malloc/calloc/realloc are interposed so C libraries are
+// counted too.
 #pragma once
 
 #include <cstdint>
@@ -7,8 +8,9 @@
 namespace rapr::test {
 
 struct AllocCounts {
-  uint64_t news = 0;     ///< operator new / new[] calls
-  uint64_t mallocs = 0;  ///< malloc / calloc / realloc calls (operator new's own malloc not included)
+  uint64_t news = 0;  ///< operator new / new[] calls
+  uint64_t mallocs =
+      0;  ///< malloc / calloc / realloc calls (operator new's own malloc not included)
 };
 
 /// Counts of the calling thread since it started.

@@ -76,7 +76,8 @@ TEST_CASE("vcan: SocketCAN cycles allocate nothing", "[alloc][vcan]") {
 TEST_CASE("dds: cycles make no operator new call (Cyclone's C core mallocs)", "[alloc][dds]") {
   DdsOptions o;
   o.partition = "rapr-test-alloc-" + std::to_string(::getpid());
-  DdsTransport m("leg0", "m", ReceiveConfig{MasterFilters(), kCanErrMask}, o), d("leg0", "d", {}, o);
+  DdsTransport m("leg0", "m", ReceiveConfig{MasterFilters(), kCanErrMask}, o),
+      d("leg0", "d", {}, o);
   m.Open();
   d.Open();
   REQUIRE(m.WaitForPeers(1, 10000));
@@ -88,6 +89,7 @@ TEST_CASE("dds: cycles make no operator new call (Cyclone's C core mallocs)", "[
   CHECK(moved == 200 * 19);
   CHECK(scope.news() == 0);
   // Not asserted: Cyclone DDS's own malloc calls on this thread (serialised samples).
-  WARN("Cyclone DDS malloc calls on the cycle thread: " << scope.mallocs() << " for " << moved << " frames");
+  WARN("Cyclone DDS malloc calls on the cycle thread: " << scope.mallocs() << " for " << moved
+                                                        << " frames");
 }
 #endif

@@ -21,7 +21,8 @@ TEST_CASE("LinuxCanFrameBits matches hand-computed can_frame_bits()", "[timing]"
   CHECK(LinuxCanFrameBits(true, false, true, true, 64) == 712);
   // FD SFF, 20 bytes switches to CRC21: stuffed(182) = 182 + 45 = 227; + 33 + 12 = 272.
   CHECK(LinuxCanFrameBits(true, false, true, true, 20) == 272);
-  // can_frame_bytes(): CANFD_FRAME_LEN_MAX = ceil((41 + 512 + 33 + 12) / 8) = ceil(598/8) = 75 bytes.
+  // can_frame_bytes(): CANFD_FRAME_LEN_MAX = ceil((41 + 512 + 33 + 12) / 8) = ceil(598/8) = 75
+  // bytes.
   CHECK((LinuxCanFrameBits(true, true, false, true, 64) + 7) / 8 == 75);
   // CAN_FRAME_LEN_MAX = ceil((39 + 64 + 16 + 12) / 8) = ceil(131/8) = 17 bytes.
   CHECK((LinuxCanFrameBits(false, true, false, true, 8) + 7) / 8 == 17);
@@ -38,8 +39,8 @@ TEST_CASE("BRS split: nominal + data bits sum to the kernel's count", "[timing]"
       CHECK(nb.nominal_bits == b.total());
     }
   }
-  // FD SFF 16 bytes with BRS: arbitration 17 bits -> stuffed 21; data = (187 - 21) + (28 - 1) = 193;
-  // nominal = 21 + 1 (CRC delimiter) + 9 + 3 = 34.
+  // FD SFF 16 bytes with BRS: arbitration 17 bits -> stuffed 21; data = (187 - 21) + (28 - 1) =
+  // 193; nominal = 21 + 1 (CRC delimiter) + 9 + 3 = 34.
   const FrameBits b16 = WorstCaseFrameBits(true, true, false, 16);
   CHECK(b16.nominal_bits == 34);
   CHECK(b16.data_bits == 193);
@@ -50,7 +51,8 @@ TEST_CASE("BRS split: nominal + data bits sum to the kernel's count", "[timing]"
   CHECK(WireTime_us(WorstCaseFrameBits(true, true, false, 12), BitRates{}) == Approx(53.125));
   // FD 4 bytes: stuffed(54) = 67; data = 46 + 27 = 73 -> 9.125 us; total 43.125 us.
   CHECK(WireTime_us(WorstCaseFrameBits(true, true, false, 4), BitRates{}) == Approx(43.125));
-  // EFF 8 bytes FD: arbitration 36 -> 36 + 8 = 44; stuffed(41 + 64 = 105) = 131; data = 87 + 27 = 114.
+  // EFF 8 bytes FD: arbitration 36 -> 36 + 8 = 44; stuffed(41 + 64 = 105) = 131; data = 87 + 27 =
+  // 114.
   const FrameBits e8 = WorstCaseFrameBits(true, true, true, 8);
   CHECK(e8.nominal_bits == 44 + 13);
   CHECK(e8.data_bits == 114);
@@ -110,7 +112,8 @@ TEST_CASE("Bad timing input is rejected with the bus named", "[timing]") {
   BusTopology classic{"legC", {1'000'000, 0}, false, false, {1}};
   CycleTraffic t;  // TPDO 12 bytes does not fit a classic frame
   REQUIRE_THROWS_AS(ComputeCycleLoad(classic, t), BusError);
-  REQUIRE_THROWS_WITH(ComputeCycleLoad(classic, t), Catch::Contains("legC") && Catch::Contains("8 bytes"));
+  REQUIRE_THROWS_WITH(ComputeCycleLoad(classic, t),
+                      Catch::Contains("legC") && Catch::Contains("8 bytes"));
   t.tpdo_len = 8;
   // Classic: SYNC 55 + RPDO(4) stuffed(19+32+16=67)=83+12=95 + TPDO(8) 135 = 285 us.
   CHECK(ComputeCycleLoad(classic, t).total_us == Approx(285.0));

@@ -1,5 +1,6 @@
-// Cyclone DDS transport on loopback (CYCLONEDDS_URI set by ctest to the loopback config). Each endpoint
-// is its own DDS participant; the partition is unique per test process so parallel runs never cross.
+// Cyclone DDS transport on loopback (CYCLONEDDS_URI set by ctest to the loopback config). Each
+// endpoint is its own DDS participant; the partition is unique per test process so parallel runs
+// never cross.
 #include <unistd.h>
 
 #include <atomic>
@@ -71,10 +72,12 @@ TEST_CASE("dds: ping-pong between two threads, 2000 nine-drive cycles", "[dds]")
     size_t got = rapr::test::ReceiveFor(m, 9, 5000, [&](const TimedFrame& f) {
       const uint32_t node = f.frame.cob_id() - 0x180;
       std::string why;
-      if (!rapr::test::FrameIs(f, 0x180 + node, 12, true, c * 16 + node, &why) && failure.empty()) failure = why;
+      if (!rapr::test::FrameIs(f, 0x180 + node, 12, true, c * 16 + node, &why) && failure.empty())
+        failure = why;
     });
     replies += got;
-    if (got != 9) failure = "cycle " + std::to_string(c) + ": " + std::to_string(got) + " of 9 replies";
+    if (got != 9)
+      failure = "cycle " + std::to_string(c) + ": " + std::to_string(got) + " of 9 replies";
   }
   stop = true;
   drives.join();
@@ -116,9 +119,9 @@ TEST_CASE("dds: software filters and error frames as on SocketCAN", "[dds]") {
   REQUIRE(spy.WaitForPeers(2, 10000));
   REQUIRE(d3.WaitForPeers(1, 10000));
   REQUIRE(m.WaitForPeers(1, 10000));
-  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1), MakeFrame(0x203, 4, true, 2),  MakeFrame(0x204, 4, true, 3),
-                     MakeFrame(0x603, 8, false, 4), MakeFrame(0x183, 12, true, 5),
-                     MakeFrame(kCanErrFlag | 0x40, 8, false, 6)};
+  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1), MakeFrame(0x203, 4, true, 2),
+                     MakeFrame(0x204, 4, true, 3),  MakeFrame(0x603, 8, false, 4),
+                     MakeFrame(0x183, 12, true, 5), MakeFrame(kCanErrFlag | 0x40, 8, false, 6)};
   REQUIRE(spy.Send(Span<const TimedFrame>(f, 6)) == 6);
   std::vector<uint32_t> ids3, idsm;
   rapr::test::ReceiveFor(d3, 3, 5000, [&](const TimedFrame& x) { ids3.push_back(x.frame.can_id); });

@@ -57,16 +57,17 @@ TEST_CASE("inproc: per-node filters and error frames", "[inproc]") {
   m.Open();
   d3.Open();
   spy.Open();
-  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1),   MakeFrame(0x203, 4, true, 2),
-                     MakeFrame(0x204, 4, true, 3),    MakeFrame(0x603, 8, false, 4),
-                     MakeFrame(0x183, 12, true, 5),   MakeFrame(kCanErrFlag | 0x40, 8, false, 6)};
+  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1), MakeFrame(0x203, 4, true, 2),
+                     MakeFrame(0x204, 4, true, 3),  MakeFrame(0x603, 8, false, 4),
+                     MakeFrame(0x183, 12, true, 5), MakeFrame(kCanErrFlag | 0x40, 8, false, 6)};
   REQUIRE(spy.Send(Span<const TimedFrame>(f, 6)) == 6);
   TimedFrame in[8];
   REQUIRE(d3.Receive(Span<TimedFrame>(in, 8)) == 3);  // SYNC, its RPDO1, its SDO request
   CHECK(in[0].frame.can_id == 0x080);
   CHECK(in[1].frame.can_id == 0x203);
   CHECK(in[2].frame.can_id == 0x603);
-  REQUIRE(m.Receive(Span<TimedFrame>(in, 8)) == 3);  // SYNC (0x080 function code), TPDO1 of node 3, error
+  REQUIRE(m.Receive(Span<TimedFrame>(in, 8)) ==
+          3);  // SYNC (0x080 function code), TPDO1 of node 3, error
   CHECK(in[1].frame.can_id == 0x183);
   CHECK(in[2].frame.is_error());
   CHECK(m.stats().rx_error_frames == 1);
@@ -79,7 +80,8 @@ TEST_CASE("inproc: invalid lengths are refused, not sent", "[inproc]") {
   InProcessTransport a(bus, "a"), b(bus, "b");
   a.Open();
   b.Open();
-  TimedFrame f[3] = {MakeFrame(0x181, 8, false, 0), MakeFrame(0x182, 8, false, 1), MakeFrame(0x183, 8, false, 2)};
+  TimedFrame f[3] = {MakeFrame(0x181, 8, false, 0), MakeFrame(0x182, 8, false, 1),
+                     MakeFrame(0x183, 8, false, 2)};
   f[1].frame.len = 13;  // not a CAN FD length, and > 8 for classic
   CHECK(a.Send(Span<const TimedFrame>(f, 3)) == 1);
   CHECK(a.stats().tx_failed == 2);
@@ -96,8 +98,8 @@ TEST_CASE("inproc: modelled wire delays serialise frames on the bus clock", "[in
   InProcessTransport m(bus, "m"), d(bus, "d");
   m.Open();
   d.Open();
-  TimedFrame f[4] = {MakeFrame(0x080, 0, false, 0), MakeFrame(0x201, 16, true, 1), MakeFrame(0x202, 16, true, 2),
-                     MakeFrame(0x203, 16, true, 3)};
+  TimedFrame f[4] = {MakeFrame(0x080, 0, false, 0), MakeFrame(0x201, 16, true, 1),
+                     MakeFrame(0x202, 16, true, 2), MakeFrame(0x203, 16, true, 3)};
   for (auto& x : f) x.time_ns = 1'000'000;  // all queued at t = 1 ms
   REQUIRE(m.Send(Span<const TimedFrame>(f, 4)) == 4);
   TimedFrame in[8];
@@ -130,7 +132,8 @@ TEST_CASE("bus specs parse, name the problem, and make transports", "[spec]") {
   CHECK(s.dds.domain_id == 7);
   CHECK(s.dds.partition == "benchA");
   CHECK(ToString(s) == "dds:leg0?domain=7&partition=benchA");
-  REQUIRE_THROWS_WITH(ParseBusSpec("vcan0"), Catch::Contains("vcan0") && Catch::Contains("<kind>:<name>"));
+  REQUIRE_THROWS_WITH(ParseBusSpec("vcan0"),
+                      Catch::Contains("vcan0") && Catch::Contains("<kind>:<name>"));
   REQUIRE_THROWS_WITH(ParseBusSpec("usb:x"), Catch::Contains("unknown transport 'usb'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?domain=x"), Catch::Contains("domain 'x'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("inproc:"), Catch::Contains("empty"));
@@ -142,7 +145,8 @@ TEST_CASE("bus specs parse, name the problem, and make transports", "[spec]") {
   TimedFrame f = MakeFrame(0x201, 4, true, 1), g;
   CHECK(a->Send(Span<const TimedFrame>(&f, 1)) == 1);
   CHECK(b->Receive(Span<TimedFrame>(&g, 1)) == 1);
-  REQUIRE_THROWS_WITH(MakeTransport(ParseBusSpec("inproc:leg0"), "c", {}, nullptr), Catch::Contains("InProcessHub"));
+  REQUIRE_THROWS_WITH(MakeTransport(ParseBusSpec("inproc:leg0"), "c", {}, nullptr),
+                      Catch::Contains("InProcessHub"));
 }
 
 TEST_CASE("inproc: WaitReadable times out when idle and wakes on a frame", "[inproc]") {
@@ -165,7 +169,8 @@ TEST_CASE("inproc: WaitReadable times out when idle and wakes on a frame", "[inp
 #include "alloc_counter.h"
 #include "hil/bus/transport_port.h"
 
-TEST_CASE("TransportPort: CANopen FrameSink over a transport, batched per flush, allocation-free", "[inproc][alloc]") {
+TEST_CASE("TransportPort: CANopen FrameSink over a transport, batched per flush, allocation-free",
+          "[inproc][alloc]") {
   InProcessBus bus("legP");
   InProcessTransport mt(bus, "master"), dt(bus, "drives");
   mt.Open();
@@ -177,7 +182,8 @@ TEST_CASE("TransportPort: CANopen FrameSink over a transport, batched per flush,
   for (int cycle = 0; cycle < 100; ++cycle) {
     master.SetTime(cycle * 500'000);
     REQUIRE(sink.Send(rapr::canopen::MakeFrame(0x080, nullptr, 0)));
-    for (uint16_t n = 1; n <= 9; ++n) REQUIRE(sink.Send(rapr::canopen::MakeFrame(0x200 + n, cw, 4, true)));
+    for (uint16_t n = 1; n <= 9; ++n)
+      REQUIRE(sink.Send(rapr::canopen::MakeFrame(0x200 + n, cw, 4, true)));
     CHECK(master.queued() == 10);
     REQUIRE(master.Flush() == 10);
     int got = 0;

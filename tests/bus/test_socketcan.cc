@@ -1,5 +1,6 @@
-// SocketCAN transport. [unit] cases run anywhere (they check the error paths this host's kernel takes);
-// [vcan] cases need vcan0..vcan2 with MTU 72 and run inside the QEMU guest (hil/vcan-guest/run).
+// SocketCAN transport. [unit] cases run anywhere (they check the error paths this host's kernel
+// takes); [vcan] cases need vcan0..vcan2 with MTU 72 and run inside the QEMU guest
+// (hil/vcan-guest/run).
 #include <errno.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -24,7 +25,8 @@ bool KernelHasCan() {
 }
 }  // namespace
 
-TEST_CASE("socketcan: opening fails with a clear error naming the interface and the remedy", "[socketcan]") {
+TEST_CASE("socketcan: opening fails with a clear error naming the interface and the remedy",
+          "[socketcan]") {
   SocketCanTransport t("rapr_nosuch0");
   if (!KernelHasCan()) {
     // This host: no PF_CAN at all.
@@ -42,7 +44,8 @@ TEST_CASE("socketcan: opening fails with a clear error naming the interface and 
   CHECK(t.stats().tx_failed == 1);
   REQUIRE_THROWS_WITH(SocketCanTransport("").Open(), Catch::Contains("bad interface name"));
   CHECK(VcanCreateHint("vcan0") ==
-        "create a virtual CAN FD interface with: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; "
+        "create a virtual CAN FD interface with: sudo modprobe vcan; sudo ip link add dev vcan0 "
+        "type vcan; "
         "sudo ip link set vcan0 mtu 72 up");
 }
 
@@ -86,9 +89,10 @@ TEST_CASE("vcan: per-node kernel filters and error frames", "[vcan]") {
   spy.Open();
   d3.Open();
   m.Open();
-  TimedFrame f[6] = {MakeFrame(0x080, 0, false, 1),  MakeFrame(0x203, 4, true, 2),  MakeFrame(0x204, 4, true, 3),
-                     MakeFrame(0x603, 8, false, 4),  MakeFrame(0x183, 12, true, 5),
-                     MakeFrame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, false, 6)};
+  TimedFrame f[6] = {
+      MakeFrame(0x080, 0, false, 1), MakeFrame(0x203, 4, true, 2),
+      MakeFrame(0x204, 4, true, 3),  MakeFrame(0x603, 8, false, 4),
+      MakeFrame(0x183, 12, true, 5), MakeFrame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, false, 6)};
   REQUIRE(spy.Send(Span<const TimedFrame>(f, 6)) == 6);
   TimedFrame in[8];
   std::vector<uint32_t> ids3, idsm;
@@ -108,7 +112,8 @@ TEST_CASE("vcan: opening errors in a kernel with CAN", "[vcan]") {
                       Catch::Contains("no such network interface 'vcan9'") &&
                           Catch::Contains("ip link add dev vcan9 type vcan"));
   // vcan3 is created by the guest script with the classic MTU 16.
-  REQUIRE_THROWS_WITH(SocketCanTransport("vcan3").Open(), Catch::Contains("MTU 16") && Catch::Contains("mtu 72"));
+  REQUIRE_THROWS_WITH(SocketCanTransport("vcan3").Open(),
+                      Catch::Contains("MTU 16") && Catch::Contains("mtu 72"));
   SocketCanTransport::Options classic;
   classic.fd = false;
   SocketCanTransport c("vcan3", {}, classic), c2("vcan3", {}, classic);
@@ -137,10 +142,14 @@ TEST_CASE("vcan: nine-drive cycles over SocketCAN", "[vcan]") {
 
 // ---- Interop with can-utils; driven by hil/vcan-guest/vcan_checks.sh, not run on their own. ----
 
-TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and counted", "[.interop-rx][guest]") {
+TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and counted",
+          "[.interop-rx][guest]") {
   SocketCanTransport rx("vcan1");
   rx.Open();
-  { FILE* f = std::fopen("/tmp/rx.ready", "w"); if (f) std::fclose(f); }
+  {
+    FILE* f = std::fopen("/tmp/rx.ready", "w");
+    if (f) std::fclose(f);
+  }
   size_t n123 = 0, n5a1 = 0, n2a0 = 0, n2a1 = 0, other = 0, bad = 0;
   const size_t want = 2 + 2000 + 2000;
   const size_t got = rapr::test::ReceiveFor(rx, want, 60000, [&](const TimedFrame& t) {
@@ -148,11 +157,15 @@ TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and cou
     switch (f.can_id) {
       case 0x123:  // cansend vcan1 123#DEADBEEF
         ++n123;
-        if (f.is_fd() || f.len != 4 || f.data[0] != 0xDE || f.data[1] != 0xAD || f.data[2] != 0xBE || f.data[3] != 0xEF) ++bad;
+        if (f.is_fd() || f.len != 4 || f.data[0] != 0xDE || f.data[1] != 0xAD ||
+            f.data[2] != 0xBE || f.data[3] != 0xEF)
+          ++bad;
         break;
       case 0x5A1:  // cansend vcan1 5A1##1 + 16 bytes 11 22 .. FF 00? (see vcan_checks.sh)
         ++n5a1;
-        if (!f.is_fd() || !(f.flags & rapr::canopen::kFlagBrs) || f.len != 16 || f.data[0] != 0x11 || f.data[14] != 0xFF || f.data[15] != 0x00) ++bad;
+        if (!f.is_fd() || !(f.flags & rapr::canopen::kFlagBrs) || f.len != 16 ||
+            f.data[0] != 0x11 || f.data[14] != 0xFF || f.data[15] != 0x00)
+          ++bad;
         break;
       case 0x2A0:  // cangen -I 2A0 -L 8 -f -b: CAN FD with BRS, 8 bytes
         ++n2a0;
@@ -166,8 +179,10 @@ TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and cou
         ++other;
     }
   });
-  std::printf("COUNTED %zu of %zu: 123=%zu 5A1=%zu 2A0=%zu 2A1=%zu other=%zu bad=%zu dropped=%llu\n", got, want,
-              n123, n5a1, n2a0, n2a1, other, bad, static_cast<unsigned long long>(rx.stats().rx_dropped));
+  std::printf(
+      "COUNTED %zu of %zu: 123=%zu 5A1=%zu 2A0=%zu 2A1=%zu other=%zu bad=%zu dropped=%llu\n", got,
+      want, n123, n5a1, n2a0, n2a1, other, bad,
+      static_cast<unsigned long long>(rx.stats().rx_dropped));
   CHECK(got == want);
   CHECK(n123 == 1);
   CHECK(n5a1 == 1);
@@ -178,7 +193,8 @@ TEST_CASE("interop: frames from cansend and cangen on vcan1 are received and cou
   CHECK(rx.stats().rx_dropped == 0);
 }
 
-TEST_CASE("interop: our transport sends 5 CAN FD frames on vcan2 for candump", "[.interop-tx][guest]") {
+TEST_CASE("interop: our transport sends 5 CAN FD frames on vcan2 for candump",
+          "[.interop-tx][guest]") {
   SocketCanTransport tx("vcan2");
   tx.Open();
   TimedFrame f[5];

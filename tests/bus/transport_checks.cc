@@ -21,7 +21,8 @@ TimedFrame MakeFrame(uint32_t cob, uint8_t len, bool fd, uint32_t seq) {
   t.frame.can_id = cob;
   t.frame.len = len;
   t.frame.flags = fd ? (canopen::kFlagFd | canopen::kFlagBrs) : 0;
-  for (uint8_t i = 0; i < len; ++i) t.frame.data[i] = static_cast<uint8_t>(seq * 131u + i * 7u + (seq >> 8));
+  for (uint8_t i = 0; i < len; ++i)
+    t.frame.data[i] = static_cast<uint8_t>(seq * 131u + i * 7u + (seq >> 8));
   if (len >= 4) {
     t.frame.data[0] = static_cast<uint8_t>(seq);
     t.frame.data[1] = static_cast<uint8_t>(seq >> 8);
@@ -32,12 +33,14 @@ TimedFrame MakeFrame(uint32_t cob, uint8_t len, bool fd, uint32_t seq) {
   return t;
 }
 
-bool FrameIs(const TimedFrame& f, uint32_t cob, uint8_t len, bool fd, uint32_t seq, std::string* why) {
+bool FrameIs(const TimedFrame& f, uint32_t cob, uint8_t len, bool fd, uint32_t seq,
+             std::string* why) {
   const TimedFrame e = MakeFrame(cob, len, fd, seq);
   char buf[200];
   if (f.frame.can_id != e.frame.can_id || f.frame.len != e.frame.len || f.frame.is_fd() != fd) {
-    std::snprintf(buf, sizeof buf, "seq %u: got id 0x%X len %u fd %d, want id 0x%X len %u fd %d", seq,
-                  f.frame.can_id, f.frame.len, f.frame.is_fd(), e.frame.can_id, e.frame.len, fd);
+    std::snprintf(buf, sizeof buf, "seq %u: got id 0x%X len %u fd %d, want id 0x%X len %u fd %d",
+                  seq, f.frame.can_id, f.frame.len, f.frame.is_fd(), e.frame.can_id, e.frame.len,
+                  fd);
     *why = buf;
     return false;
   }
@@ -48,8 +51,8 @@ bool FrameIs(const TimedFrame& f, uint32_t cob, uint8_t len, bool fd, uint32_t s
   }
   for (uint8_t i = 0; i < len; ++i) {
     if (f.frame.data[i] != e.frame.data[i]) {
-      std::snprintf(buf, sizeof buf, "seq %u: data[%u] = 0x%02X, want 0x%02X", seq, i, f.frame.data[i],
-                    e.frame.data[i]);
+      std::snprintf(buf, sizeof buf, "seq %u: data[%u] = 0x%02X, want 0x%02X", seq, i,
+                    f.frame.data[i], e.frame.data[i]);
       *why = buf;
       return false;
     }
@@ -57,7 +60,8 @@ bool FrameIs(const TimedFrame& f, uint32_t cob, uint8_t len, bool fd, uint32_t s
   return true;
 }
 
-size_t ReceiveFor(Transport& rx, size_t want, int timeout_ms, const std::function<void(const TimedFrame&)>& sink) {
+size_t ReceiveFor(Transport& rx, size_t want, int timeout_ms,
+                  const std::function<void(const TimedFrame&)>& sink) {
   TimedFrame buf[128];
   size_t got = 0;
   const int64_t deadline = NowNs() + int64_t{timeout_ms} * 1'000'000;
@@ -81,7 +85,8 @@ void Expected(uint32_t seq, uint32_t* cob, uint8_t* len, bool* fd) {
 }
 }  // namespace
 
-std::string BulkExchange(Transport& tx, Transport& rx, uint32_t count, size_t burst, int timeout_ms) {
+std::string BulkExchange(Transport& tx, Transport& rx, uint32_t count, size_t burst,
+                         int timeout_ms) {
   std::vector<TimedFrame> out(burst);
   uint32_t next_send = 0, next_recv = 0;
   std::string failure;
@@ -120,8 +125,9 @@ std::string BulkExchange(Transport& tx, Transport& rx, uint32_t count, size_t bu
   }
   if (!failure.empty()) return failure;
   if (next_recv != count)
-    return "received " + std::to_string(next_recv) + " of " + std::to_string(count) + " frames (sent " +
-           std::to_string(next_send) + ", tx_failed " + std::to_string(tx.stats().tx_failed) + ", rx_dropped " +
+    return "received " + std::to_string(next_recv) + " of " + std::to_string(count) +
+           " frames (sent " + std::to_string(next_send) + ", tx_failed " +
+           std::to_string(tx.stats().tx_failed) + ", rx_dropped " +
            std::to_string(rx.stats().rx_dropped) + ", last tx error '" + tx.last_error() + "')";
   return "";
 }
@@ -133,7 +139,8 @@ size_t NineDriveCycle(Transport& master, Transport& drives, uint32_t cycle, int 
   size_t moved = 0;
   size_t sent = 0;
   const int64_t deadline = NowNs() + int64_t{timeout_ms} * 1'000'000;
-  while (sent < 10 && NowNs() < deadline) sent += master.Send(Span<const TimedFrame>(out + sent, 10 - sent));
+  while (sent < 10 && NowNs() < deadline)
+    sent += master.Send(Span<const TimedFrame>(out + sent, 10 - sent));
   moved += sent;
   TimedFrame in[32];
   size_t drive_rx = 0;
@@ -141,7 +148,8 @@ size_t NineDriveCycle(Transport& master, Transport& drives, uint32_t cycle, int 
   TimedFrame reply[9];
   for (uint32_t n = 1; n <= 9; ++n) reply[n - 1] = MakeFrame(0x180 + n, 12, true, cycle * 16 + n);
   sent = 0;
-  while (sent < 9 && NowNs() < deadline) sent += drives.Send(Span<const TimedFrame>(reply + sent, 9 - sent));
+  while (sent < 9 && NowNs() < deadline)
+    sent += drives.Send(Span<const TimedFrame>(reply + sent, 9 - sent));
   moved += sent;
   size_t master_rx = 0;
   while (master_rx < 9 && NowNs() < deadline) master_rx += master.Receive(Span<TimedFrame>(in, 32));
