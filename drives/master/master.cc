@@ -465,11 +465,10 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     ++shutdown_cycles_;
   }
   if (!sync_on_ || state_ == MasterState::kFailed) return;
-  for (int i = 0; i < num_nodes_; ++i) {
-    nodes_[i].tpdo_this_cycle = false;
-    SendRpdo(nodes_[i], tx);
-  }
-  tx.Send(MakeFrame(0x080, nullptr, 0));  // SYNC (no counter)
+  for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
+  if (!cfg_.rpdo_before_sync) tx.Send(MakeFrame(0x080, nullptr, 0));  // SYNC (no counter)
+  for (int i = 0; i < num_nodes_; ++i) SendRpdo(nodes_[i], tx);
+  if (cfg_.rpdo_before_sync) tx.Send(MakeFrame(0x080, nullptr, 0));
 }
 
 void Master::EndCycle() noexcept {

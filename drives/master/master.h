@@ -40,6 +40,9 @@ struct MasterConfig {
   uint16_t max_torque_per_mille = 3000; ///< written to 0x6072
   int16_t quick_stop_option = 2;        ///< written to 0x605A
   bool compact_pdos = true;  ///< RPDO1 = 6040,6071; TPDO1 = 6041,6064,606C,6077 (remapped over SDO)
+  /// false (CiA 301 order, the real robot's): SYNC, then the RPDOs, which the drives actuate at the
+  /// next SYNC -> one cycle of command latency. true: RPDOs before SYNC -> actuated at this SYNC.
+  bool rpdo_before_sync = false;
 };
 
 /// Configuration used by the 9-drive robot: nodes 1..9.

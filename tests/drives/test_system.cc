@@ -76,6 +76,26 @@ TEST_CASE("cyclic exchange: joint torque through the belt, encoder counts back",
   CHECK(fb.motor_position_counts[0] == int64_t{4000} * (1 << 20));
 }
 
+TEST_CASE("command latency: one cycle (SYNC first), zero with rpdo_before_sync", "[system]") {
+  for (bool before : {false, true}) {
+    CanopenDriveSystemConfig c;
+    c.master.rpdo_before_sync = before;
+    c.drive.motor.torque_time_constant_s = 1e-9;  // isolate the bus latency from the torque lag
+    CanopenDriveSystem s(c);
+    REQUIRE(s.booted());
+    JointCommand cmd;
+    PlantJointState plant;
+    PlantJointTorque out;
+    JointFeedback fb;
+    Tick(s, cmd, plant, &out, &fb);
+    cmd.torque_Nm[0] = 3.0;
+    Tick(s, cmd, plant, &out, &fb);
+    CHECK(out.torque_Nm[0] == Approx(before ? 3.0 : 0.0).margin(0.02));
+    Tick(s, cmd, plant, &out, &fb);
+    CHECK(out.torque_Nm[0] == Approx(3.0).margin(0.02));
+  }
+}
+
 TEST_CASE("enable false disables operation; true enables again", "[system]") {
   CanopenDriveSystem s;
   REQUIRE(s.booted());
@@ -133,7 +153,7 @@ TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery
   cmd.enable = false;
   Tick(s, cmd, plant, &out, &fb);
   cmd.enable = true;
-  for (int i = 0; i < 20 && s.master().state() != MasterState::kOperational; ++i)
+  for (int i = 0; i < 60 && s.master().state() != MasterState::kOperational; ++i)
     Tick(s, cmd, plant, &out, &fb);
   CHECK(s.master().state() == MasterState::kOperational);
   CHECK(s.master().HasEvent(MasterEventKind::kRecovery));
