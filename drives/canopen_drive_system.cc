@@ -89,13 +89,15 @@ void CanopenDriveSystem::Reset() noexcept {
   for (int i = 0; i < cfg_.boot_max_cycles; ++i) {
     WriteCommand(zero);
     ProcessCycle(cfg_.period_us, &sink);
-    SampleFeedback(last_state_);
-    ReadFeedback(&fb);
+    // Stop right after a SYNC: the TPDOs are due, so the first SampleFeedback after Reset (whatever
+    // order the tick calls us in) delivers the plant's real state to the first ReadFeedback.
     if (master_.state() == MasterState::kOperational) {
       booted_ = true;
       break;
     }
     if (master_.state() == MasterState::kFailed) break;
+    SampleFeedback(last_state_);
+    ReadFeedback(&fb);
   }
 }
 
