@@ -35,6 +35,12 @@ const char* MasterStateName(MasterState s) noexcept {
   return "?";
 }
 
+int FormatMasterEvent(const MasterEvent& e, uint32_t period_us, char* buf, size_t n) noexcept {
+  return std::snprintf(buf, n, "cycle %llu (t = %.4f s) node %u: %s 0x%X",
+                       static_cast<unsigned long long>(e.cycle), e.cycle * period_us * 1e-6,
+                       e.node_id, MasterEventName(e.kind), e.value);
+}
+
 const char* MasterEventName(MasterEventKind k) noexcept {
   switch (k) {
     case MasterEventKind::kBootUp: return "boot-up";
@@ -173,7 +179,7 @@ void Master::Start(FrameSink& tx) noexcept {
 }
 
 void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
-  if (f.can_id & 0xE0000000u) {
+  if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) {
     ++ignored_;
     return;
   }

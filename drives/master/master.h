@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -85,6 +86,9 @@ struct MasterEvent {
   MasterEventKind kind = MasterEventKind::kBootUp;
   uint32_t value = 0;  ///< EMCY code, SDO abort, statusword, ...
 };
+
+/// One log line ("cycle 1234 (t = 0.6170 s) node 3: EMCY 0x8400") into buf; returns snprintf's value.
+int FormatMasterEvent(const MasterEvent& e, uint32_t period_us, char* buf, size_t n) noexcept;
 
 /// What the master knows about one node after EndCycle().
 struct MasterNodeFeedback {

@@ -245,11 +245,14 @@ void Sgd7sNode::PowerOn() noexcept {
 }
 
 uint32_t Sgd7sNode::ignored_frames() const noexcept {
-  return nmt_.ignored_frames() + sdo_.ignored_frames();
+  return nmt_.ignored_frames() + sdo_.ignored_frames() + malformed_;
 }
 
 void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
-  if (f.can_id & 0x80000000u || f.is_error()) return;  // 29-bit / error frames: not ours
+  if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) {
+    ++malformed_;  // 29-bit, RTR, error frames and impossible lengths: ignored and counted
+    return;
+  }
   const uint16_t id = f.cob_id();
   const NmtState st = nmt_.state();
   if (id == 0x000) {

@@ -157,6 +157,7 @@ class Sgd7sNode {
   int last_transition_ = -1;
   bool hb_lost_ = false;
   uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
+  uint32_t malformed_ = 0;
 };
 
 }  // namespace rapr::drives

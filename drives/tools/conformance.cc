@@ -432,7 +432,8 @@ bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCh
   return all;
 }
 
-std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks) {
+std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks,
+                                   bool failures_only) {
   size_t wg = 5, wn = 5;
   for (const auto& c : checks) {
     wg = std::max(wg, c.group.size());
@@ -445,11 +446,13 @@ std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks) 
   o << line;
   int i = 0, pass = 0;
   for (const auto& c : checks) {
-    std::snprintf(line, sizeof(line), "%3d  %-*s  %-*s  %-4s  %s\n", ++i, static_cast<int>(wg),
+    ++i;
+    pass += c.pass;
+    if (failures_only && c.pass) continue;
+    std::snprintf(line, sizeof(line), "%3d  %-*s  %-*s  %-4s  %s\n", i, static_cast<int>(wg),
                   c.group.c_str(), static_cast<int>(wn), c.name.c_str(), c.pass ? "ok" : "FAIL",
                   c.detail.c_str());
     o << line;
-    pass += c.pass;
   }
   o << pass << "/" << checks.size() << " checks passed\n";
   return o.str();

@@ -24,7 +24,8 @@ struct ConformanceOptions {
 
 /// Runs every check; returns true when all pass. Simulated time, a few seconds of CPU at most.
 bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCheck>* checks);
-/// The checks as a text table.
-std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks);
+/// The checks as a text table (only the failed ones when `failures_only`), then "N/M checks passed".
+std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks,
+                                   bool failures_only = false);
 
 }  // namespace rapr::drives

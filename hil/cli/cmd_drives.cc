@@ -87,14 +87,7 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
     if (!o->revision.empty()) opt.expected.revision = ParseHex(o->revision, "--expect-revision");
     std::vector<rapr::drives::ConformanceCheck> checks;
     bool ok = rapr::drives::RunConformance(opt, &checks);
-    if (o->failures_only) {
-      std::vector<rapr::drives::ConformanceCheck> failed;
-      for (auto& c : checks)
-        if (!c.pass) failed.push_back(c);
-      std::cout << rapr::drives::FormatConformanceTable(failed);
-    } else {
-      std::cout << rapr::drives::FormatConformanceTable(checks);
-    }
+    std::cout << rapr::drives::FormatConformanceTable(checks, o->failures_only);
     std::cout << (ok ? "conformance: PASS\n" : "conformance: FAIL\n");
     *exit_code = ok ? kExitOk : kExitFailed;
   });
@@ -161,6 +154,35 @@ int BenchDrives(int scale) {
   auto b1 = Clock::now();
   const double base_us = 1e6 * std::chrono::duration<double>(b1 - b0).count() / cycles;
 
+  // Second baseline, same run: the same traffic through the in-memory bus alone (SYNC + 9 RPDOs from
+  // the master port, one TPDO from each drive port, every port drained), no protocol work.
+  double bus_us = 0;
+  {
+    rapr::canopen::MemoryBus bus(kNumJoints + 1, 512);
+    rapr::canopen::Frame f, rx;
+    f.len = 12;
+    f.flags = rapr::canopen::kFlagFd;
+    uint64_t got = 0;
+    auto c0 = Clock::now();
+    for (int c = 0; c < cycles; ++c) {
+      f.can_id = 0x080;
+      bus.port(0).Send(f);
+      for (int k = 1; k <= kNumJoints; ++k) {
+        f.can_id = 0x200u + k;
+        bus.port(0).Send(f);
+      }
+      for (int k = 1; k <= kNumJoints; ++k) {
+        while (bus.port(k).Receive(&rx)) ++got;
+        f.can_id = 0x180u + k;
+        bus.port(k).Send(f);
+      }
+      while (bus.port(0).Receive(&rx)) ++got;
+    }
+    auto c1 = Clock::now();
+    bus_us = 1e6 * std::chrono::duration<double>(c1 - c0).count() / cycles;
+    sink += got;
+  }
+
   std::printf("# master + 9 emulated SGD7S drives over the in-memory CAN FD bus, %d cycles of 500 us "
               "(lockstep, no pacing); this machine, shared and noisy\n", cycles);
   std::printf("  %-44s %10.3f us  (%s)\n", "cycle cost (Write+Process+Sample+Read)", us_per_cycle,
@@ -172,6 +194,9 @@ int BenchDrives(int scale) {
   std::printf("  %-44s %10.3f us  (%d frames x 72 B per cycle)\n", "baseline: bare memcpy of the frames",
               base_us, per_cycle);
   std::printf("  %-44s %10.1fx\n", "cycle cost / memcpy baseline", us_per_cycle / std::max(base_us, 1e-9));
+  std::printf("  %-44s %10.3f us  (19 frames broadcast to 10 ports, drained)\n",
+              "baseline: the same traffic on the bus alone", bus_us);
+  std::printf("  %-44s %10.1fx\n", "cycle cost / bus-alone baseline", us_per_cycle / std::max(bus_us, 1e-9));
   std::printf("  %-44s %10.2f %%\n", "share of the 500 us period", 100.0 * us_per_cycle / 500.0);
   if (counting)
     std::printf("  %-44s %10.4f  (%llu operator new calls in %d cycles)\n", "allocations per cycle",

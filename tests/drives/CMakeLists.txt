@@ -18,3 +18,16 @@ if(TARGET rapr_plugin)
   target_link_libraries(drives_tests PRIVATE rapr::plugin)
   target_compile_definitions(drives_tests PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+if(TARGET rapr)
+  # Bad input and a failing check give the documented exit codes.
+  add_test(NAME rapr_conform_wrong_identity_exits_1
+           COMMAND sh -c "$<TARGET_FILE:rapr> conform --failures --expect-product 0x1 >/dev/null; test $? -eq 1")
+  add_test(NAME rapr_conform_bad_option_exits_2
+           COMMAND sh -c "$<TARGET_FILE:rapr> conform --expect-product zz 2>&1 | grep -q 'expect-product' && { $<TARGET_FILE:rapr> conform --expect-product zz; test $? -eq 2; }")
+  add_test(NAME rapr_eds_matches_committed
+           COMMAND sh -c "$<TARGET_FILE:rapr> eds | cmp - ${PROJECT_SOURCE_DIR}/drives/sgd7s-emulated.eds")
+  add_test(NAME rapr_eds_unwritable_exits_2
+           COMMAND sh -c "$<TARGET_FILE:rapr> eds -o /nonexistent-dir/x.eds; test $? -eq 2")
+  set_tests_properties(rapr_conform_wrong_identity_exits_1 rapr_conform_bad_option_exits_2
+                       rapr_eds_matches_committed rapr_eds_unwritable_exits_2 PROPERTIES LABELS "unit")
+endif()

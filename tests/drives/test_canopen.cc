@@ -329,3 +329,40 @@ TEST_CASE("EMCY decode rejects non-EMCY frames", "[canopen][emcy]") {
   CHECK_FALSE(DecodeEmcy(MakeFrame(0x080, d, 8), &m));  // SYNC
   CHECK_FALSE(DecodeEmcy(MakeFrame(0x081, d, 7), &m));
 }
+
+TEST_CASE("malformed frames: never a crash, ignored and counted, node still answers", "[canopen][bad]") {
+  NodeHarness h(1);
+  h.Boot();
+  h.Nmt(1, 1);
+  h.Step();
+  uint32_t seed = 12345;
+  auto rnd = [&]() {
+    seed = seed * 1664525u + 1013904223u;
+    return seed >> 8;
+  };
+  uint32_t ign0 = h.node().ignored_frames();
+  int malformed_sent = 0;
+  for (int i = 0; i < 20000; ++i) {
+    Frame f;
+    uint32_t r = rnd();
+    // Aim at this node's COB-IDs most of the time.
+    static const uint16_t kIds[] = {0x000, 0x080, 0x201, 0x301, 0x601, 0x77F, 0x181, 0x7FF};
+    f.can_id = (r & 1) ? kIds[(r >> 1) % 8] : ((r >> 4) & 0x7FF);
+    f.flags = static_cast<uint8_t>((r >> 16) & 0x07);
+    f.len = static_cast<uint8_t>(rnd() % 65);
+    if (!IsValidLength(f.len, f.is_fd())) ++malformed_sent;
+    for (int k = 0; k < f.len; ++k) f.data[k] = static_cast<uint8_t>(rnd());
+    if (f.cob_id() == 0x000 && f.len == 2 && (f.data[0] == 0x81 || f.data[0] == 0x82 ||
+                                             f.data[0] == 0x02))
+      f.data[0] = 0x01;  // keep it operational and answering
+    h.Send(f);
+    if (i % 16 == 0) h.Step();
+  }
+  h.Steps(3);
+  CHECK(h.node().ignored_frames() >= ign0 + static_cast<uint32_t>(malformed_sent));
+  h.Nmt(0x80, 1);
+  h.Step();
+  uint32_t v = 0;
+  CHECK(h.UploadU32(0x1000, 0, &v) == 0);
+  CHECK(v == 0x00020192);
+}

@@ -159,6 +159,34 @@ TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery
   CHECK(s.master().HasEvent(MasterEventKind::kRecovery));
 }
 
+TEST_CASE("an EMCY alone (short RPDO at node 2) -> fault reaction, logged", "[system]") {
+  CanopenDriveSystem s;
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  PlantJointState plant;
+  PlantJointTorque out;
+  JointFeedback fb;
+  Tick(s, cmd, plant, &out, &fb);
+  uint8_t d[1] = {0x0F};
+  s.bus().port(0).Send(MakeFrame(0x202, d, 1));  // shorter than the 4-byte mapping
+  for (int i = 0; i < 3; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK(s.master().state() == MasterState::kSafeStop);
+  CHECK(s.master().HasEvent(MasterEventKind::kEmcy, 2));
+  bool found = false;
+  char line[160];
+  for (int i = 0; i < s.master().event_count(); ++i) {
+    const MasterEvent& e = s.master().event(i);
+    if (e.kind == MasterEventKind::kEmcy && e.value == 0x8210) {
+      found = true;
+      FormatMasterEvent(e, 500, line, sizeof line);
+      CHECK(std::string(line).find("node 2: EMCY 0x8210") != std::string::npos);
+    }
+  }
+  CHECK(found);
+  // The drive itself did not fault: only the master's reaction (quick stop all) stopped it.
+  CHECK((fb.statusword[1] & 0x08) == 0);
+}
+
 namespace {
 bool DropNode4Tpdo(void*, int, const Frame& f) { return f.cob_id() != 0x184; }
 bool DropNode6All(void*, int from, const Frame& f) { return from != 6; }
