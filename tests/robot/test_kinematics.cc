@@ -328,3 +328,64 @@ TEST_CASE("eq. (10): a singular leg 3 leaves J_l J_p at rank 6 unless z is in ke
   // |J_l3 z|^2 = sum_k sigma_k^2 (v_k . z)^2 >= sigma_2^2 (1 - |k . z|^2) since sigma_3 = 0.
   CHECK((Jl3 * z).norm() >= (1 - 1e-9) * std::sqrt(1 - alignment * alignment) * svd3.singularValues()[1]);
 }
+
+TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank", "[kinematics][singularity]") {
+  // Gauss-Newton (minimum-norm steps, finite-difference Jacobian) on the six pose coordinates to
+  // reach J_l3 z = 0 (z = R e_z), starting from poses tilted towards leg 3's links.
+  RobotKinematics kin(Rapr9());
+  WorkspaceAnalyzer wa(kin);
+  auto residual = [&](const Pose& x, Vector3d* r) {
+    Vector9d q;
+    if (kin.InverseKinematics(x, &q) != IkStatus::kOk) return false;
+    KinematicState st;
+    kin.Evaluate(x, q, &st);
+    *r = st.legs[2].Jl * x.R_WB.col(2);
+    return true;
+  };
+  bool found = false;
+  Pose x;
+  for (int start = 0; start < 48 && !found; ++start) {
+    const double az = 2 * M_PI * (start % 12) / 12, tilt = 0.6 + 0.3 * (start / 12);
+    x = Move(kin.description().home, (Vector6d() << 0, 0, 0, std::cos(az), std::sin(az), 0).finished(), tilt);
+    Vector3d r;
+    if (!residual(x, &r)) continue;
+    for (int it = 0; it < 60; ++it) {
+      Eigen::Matrix<double, 3, 6> A;
+      bool ok = true;
+      for (int c = 0; c < 6 && ok; ++c) {
+        Vector3d rp, rm;
+        ok = residual(Move(x, Vector6d::Unit(c), 1e-7), &rp) && residual(Move(x, Vector6d::Unit(c), -1e-7), &rm);
+        A.col(c) = (rp - rm) / 2e-7;
+      }
+      if (!ok) break;
+      Vector6d step = -A.transpose() * (A * A.transpose()).ldlt().solve(r);
+      if (step.norm() > 0.1) step *= 0.1 / step.norm();
+      Pose y = Move(x, step, 1.0);
+      Vector3d ry;
+      if (!residual(y, &ry)) break;
+      x = y;
+      r = ry;
+      if (r.norm() < 1e-13) {
+        found = true;
+        break;
+      }
+    }
+  }
+  REQUIRE(found);
+  Vector9d q;
+  REQUIRE(kin.InverseKinematics(x, &q) == IkStatus::kOk);
+  KinematicState st;
+  kin.Evaluate(x, q, &st);
+  Eigen::JacobiSVD<Matrix3d> svd3(st.legs[2].Jl);
+  Matrix96d JlJp = RobotKinematics::BlockJl(st) * st.Jp;
+  Eigen::JacobiSVD<Matrix96d> svd(JlJp);
+  INFO("pose p = " << x.p_WP_W.transpose() << " z = " << x.R_WB.col(2).transpose()
+                   << "\nsv(J_l3) = " << svd3.singularValues().transpose()
+                   << "\nsv(J_l J_p) = " << svd.singularValues().transpose());
+  CHECK(svd3.singularValues()[2] <= 1e-10 * svd3.singularValues()[0]);
+  CHECK(svd.singularValues()[5] <= 1e-10 * svd.singularValues()[0]);
+  SingularityReport sr = wa.Singularity(st);
+  CHECK(sr.rank_JlJp == 5);
+  CHECK(sr.legs[2].Jl_singular);
+  CHECK_THAT(sr.legs[2].kernel_alignment_with_normal, WithinAbs(1.0, 1e-6));
+}

@@ -1,0 +1,53 @@
+// DISABLED (not in tests/robot/CMakeLists.txt): fails against the code under test; see the note
+// below and the test report. Re-enable by adding this file to test_robot's sources once the
+// workspace analyzer (or the FK's assembly-mode rule) is fixed.
+//
+// Finding: WorkspaceAnalyzer::Check() accepts poses (in_workspace = true) at which a leg's IK
+// solution is in the other assembly mode (sign det J_li != fk_assembly_mode_sign_unitless). The FK
+// of eqs. (2)-(3), which uses the file's assembly mode, then returns a different pose (several cm,
+// tens of degrees away), so Controller::StepFromJoints would estimate a wrong pose there.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "plugin/robot/kinematics.h"
+#include "plugin/robot/workspace.h"
+#include "tests/common/robot_test_util.h"
+
+using namespace rapr::robot;
+using rapr::test::Rapr9;
+
+namespace {
+Vector3d DetJl(const RobotKinematics& kin, const Pose& x, const Vector9d& q) {
+  KinematicState st;
+  kin.Evaluate(x, q, &st);
+  return Vector3d(st.legs[0].Jl.determinant(), st.legs[1].Jl.determinant(), st.legs[2].Jl.determinant());
+}
+}  // namespace
+
+TEST_CASE("every pose the workspace analyzer accepts is in the built assembly mode and round-trips",
+          "[kinematics][workspace]") {
+  RobotKinematics kin(Rapr9());
+  WorkspaceAnalyzer wa(kin);
+  std::mt19937 rng(101);
+  int accepted = 0, other_mode = 0;
+  for (int n = 0; n < 400; ++n) {
+    Pose x = rapr::test::RandomPoseNear(kin.description().home, rng, 1.6, 1.4, 0.12);
+    Vector9d q;
+    if (kin.InverseKinematics(x, &q) != IkStatus::kOk) continue;
+    const bool mode_ok = rapr::test::InBuiltAssemblyMode(kin, x, q);
+    other_mode += !mode_ok;
+    if (!wa.Check(x).in_workspace) continue;
+    ++accepted;
+    INFO("sample " << n << " p = " << x.p_WP_W.transpose() << " q_wxyz = " << x.quaternion_wxyz().transpose()
+         << " det J_l = " << DetJl(kin, x, q).transpose());
+    CHECK(mode_ok);
+    Pose y;
+    REQUIRE(kin.ForwardKinematics(q, &y));
+    CHECK((y.p_WP_W - x.p_WP_W).norm() <= 1e-9);
+    CHECK(rapr::test::RotationDistance(x.R_WB, y.R_WB) <= 1e-9);
+  }
+  INFO(accepted << " poses accepted, " << other_mode << " IK solutions in the other assembly mode");
+  CHECK(accepted >= 50);
+}
+
