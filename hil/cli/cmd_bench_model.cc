@@ -129,7 +129,8 @@ int BenchModel(int scale) {
     const double a = 2 * M_PI * k / kStates;
     Pose x = desc.home;
     x.p_WP_W += Vector3d(0.02 * std::cos(a), 0.02 * std::sin(3 * a), 0.01 * std::sin(a));
-    x.R_WB = Eigen::AngleAxisd(0.3 * std::sin(2 * a), Vector3d(std::cos(a), std::sin(a), 0)).toRotationMatrix() *
+    x.R_WB = Eigen::AngleAxisd(0.3 * std::sin(2 * a), Vector3d(std::cos(a), std::sin(a), 0))
+                 .toRotationMatrix() *
              Eigen::AngleAxisd(0.2 * std::cos(a), Vector3d::UnitZ()).toRotationMatrix() * x.R_WB;
     if (kin.InverseKinematics(x, &qs[k]) != IkStatus::kOk)
       throw Exit{kExitInternal, "bench model: a benchmark state has no IK solution"};
@@ -254,22 +255,27 @@ int BenchModel(int scale) {
     std::printf("  %-50s %10.1f %7.1f%% %12.4f\n", m[w].name, med[w], 100.0 * med[w] / parts,
                 counting ? static_cast<double>(m[w].allocs) / m[w].calls : -1.0);
   std::printf("  %-50s %10.1f %7.1f%%\n", "sum of the parts", parts, 100.0);
-  std::printf("  %-50s %10.1f %7.1f%% %12.4f\n", m[kTick].name, med[kTick], 100.0 * med[kTick] / parts,
+  std::printf("  %-50s %10.1f %7.1f%% %12.4f\n", m[kTick].name, med[kTick],
+              100.0 * med[kTick] / parts,
               counting ? static_cast<double>(m[kTick].allocs) / m[kTick].calls : -1.0);
   std::printf("  %-50s %10.1f\n", m[kLlt].name, med[kLlt]);
   std::printf("  %-50s %10.1f\n", m[kProd].name, med[kProd]);
-  std::printf("  %-50s %10.1fx\n", "tick / 6x6 LLT baseline", med[kTick] / std::max(med[kLlt], 1e-9));
-  std::printf("  %-50s %10.1fx\n", "tick / 9x6 product baseline", med[kTick] / std::max(med[kProd], 1e-9));
+  std::printf("  %-50s %10.1fx\n", "tick / 6x6 LLT baseline",
+              med[kTick] / std::max(med[kLlt], 1e-9));
+  std::printf("  %-50s %10.1fx\n", "tick / 9x6 product baseline",
+              med[kTick] / std::max(med[kProd], 1e-9));
   std::printf("  %-50s %10.3f us  (target <= 5 us: %s)\n", "tick cost", tick_us,
               tick_us <= 5.0 ? "met" : "NOT met");
   if (counting) {
     std::printf("  %-50s %10.4f  (%llu heap allocations in %llu ticks; target 0: %s)\n",
                 "allocations per tick", static_cast<double>(m[kTick].allocs) / m[kTick].calls,
                 static_cast<unsigned long long>(m[kTick].allocs),
-                static_cast<unsigned long long>(m[kTick].calls), m[kTick].allocs == 0 ? "met" : "NOT met");
+                static_cast<unsigned long long>(m[kTick].calls),
+                m[kTick].allocs == 0 ? "met" : "NOT met");
   } else {
-    std::printf("  %-50s %10s  (malloc is interposed elsewhere in rapr; tests/control counts them)\n",
-                "allocations per tick", "n/a");
+    std::printf(
+        "  %-50s %10s  (malloc is interposed elsewhere in rapr; tests/control counts them)\n",
+        "allocations per tick", "n/a");
   }
   if (fault_flags) std::printf("  WARNING: the controller faulted on a benchmark state\n");
   uint64_t total_allocs = 0;

@@ -1,8 +1,8 @@
 // Heap-allocation counter for tests (in the spirit of Drake's LimitMalloc).
 //
 // Linking `rapr::test_common` into a test binary replaces every global operator new / new[]
-// (plain, nothrow, aligned, aligned nothrow) and the matching operator delete variants with versions
-// that forward to malloc/free and count, per thread, how many allocations the thread made.
+// (plain, nothrow, aligned, aligned nothrow) and the matching operator delete variants with
+// versions that forward to malloc/free and count, per thread, how many allocations the thread made.
 // An AllocationCounter reports the calling thread's allocations since it was constructed:
 //
 //   rapr::test::AllocationCounter guard;
@@ -21,7 +21,8 @@ namespace rapr::test {
 /// Number of operator new calls (all variants) the calling thread has made since it started.
 uint64_t ThreadAllocationCount() noexcept;
 
-/// Counts the calling thread's allocations from construction on. Cheap; may be nested; not copyable.
+/// Counts the calling thread's allocations from construction on. Cheap; may be nested; not
+/// copyable.
 class AllocationCounter {
  public:
   AllocationCounter() noexcept : start_(ThreadAllocationCount()) {}

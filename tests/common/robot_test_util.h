@@ -10,7 +10,8 @@
 
 namespace rapr::test {
 
-/// The project's robot file (scenes/robot/rapr9.yaml of the source tree, passed as RAPR_SOURCE_DIR).
+/// The project's robot file (scenes/robot/rapr9.yaml of the source tree, passed as
+/// RAPR_SOURCE_DIR).
 inline std::string Rapr9Path() { return std::string(RAPR_SOURCE_DIR) + "/scenes/robot/rapr9.yaml"; }
 
 inline const robot::RobotDescription& Rapr9() {

@@ -23,9 +23,9 @@ struct SimState {
   Vector3d p;
   Eigen::Vector4d quat;  // w, x, y, z
   Vector6d t;
-  double dissipated = 0;   // int e^T D e dt
-  double work_ext = 0;     // int w_e^T t dt
-  double work_act = 0;     // int tau^T q_dot dt
+  double dissipated = 0;  // int e^T D e dt
+  double work_ext = 0;    // int w_e^T t dt
+  double work_act = 0;    // int tau^T q_dot dt
 };
 
 struct Deriv {
@@ -43,7 +43,11 @@ class ClosedLoop {
  public:
   ClosedLoop(const ControllerConfig& cfg, const Target& target,
              std::function<Vector6d(double)> push)
-      : cfg_(cfg), ctl_(Rapr9(), cfg), kin_(Rapr9()), dyn_(Rapr9()), target_(target),
+      : cfg_(cfg),
+        ctl_(Rapr9(), cfg),
+        kin_(Rapr9()),
+        dyn_(Rapr9()),
+        target_(target),
         push_(std::move(push)) {}
 
   // D and K of the law acting (task or collaborative).
@@ -114,9 +118,7 @@ class ClosedLoop {
     Deriv k3 = F(time + h / 2, Add(s, k2, h / 2));
     Deriv k4 = F(time + h, Add(s, k3, h));
     SimState r = s;
-    auto comb = [&](auto Deriv::*m) {
-      return (k1.*m + 2 * (k2.*m) + 2 * (k3.*m) + k4.*m) / 6.0;
-    };
+    auto comb = [&](auto Deriv::*m) { return (k1.*m + 2 * (k2.*m) + 2 * (k3.*m) + k4.*m) / 6.0; };
     r.p += h * comb(&Deriv::p);
     r.quat += h * comb(&Deriv::quat);
     r.quat.normalize();
@@ -184,12 +186,13 @@ TEST_CASE("task mode, w_e = 0: the storage function never increases and the ener
   }
   INFO("V(0) = " << V0 << " J, V(T) = " << V << " J, dissipated " << s.dissipated
                  << " J, largest one-step rise " << max_rise << " J");
-  CHECK(max_rise <= 1e-10 * V0);        // never increases (RK4 error is far below this)
-  CHECK(V0 - V > 0.05 * V0);            // and the damping does remove energy
+  CHECK(max_rise <= 1e-10 * V0);  // never increases (RK4 error is far below this)
+  CHECK(V0 - V > 0.05 * V0);      // and the damping does remove energy
   CHECK_THAT(V0 - V, WithinAbs(s.dissipated, 1e-7 * V0));
 }
 
-TEST_CASE("task mode with a push: dV = -int e^T D e dt - int e^T w_e dt", "[closed_loop][passivity]") {
+TEST_CASE("task mode with a push: dV = -int e^T D e dt - int e^T w_e dt",
+          "[closed_loop][passivity]") {
   ControllerConfig cfg = ControllerConfig::FromDescription(Rapr9());
   Target target;
   target.pose = Rapr9().home;
@@ -236,5 +239,6 @@ TEST_CASE("collaborative mode, D = 0: the push's work is the change of kinetic e
   // With gravity: kinetic + potential energy change = work of w_e + work of the actuators
   // (which, compensating gravity exactly, is the potential-energy change).
   CHECK(std::abs(PE - PE0) > 1e-3);
-  CHECK_THAT((KE + PE) - (KE0 + PE0), WithinAbs(s.work_ext + s.work_act, 1e-7 * (1 + std::abs(PE - PE0))));
+  CHECK_THAT((KE + PE) - (KE0 + PE0),
+             WithinAbs(s.work_ext + s.work_act, 1e-7 * (1 + std::abs(PE - PE0))));
 }

@@ -54,8 +54,8 @@ Vector9d NoAssembly() {
 
 TEST_CASE("the tick is noexcept and allocates nothing after construction", "[controller][alloc]") {
   static_assert(noexcept(std::declval<Controller&>().StepFromJoints(
-      std::declval<const Vector9d&>(), std::declval<const Vector9d&>(), std::declval<const Target&>(),
-      std::declval<ControllerOutput*>())));
+      std::declval<const Vector9d&>(), std::declval<const Vector9d&>(),
+      std::declval<const Target&>(), std::declval<ControllerOutput*>())));
   static_assert(noexcept(std::declval<Controller&>().StepFromPose(
       std::declval<const Pose&>(), std::declval<const Vector6d&>(), std::declval<const Vector9d&>(),
       std::declval<const Target&>(), std::declval<ControllerOutput*>())));
@@ -95,7 +95,8 @@ TEST_CASE("the tick is noexcept and allocates nothing after construction", "[con
   uint32_t seen_flags = 0;
   int ticks = 0;
   rapr::test::AllocationCounter guard;
-  for (ControlMode mode : {ControlMode::kTask, ControlMode::kCollaborative, ControlMode::kVirtualWall}) {
+  for (ControlMode mode :
+       {ControlMode::kTask, ControlMode::kCollaborative, ControlMode::kVirtualWall}) {
     ctl.SetMode(mode);
     for (size_t n = 0; n < poses.size(); ++n) {
       ctl.StepFromJoints(qs[n], qdot, target, &out);
@@ -173,7 +174,8 @@ TEST_CASE("NaN inputs give zero torque and kFlagFault | kFlagNotFinite, never a 
   CHECK(out.flags == kFlagNone);
 }
 
-TEST_CASE("saturation policies behave as documented and set kFlagSaturated", "[controller][saturation]") {
+TEST_CASE("saturation policies behave as documented and set kFlagSaturated",
+          "[controller][saturation]") {
   ControllerConfig cfg = ControllerConfig::FromDescription(Rapr9());
   for (int k = 0; k < 9; ++k) cfg.torque_limit_Nm[k] = 2.0 + 0.25 * k;  // per-joint limits
   const Pose x = Shifted(Vector3d(0.01, 0.0, -0.01), Vector3d(0, 0.1, 0));
@@ -203,7 +205,8 @@ TEST_CASE("saturation policies behave as documented and set kFlagSaturated", "[c
       over = std::max(over, std::abs(out.tau_unsaturated_Nm[k]) / cfg.torque_limit_Nm[k]);
     REQUIRE(over > 1.5);
     CHECK_THAT(out.saturation_scale, WithinRel(over, 1e-12));
-    CHECK((out.tau_Nm - out.tau_unsaturated_Nm / over).norm() <= 1e-12 * out.tau_unsaturated_Nm.norm());
+    CHECK((out.tau_Nm - out.tau_unsaturated_Nm / over).norm() <=
+          1e-12 * out.tau_unsaturated_Nm.norm());
     double worst = 0;
     for (int k = 0; k < 9; ++k) {
       CHECK(std::abs(out.tau_Nm[k]) <= cfg.torque_limit_Nm[k] * (1 + 1e-12));
@@ -229,7 +232,8 @@ TEST_CASE("saturation policies behave as documented and set kFlagSaturated", "[c
   }
 }
 
-TEST_CASE("collaborative mode: gravity compensation plus the configured damping", "[controller][modes]") {
+TEST_CASE("collaborative mode: gravity compensation plus the configured damping",
+          "[controller][modes]") {
   ControllerConfig cfg = ControllerConfig::FromDescription(Rapr9());
   cfg.mode = ControlMode::kCollaborative;
   cfg.collaborative_D.diagonal() << 1, 2, 3, 0.01, 0.02, 0.03;
@@ -265,7 +269,8 @@ TEST_CASE("virtual wall: collaborative inside the cylinder, task-mode spring to 
 
   // Inside, just short of the wall: the collaborative law (D_collab = 0 by default): u = g.
   const Vector3d rot(0.1, -0.2, 0.3);
-  Pose inside = Shifted(Vector3d(0.01 + 0.0399 * std::cos(0.7), -0.005 + 0.0399 * std::sin(0.7), 0.01), rot);
+  Pose inside =
+      Shifted(Vector3d(0.01 + 0.0399 * std::cos(0.7), -0.005 + 0.0399 * std::sin(0.7), 0.01), rot);
   ctl.StepFromPose(inside, t, Ik(inside), target, &out);
   REQUIRE((out.flags & kFlagFault) == 0);
   CHECK(out.active_mode == ControlMode::kCollaborative);
@@ -274,7 +279,8 @@ TEST_CASE("virtual wall: collaborative inside the cylinder, task-mode spring to 
 
   // Just outside: task gains, p* = the projection of p onto the cylinder, R* = R, t* = 0.
   for (double r : {0.0401, 0.06}) {
-    Pose outside = Shifted(Vector3d(0.01 + r * std::cos(0.7), -0.005 + r * std::sin(0.7), 0.01), rot);
+    Pose outside =
+        Shifted(Vector3d(0.01 + r * std::cos(0.7), -0.005 + r * std::sin(0.7), 0.01), rot);
     ctl.StepFromPose(outside, t, Ik(outside), target, &out);
     REQUIRE((out.flags & kFlagFault) == 0);
     CHECK(out.active_mode == ControlMode::kTask);

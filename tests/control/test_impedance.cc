@@ -59,7 +59,8 @@ TEST_CASE("(t* - t)^T K~ = zeta_dot^T K by central differences", "[impedance]") 
     CHECK_THAT(eta * eta + mu.squaredNorm(), Catch::Matchers::WithinAbs(1.0, 1e-12));
     CHECK((mu - Zeta(x, xs).tail<3>()).norm() <= 1e-12);
     Matrix6d Kt = KTilde(x.R_WB, eta, mu, K);
-    Vector6d zdot = (Zeta(Move(x, t, h), Move(xs, ts, h)) - Zeta(Move(x, t, -h), Move(xs, ts, -h))) / (2 * h);
+    Vector6d zdot =
+        (Zeta(Move(x, t, h), Move(xs, ts, h)) - Zeta(Move(x, t, -h), Move(xs, ts, -h))) / (2 * h);
     Eigen::Matrix<double, 1, 6> lhs = (ts - t).transpose() * Kt, rhs = zdot.transpose() * K;
     INFO("sample " << n << "\nlhs " << lhs << "\nrhs " << rhs);
     CHECK((lhs - rhs).norm() <= 1e-7 * (1 + rhs.norm()));
@@ -89,8 +90,10 @@ TEST_CASE("the impedance law (17) adds up its terms", "[impedance]") {
     CHECK((out.zeta - zeta).norm() <= 1e-12);
     Matrix6d T = Matrix6d::Zero();
     T.topLeftCorner<3, 3>().setIdentity();
-    T.bottomRightCorner<3, 3>() = 0.5 * x.R_WB * (out.eta * Matrix3d::Identity() + Skew(zeta.tail<3>()));
-    Vector6d u = dyn.M * tg.accel + dyn.C * tg.twist + dyn.g + gains.D * (tg.twist - t) + T * gains.K * zeta;
+    T.bottomRightCorner<3, 3>() =
+        0.5 * x.R_WB * (out.eta * Matrix3d::Identity() + Skew(zeta.tail<3>()));
+    Vector6d u =
+        dyn.M * tg.accel + dyn.C * tg.twist + dyn.g + gains.D * (tg.twist - t) + T * gains.K * zeta;
     CHECK((out.u - u).norm() <= 1e-10 * (1 + u.norm()));
     CHECK((out.Ktilde - T * gains.K).norm() <= 1e-12 * (1 + gains.K.norm()));
   }
@@ -116,8 +119,8 @@ TEST_CASE("torque distribution: J^T tau = u for random SPD W, J^T N_J tau0 = 0",
     Vector9d tau, tau_p;
     Matrix9d N;
     REQUIRE(dist.Distribute(st.J, u, tau0, &tau, &N));
-    CHECK((st.J.transpose() * tau - u).norm() <= 1e-10 * (1 + u.norm()));
-    CHECK((st.J.transpose() * N * tau0).norm() <= 1e-10 * (1 + tau0.norm()));
+    CHECK((st.J.transpose() * tau - u).norm() <= 1e-10);
+    CHECK((st.J.transpose() * N * tau0).norm() <= 1e-10);
     CHECK((st.J.transpose() * N).norm() <= 1e-10);
     // N_J is the orthogonal projector onto ker J^T.
     CHECK((N * N - N).norm() <= 1e-10);

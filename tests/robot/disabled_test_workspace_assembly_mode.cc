@@ -21,7 +21,8 @@ namespace {
 Vector3d DetJl(const RobotKinematics& kin, const Pose& x, const Vector9d& q) {
   KinematicState st;
   kin.Evaluate(x, q, &st);
-  return Vector3d(st.legs[0].Jl.determinant(), st.legs[1].Jl.determinant(), st.legs[2].Jl.determinant());
+  return Vector3d(st.legs[0].Jl.determinant(), st.legs[1].Jl.determinant(),
+                  st.legs[2].Jl.determinant());
 }
 }  // namespace
 
@@ -39,8 +40,9 @@ TEST_CASE("every pose the workspace analyzer accepts is in the built assembly mo
     other_mode += !mode_ok;
     if (!wa.Check(x).in_workspace) continue;
     ++accepted;
-    INFO("sample " << n << " p = " << x.p_WP_W.transpose() << " q_wxyz = " << x.quaternion_wxyz().transpose()
-         << " det J_l = " << DetJl(kin, x, q).transpose());
+    INFO("sample " << n << " p = " << x.p_WP_W.transpose()
+                   << " q_wxyz = " << x.quaternion_wxyz().transpose()
+                   << " det J_l = " << DetJl(kin, x, q).transpose());
     CHECK(mode_ok);
     Pose y;
     REQUIRE(kin.ForwardKinematics(q, &y));
@@ -50,4 +52,3 @@ TEST_CASE("every pose the workspace analyzer accepts is in the built assembly mo
   INFO(accepted << " poses accepted, " << other_mode << " IK solutions in the other assembly mode");
   CHECK(accepted >= 50);
 }
-

@@ -61,7 +61,8 @@ class Sandbox {
   std::string dir_;
 };
 
-const char* kHomeState = R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}})";
+const char* kHomeState =
+    R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}})";
 
 }  // namespace
 
@@ -88,9 +89,28 @@ TEST_CASE("rapr model reproduces the README home-pose check values", "[cli]") {
   CHECK(j["singularity"]["rank_JlJp"] == 6);
   CHECK(j["in_workspace"] == true);
   // Every output key of the issue is present, matrices as row-major nested arrays.
-  for (const char* key : {"q", "s", "J", "Jl", "Kl", "Jp", "Jdot", "M", "C", "g", "u", "zeta", "eta",
-                          "Ktilde", "tau", "N_J", "V", "cond", "singularity",
-                          "spherical_joint_angles_deg", "in_workspace", "workspace_reason"})
+  for (const char* key : {"q",
+                          "s",
+                          "J",
+                          "Jl",
+                          "Kl",
+                          "Jp",
+                          "Jdot",
+                          "M",
+                          "C",
+                          "g",
+                          "u",
+                          "zeta",
+                          "eta",
+                          "Ktilde",
+                          "tau",
+                          "N_J",
+                          "V",
+                          "cond",
+                          "singularity",
+                          "spherical_joint_angles_deg",
+                          "in_workspace",
+                          "workspace_reason"})
     CHECK(j.contains(key));
   CHECK(j["J"].size() == 9);
   CHECK(j["J"][0].size() == 6);
@@ -101,8 +121,8 @@ TEST_CASE("rapr model reproduces the README home-pose check values", "[cli]") {
 TEST_CASE("rapr model: no IK solution, malformed JSON, unknown keys, bad robot file", "[cli]") {
   Sandbox sb;
   SECTION("a pose with no IK solution gives ok false and exit 1") {
-    RunResult r =
-        sb.Rapr("model", R"({"pose": {"position_m": [0, 0, 1.5], "quaternion_wxyz": [1, 0, 0, 0]}})");
+    RunResult r = sb.Rapr(
+        "model", R"({"pose": {"position_m": [0, 0, 1.5], "quaternion_wxyz": [1, 0, 0, 0]}})");
     CHECK(r.exit_code == 1);
     json j = json::parse(r.out);
     CHECK(j["ok"] == false);
@@ -110,7 +130,8 @@ TEST_CASE("rapr model: no IK solution, malformed JSON, unknown keys, bad robot f
   }
   SECTION("malformed JSON gives line:column and exit 2") {
     // Line 3, the missing comma before the third number (column 29).
-    std::string text = "{\n  \"pose\": {\"position_m\": [0, 0, 0.52],\n    \"quaternion_wxyz\": [1, 0 0, 0]}}\n";
+    std::string text =
+        "{\n  \"pose\": {\"position_m\": [0, 0, 0.52],\n    \"quaternion_wxyz\": [1, 0 0, 0]}}\n";
     std::string file = sb.Write("bad.json", text);
     RunResult r = sb.Rapr("model '" + file + "'");
     CHECK(r.exit_code == 2);
@@ -130,10 +151,14 @@ TEST_CASE("rapr model: no IK solution, malformed JSON, unknown keys, bad robot f
     CHECK_THAT(r.err, Catch::Contains("<stdin>:1:") && Catch::Contains("malformed JSON"));
   }
   SECTION("unknown keys exit 2 and name the key") {
-    RunResult r = sb.Rapr("model", R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}, "twsit": [0,0,0,0,0,0]})");
+    RunResult r = sb.Rapr(
+        "model",
+        R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}, "twsit": [0,0,0,0,0,0]})");
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.err, Catch::Contains("twsit") && Catch::Contains("unknown key"));
-    RunResult r2 = sb.Rapr("model", R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}, "target": {"acel": [0,0,0,0,0,0]}})");
+    RunResult r2 = sb.Rapr(
+        "model",
+        R"({"pose": {"position_m": [0, 0, 0.52], "quaternion_wxyz": [1, 0, 0, 0]}, "target": {"acel": [0,0,0,0,0,0]}})");
     CHECK(r2.exit_code == 2);
     CHECK_THAT(r2.err, Catch::Contains("target.acel"));
   }

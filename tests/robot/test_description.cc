@@ -1,5 +1,5 @@
-// The robot file: the project's copy equals the shared reference, and bad files are rejected with an
-// error naming the file and the key path.
+// The robot file: the project's copy equals the shared reference, and bad files are rejected with
+// an error naming the file and the key path.
 #include <catch2/catch.hpp>
 
 #include <stdlib.h>
@@ -43,7 +43,8 @@ struct TempDir {
 };
 
 // Replaces the n-th (0-based) occurrence of `from` in `text`; fails the test when it is absent.
-std::string ReplaceNth(std::string text, const std::string& from, const std::string& to, int n = 0) {
+std::string ReplaceNth(std::string text, const std::string& from, const std::string& to,
+                       int n = 0) {
   size_t pos = text.find(from);
   for (int k = 0; k < n && pos != std::string::npos; ++k) pos = text.find(from, pos + 1);
   REQUIRE(pos != std::string::npos);
@@ -81,7 +82,8 @@ TEST_CASE("the unmodified robot file loads with the values of the file", "[descr
   auto d = LoadRobotDescription(path);
   CHECK(d.source_file == path);
   CHECK(d.platform.mass_kg == 0.6);
-  CHECK(d.legs[2].joints[2].axis_W.isApprox(Eigen::Vector3d(0.173648177667, 0.984807753012, 0), 1e-9));
+  CHECK(d.legs[2].joints[2].axis_W.isApprox(Eigen::Vector3d(0.173648177667, 0.984807753012, 0),
+                                            1e-9));
   CHECK(d.legs[1].distal_link_length_m == 0.42);
   CHECK(d.actuation.joint_side_inertia_kgm2 == 0.023170588235);
   CHECK(d.gains.K_translational_N_per_m == 600.0);
@@ -94,8 +96,8 @@ TEST_CASE("bad robot files give an error naming the file and the key path", "[de
   std::string key;
 
   SECTION("missing key") {
-    std::string p = dir.Write("missing.yaml",
-                              ReplaceNth(good, "  mass_kg: 0.6   #", "  #mass_kg: 0.6   #"));
+    std::string p =
+        dir.Write("missing.yaml", ReplaceNth(good, "  mass_kg: 0.6   #", "  #mass_kg: 0.6   #"));
     std::string msg = LoadError(p, &key);
     CHECK(key == "platform.mass_kg");
     CHECK_THAT(msg, Catch::Contains(p) && Catch::Contains("platform.mass_kg") &&
@@ -112,8 +114,9 @@ TEST_CASE("bad robot files give an error naming the file and the key path", "[de
   }
   SECTION("non-unit axis") {
     std::string p = dir.Write(
-        "axis.yaml", ReplaceNth(good, "axis_unit_vector_unitless: [-0.173648177667, 0.984807753012, 0.0]",
-                                "axis_unit_vector_unitless: [-0.2, 0.984807753012, 0.0]"));
+        "axis.yaml",
+        ReplaceNth(good, "axis_unit_vector_unitless: [-0.173648177667, 0.984807753012, 0.0]",
+                   "axis_unit_vector_unitless: [-0.2, 0.984807753012, 0.0]"));
     std::string msg = LoadError(p, &key);
     CHECK(key == "legs[1].actuated_joints[1].axis_unit_vector_unitless");
     CHECK_THAT(msg, Catch::Contains(p) &&
@@ -137,8 +140,9 @@ TEST_CASE("bad robot files give an error naming the file and the key path", "[de
     CHECK_THAT(msg, Catch::Contains(p) && Catch::Contains("links.distal_link_mass_kg"));
   }
   SECTION("non-positive mass in a list") {
-    std::string p = dir.Write("crank_mass.yaml", ReplaceNth(good, "crank_mass_kg: [0.2, 0.15, 0.15]",
-                                                            "crank_mass_kg: [0.2, 0.0, 0.15]"));
+    std::string p = dir.Write(
+        "crank_mass.yaml",
+        ReplaceNth(good, "crank_mass_kg: [0.2, 0.15, 0.15]", "crank_mass_kg: [0.2, 0.0, 0.15]"));
     std::string msg = LoadError(p, &key);
     CHECK(key == "links.crank_mass_kg[1]");
     CHECK_THAT(msg, Catch::Contains(p) && Catch::Contains("links.crank_mass_kg[1]"));
@@ -150,8 +154,9 @@ TEST_CASE("bad robot files give an error naming the file and the key path", "[de
     CHECK_THAT(msg, Catch::Contains(p) && Catch::Contains("malformed YAML"));
   }
   SECTION("unknown key") {
-    std::string p = dir.Write("unknown.yaml", ReplaceNth(good, "  mass_kg: 0.6   #",
-                                                         "  mass_kilograms: 0.6\n  mass_kg: 0.6   #"));
+    std::string p = dir.Write(
+        "unknown.yaml",
+        ReplaceNth(good, "  mass_kg: 0.6   #", "  mass_kilograms: 0.6\n  mass_kg: 0.6   #"));
     std::string msg = LoadError(p, &key);
     CHECK(key == "platform.mass_kilograms");
     CHECK_THAT(msg, Catch::Contains(p) && Catch::Contains("platform.mass_kilograms") &&

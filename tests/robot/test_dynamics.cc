@@ -41,7 +41,8 @@ struct Model {
 
 }  // namespace
 
-TEST_CASE("M is symmetric positive definite and holds the platform mass and inertia", "[dynamics]") {
+TEST_CASE("M is symmetric positive definite and holds the platform mass and inertia",
+          "[dynamics]") {
   Model m;
   std::mt19937 rng(3);
   for (int n = 0; n < 60; ++n) {
@@ -57,7 +58,8 @@ TEST_CASE("M is symmetric positive definite and holds the platform mass and iner
     Matrix6d Mp = d.M - Rapr9().actuation.joint_side_inertia_kgm2 * st.J.transpose() * st.J;
     Matrix6d ref = Matrix6d::Zero();
     ref.topLeftCorner<3, 3>() = Rapr9().platform.mass_kg * Matrix3d::Identity();
-    ref.bottomRightCorner<3, 3>() = x.R_WB * Rapr9().platform.inertia_about_com_B_kgm2 * x.R_WB.transpose();
+    ref.bottomRightCorner<3, 3>() =
+        x.R_WB * Rapr9().platform.inertia_about_com_B_kgm2 * x.R_WB.transpose();
     CHECK((Mp - ref).norm() <= 1e-12 * d.M.norm());
   }
 }
@@ -96,12 +98,14 @@ TEST_CASE("g is the gradient of the potential energy along any twist", "[dynamic
       Vector6d t = rapr::test::RandomTwist(rng);
       DynamicsTerms d = m.Terms(x, t, links);
       double dV = (m.dyn.PotentialEnergy(m.State(Move(x, t, h)), o) -
-                   m.dyn.PotentialEnergy(m.State(Move(x, t, -h)), o)) / (2 * h);
+                   m.dyn.PotentialEnergy(m.State(Move(x, t, -h)), o)) /
+                  (2 * h);
       INFO("links " << links << " sample " << n);
       CHECK_THAT(d.g.dot(t), WithinAbs(dV, 1e-7));
       if (!links) {
         CHECK(d.g_links.norm() == 0);
-        CHECK_THAT(d.g[2], WithinRel(-Rapr9().platform.mass_kg * Rapr9().gravity_W_mps2.z(), 1e-12));
+        CHECK_THAT(d.g[2],
+                   WithinRel(-Rapr9().platform.mass_kg * Rapr9().gravity_W_mps2.z(), 1e-12));
         CHECK(d.g.tail<3>().norm() == 0);
       } else {
         CHECK(d.g_links.norm() > 0);

@@ -99,7 +99,8 @@ TEST_CASE("README home-pose check values", "[kinematics][check_values]") {
   CHECK_THAT(wr.singularity.cond_J, WithinAbs(23.05, 0.005));
   Eigen::JacobiSVD<Matrix96d> svd(ctl.kinematic_state().J);
   CHECK_THAT(svd.singularValues()[0] / svd.singularValues()[5], WithinAbs(23.05, 0.005));
-  CHECK_THAT(wr.singularity.cond_J, WithinRel(svd.singularValues()[0] / svd.singularValues()[5], 1e-9));
+  CHECK_THAT(wr.singularity.cond_J,
+             WithinRel(svd.singularValues()[0] / svd.singularValues()[5], 1e-9));
   // README prints 0 deg; the analyzer's acos-based angle carries ~1e-6 deg of round-off at 0.
   for (int i = 0; i < 3; ++i) CHECK_THAT(wr.spherical_joint_angle_deg[i], WithinAbs(0.0, 1e-4));
   CHECK(wr.in_workspace);
@@ -147,8 +148,7 @@ TEST_CASE("J_p of eq. (5) against central differences along a twist", "[kinemati
     Vector9d sdot_fd;
     for (int i = 0; i < 3; ++i) {
       const Vector3d& u = kin.description().platform.u_B_m[i];
-      sdot_fd.segment<3>(3 * i) =
-          ((xp.p_WP_W + xp.R_WB * u) - (xm.p_WP_W + xm.R_WB * u)) / (2 * h);
+      sdot_fd.segment<3>(3 * i) = ((xp.p_WP_W + xp.R_WB * u) - (xm.p_WP_W + xm.R_WB * u)) / (2 * h);
     }
     Vector9d sdot = st.Jp * t;
     CHECK((sdot - sdot_fd).norm() <= 1e-8 * (1 + sdot.norm()));
@@ -181,8 +181,11 @@ TEST_CASE("J_li and K_li of eq. (6) are the README's rows of the constraint grad
       }
       Vector3d D(1 / L.distal_link_length_m, 1 / L.rod_length_m[0], 1 / L.rod_length_m[1]);
       Matrix3d Jl_fd = D.asDiagonal() * dfds, Kl_fd = -(D.asDiagonal() * dfdq);
-      INFO("sample " << n << " leg " << i << "\nJl =\n" << st.legs[i].Jl << "\nfd =\n" << Jl_fd
-                     << "\nKl =\n" << st.legs[i].Kl << "\nfd =\n" << Kl_fd);
+      INFO("sample " << n << " leg " << i << "\nJl =\n"
+                     << st.legs[i].Jl << "\nfd =\n"
+                     << Jl_fd << "\nKl =\n"
+                     << st.legs[i].Kl << "\nfd =\n"
+                     << Kl_fd);
       CHECK((st.legs[i].Jl - Jl_fd).norm() <= 1e-8);
       CHECK((st.legs[i].Kl - Kl_fd).norm() <= 1e-8);
       // And the velocity relation itself, with q_dot from the leg IK along a random s_dot.
@@ -190,8 +193,7 @@ TEST_CASE("J_li and K_li of eq. (6) are the README's rows of the constraint grad
       REQUIRE(kin.LegInverse(i, s + h * sdot, &qp) == IkStatus::kOk);
       REQUIRE(kin.LegInverse(i, s - h * sdot, &qm) == IkStatus::kOk);
       Vector3d qdot_fd = (qp - qm) / (2 * h);
-      CHECK((st.legs[i].Jl * sdot - st.legs[i].Kl * qdot_fd).norm() <=
-            1e-7 * (1 + qdot_fd.norm()));
+      CHECK((st.legs[i].Jl * sdot - st.legs[i].Kl * qdot_fd).norm() <= 1e-7 * (1 + qdot_fd.norm()));
     }
   }
 }
@@ -215,7 +217,8 @@ TEST_CASE("J = K_l^-1 J_l J_p against central differences of the IK", "[kinemati
   }
 }
 
-TEST_CASE("J_dot against central differences of J along a constant twist", "[kinematics][jacobian]") {
+TEST_CASE("J_dot against central differences of J along a constant twist",
+          "[kinematics][jacobian]") {
   RobotKinematics kin(Rapr9());
   std::mt19937 rng(17);
   const double h = 1e-5;
@@ -227,7 +230,8 @@ TEST_CASE("J_dot against central differences of J along a constant twist", "[kin
     Vector6d t = rapr::test::RandomTwist(rng);
     Matrix96d Jdot;
     kin.JacobianDerivative(st, t, &Jdot);
-    Matrix96d Jdot_fd = (Evaluated(kin, Move(x, t, h)).J - Evaluated(kin, Move(x, t, -h)).J) / (2 * h);
+    Matrix96d Jdot_fd =
+        (Evaluated(kin, Move(x, t, h)).J - Evaluated(kin, Move(x, t, -h)).J) / (2 * h);
     INFO("sample " << n << "\nJdot =\n" << Jdot << "\nfd =\n" << Jdot_fd);
     CHECK((Jdot - Jdot_fd).norm() <= 1e-6 * (1 + Jdot.norm()));
   }
@@ -248,13 +252,13 @@ TEST_CASE("eq. (10): a singular leg 3 leaves J_l J_p at rank 6 unless z is in ke
   };
   REQUIRE(std::abs(Evaluated(kin, home).legs[2].Jl.determinant()) > 1e-3);
 
-  // Search straight paths from home (tilt about horizontal axes, combined with a shift) for the first
-  // sign change of det J_l3 with the IK valid all along, then bisect.
+  // Search straight paths from home (tilt about horizontal axes, combined with a shift) for the
+  // first sign change of det J_l3 with the IK valid all along, then bisect.
   auto path = [&](int dir, double s) {
     double az = dir * (2 * M_PI / 24);
     Vector6d t;
     t << 0.15 * std::cos(az + 1.0), 0.15 * std::sin(az + 1.0), -0.1 * (dir % 3),  // m per unit s
-        std::cos(az), std::sin(az), 0.3 * ((dir % 5) - 2);                           // rad per unit s
+        std::cos(az), std::sin(az), 0.3 * ((dir % 5) - 2);                        // rad per unit s
     return Move(home, t, s);
   };
   bool found = false;
@@ -287,8 +291,8 @@ TEST_CASE("eq. (10): a singular leg 3 leaves J_l J_p at rank 6 unless z is in ke
   KinematicState st = Evaluated(kin, singular);
   const Matrix3d& Jl3 = st.legs[2].Jl;
   Eigen::JacobiSVD<Matrix3d> svd3(Jl3, Eigen::ComputeFullV);
-  INFO("singular pose p = " << singular.p_WP_W.transpose() << "\nsv(J_l3) = "
-                            << svd3.singularValues().transpose());
+  INFO("singular pose p = " << singular.p_WP_W.transpose()
+                            << "\nsv(J_l3) = " << svd3.singularValues().transpose());
   REQUIRE(svd3.singularValues()[2] <= 1e-9 * svd3.singularValues()[0]);
 
   const Vector3d k = svd3.matrixV().col(2);
@@ -312,7 +316,8 @@ TEST_CASE("eq. (10): a singular leg 3 leaves J_l J_p at rank 6 unless z is in ke
 
   // Eq. (10) quantitatively: with legs 1 and 2 holding S_1, S_2, the only platform motion left is
   // a rotation about S_1S_2, which moves S_3 along +-z; J_l3 sees it as |J_l3 z|. So the smallest
-  // singular value of J_l J_p is bounded by the one of this motion's twist, and vanishes with J_l3 z.
+  // singular value of J_l J_p is bounded by the one of this motion's twist, and vanishes with J_l3
+  // z.
   const Vector3d s1 = st.legs[0].s_W_m, s2 = st.legs[1].s_W_m;
   Vector3d axis = (s2 - s1).normalized();
   Vector6d t_hinge;
@@ -326,10 +331,12 @@ TEST_CASE("eq. (10): a singular leg 3 leaves J_l J_p at rank 6 unless z is in ke
   CHECK_THAT(r.norm(), WithinRel((Jl3 * s3dot).norm(), 1e-9));
   CHECK(svd.singularValues()[5] <= r.norm() / t_hinge.norm() + 1e-12);
   // |J_l3 z|^2 = sum_k sigma_k^2 (v_k . z)^2 >= sigma_2^2 (1 - |k . z|^2) since sigma_3 = 0.
-  CHECK((Jl3 * z).norm() >= (1 - 1e-9) * std::sqrt(1 - alignment * alignment) * svd3.singularValues()[1]);
+  CHECK((Jl3 * z).norm() >=
+        (1 - 1e-9) * std::sqrt(1 - alignment * alignment) * svd3.singularValues()[1]);
 }
 
-TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank", "[kinematics][singularity]") {
+TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank",
+          "[kinematics][singularity]") {
   // Gauss-Newton (minimum-norm steps, finite-difference Jacobian) on the six pose coordinates to
   // reach J_l3 z = 0 (z = R e_z), starting from poses tilted towards leg 3's links.
   RobotKinematics kin(Rapr9());
@@ -346,7 +353,8 @@ TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank", "[kinema
   Pose x;
   for (int start = 0; start < 48 && !found; ++start) {
     const double az = 2 * M_PI * (start % 12) / 12, tilt = 0.6 + 0.3 * (start / 12);
-    x = Move(kin.description().home, (Vector6d() << 0, 0, 0, std::cos(az), std::sin(az), 0).finished(), tilt);
+    x = Move(kin.description().home,
+             (Vector6d() << 0, 0, 0, std::cos(az), std::sin(az), 0).finished(), tilt);
     Vector3d r;
     if (!residual(x, &r)) continue;
     for (int it = 0; it < 60; ++it) {
@@ -354,7 +362,8 @@ TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank", "[kinema
       bool ok = true;
       for (int c = 0; c < 6 && ok; ++c) {
         Vector3d rp, rm;
-        ok = residual(Move(x, Vector6d::Unit(c), 1e-7), &rp) && residual(Move(x, Vector6d::Unit(c), -1e-7), &rm);
+        ok = residual(Move(x, Vector6d::Unit(c), 1e-7), &rp) &&
+             residual(Move(x, Vector6d::Unit(c), -1e-7), &rm);
         A.col(c) = (rp - rm) / 2e-7;
       }
       if (!ok) break;
