@@ -137,6 +137,29 @@ TEST_CASE("torque distribution: J^T tau = u for random SPD W, J^T N_J tau0 = 0",
       CHECK(other.dot(W * other) >= tau_p.dot(W * tau_p) - 1e-9);
     }
   }
+  // The same with a diagonal W.
+  for (int n = 0; n < 20; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    KinematicState st;
+    kin.Evaluate(x, q, &st);
+    TorqueDistribution dist;
+    std::uniform_real_distribution<double> uw(0.1, 10.0);
+    Vector9d w;
+    for (int k = 0; k < 9; ++k) w[k] = uw(rng);
+    REQUIRE(dist.SetWeightDiagonal(w));
+    Vector6d u = rapr::test::RandomTwist(rng, 20, 2);
+    Vector9d tau0 = Vector9d::LinSpaced(-3, 4), tau, tau_p;
+    REQUIRE(dist.Distribute(st.J, u, tau0, &tau));
+    REQUIRE(dist.Distribute(st.J, u, Vector9d::Zero(), &tau_p));
+    CHECK((st.J.transpose() * tau - u).norm() <= 1e-10);
+    CHECK((st.J.transpose() * (tau - tau_p)).norm() <= 1e-10);
+    // Weighted least norm: tau_p = W^-1 J lambda for some lambda, i.e. W tau_p in range(J).
+    Vector9d Wt = w.asDiagonal() * tau_p;
+    Vector6d lambda = (st.J.transpose() * st.J).ldlt().solve(st.J.transpose() * Wt);
+    CHECK((st.J * lambda - Wt).norm() <= 1e-9 * (1 + Wt.norm()));
+  }
   // A W that is not SPD is refused and the previous one kept.
   TorqueDistribution dist;
   Matrix9d bad = Matrix9d::Identity();

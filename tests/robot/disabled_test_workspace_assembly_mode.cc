@@ -52,3 +52,21 @@ TEST_CASE("every pose the workspace analyzer accepts is in the built assembly mo
   INFO(accepted << " poses accepted, " << other_mode << " IK solutions in the other assembly mode");
   CHECK(accepted >= 50);
 }
+
+TEST_CASE("regression: an accepted pose with leg 2 in the other assembly mode", "[workspace]") {
+  RobotKinematics kin(Rapr9());
+  WorkspaceAnalyzer wa(kin);
+  const Pose x = Pose::FromQuaternion(Vector3d(0.0071921, -0.0962181, 0.584295),
+                                      Eigen::Vector4d(0.829452, 0.267455, 0.221475, 0.437522));
+  Vector9d q;
+  REQUIRE(kin.InverseKinematics(x, &q) == IkStatus::kOk);
+  const Vector3d det = DetJl(kin, x, q);
+  INFO("det J_l per leg = " << det.transpose());
+  CHECK(det[1] < 0);  // leg 2 (index 1) beyond its leg singularity; fk_assembly_mode_sign = +1
+  Pose y;
+  REQUIRE(kin.ForwardKinematics(q, &y));
+  const double dp = (y.p_WP_W - x.p_WP_W).norm();
+  INFO("FK(IK(x)) is " << dp << " m away");
+  // Expected: either the analyzer rejects the pose, or FK reproduces it.
+  CHECK((!wa.Check(x).in_workspace || dp <= 1e-9));
+}
