@@ -428,10 +428,13 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     }
     if (state_ == MasterState::kBooting) {
       if (n.phase == NodePhase::kIdentity || n.phase == NodePhase::kConfigure) RunBootStep(n, tx);
-      if (n.phase != NodePhase::kEnabled && n.phase_us > cfg_.boot_timeout_us &&
-          state_ == MasterState::kBooting) {
-        std::snprintf(error_, sizeof(error_), "node %u: boot timeout (phase %d, statusword 0x%04X)",
-                      n.cfg.node_id, static_cast<int>(n.phase), n.fb.statusword);
+      // A node ready to start waits for the others: the slow ones are to blame.
+      if (n.phase != NodePhase::kEnabled && n.phase != NodePhase::kReadyToStart &&
+          n.phase_us > cfg_.boot_timeout_us && state_ == MasterState::kBooting) {
+        static const char* kPhase[] = {"waiting for boot-up", "reading identity", "configuring",
+                                       "ready to start", "enabling (402)", "enabled", "failed"};
+        std::snprintf(error_, sizeof(error_), "node %u: boot timeout (%s, statusword 0x%04X)",
+                      n.cfg.node_id, kPhase[static_cast<int>(n.phase)], n.fb.statusword);
         Log(n.cfg.node_id, MasterEventKind::kBootTimeout, static_cast<uint32_t>(n.phase));
         state_ = MasterState::kFailed;
       }

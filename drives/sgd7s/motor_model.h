@@ -55,6 +55,8 @@ class MotorModel {
     torque_ = 0;
     thermal_ = 0;
   }
+  /// Amplifier off (torque 0); the thermal state is physical and stays.
+  void ResetTorque() noexcept { torque_ = 0; }
   double torque_Nm() const noexcept { return torque_; }
 
  private:

@@ -227,10 +227,7 @@ void Sgd7sNode::ResetApplication() noexcept {
   vel_integral_ = 0;
   applied_torque_Nm_ = 0;
   last_transition_ = 0;
-  // the motor's thermal state is physical and survives a reset; the torque does not
-  double thermal = motor_.thermal();
-  motor_.Reset();
-  (void)thermal;
+  motor_.ResetTorque();  // the thermal state is physical and survives an NMT reset
 }
 
 void Sgd7sNode::PowerOn() noexcept {
@@ -262,6 +259,9 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
       case NmtSlave::ResetRequest::kNone: break;
     }
     nmt_cache_ = nmt_.state();
+    if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
+        sm_.power_enabled())
+      controlword_ = cia402::kCmdQuickStop;  // leaving operational: quick stop (0x6007 = 3)
     return;
   }
   if (st == NmtState::kInitialising) return;

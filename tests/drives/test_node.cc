@@ -200,18 +200,21 @@ TEST_CASE("heartbeat loss of the master -> fault 0x8130", "[drive][fault]") {
 
 TEST_CASE("SYNC loss in operation -> fault 0x8100", "[drive][fault]") {
   NodeHarness h(1);
-  EnableCst(h);
-  REQUIRE(h.node().state() == State::kOperationEnabled);
-  h.Nmt(0x80, 1);
-  h.Step();
+  h.Boot();
   REQUIRE(h.DownloadU32(0x1006, 0, 500, 4) == 0);
+  REQUIRE(h.DownloadU32(0x6060, 0, 10, 1) == 0);
   h.Nmt(1, 1);
+  h.Step();
+  h.Cycle(0x06, 0);
   h.Cycle(0x0F, 0);
+  for (int i = 0; i < 40; ++i) h.Cycle(0x0F, 0);  // SYNC every 500 us: no false timeout
+  REQUIRE(h.node().state() == State::kOperationEnabled);
   h.ClearRx();
   h.Steps(2);  // no SYNC for 1 ms > 1.5 periods
   CHECK(h.node().state() == State::kFaultReactionActive);
   h.Steps(4);
   CHECK(h.node().state() == State::kFault);
+  CHECK(h.node().error_code() == kEmcyCommunication);
   CHECK(h.SawEmcy(kEmcyCommunication));
 }
 
@@ -259,4 +262,15 @@ TEST_CASE("fault injection over SDO 0x2F00", "[drive][fault]") {
   h.Cycle(0x0F, 0);
   CHECK(h.node().state() == State::kFault);
   CHECK(h.SawEmcy(0x5555));
+}
+
+TEST_CASE("NMT leaving operational in Operation enabled -> quick stop", "[drive][nmt]") {
+  NodeHarness h(1);
+  EnableCst(h);
+  h.Cycle(0x0F, 400);
+  CHECK(h.node().applied_torque_Nm() > 1.0);
+  h.Nmt(0x80, 1);  // pre-operational: no more PDOs
+  h.Steps(3);
+  CHECK(h.node().state() == State::kSwitchOnDisabled);  // quick stop done at standstill
+  CHECK(h.node().applied_torque_Nm() == 0);
 }

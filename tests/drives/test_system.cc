@@ -281,3 +281,60 @@ TEST_CASE("the tick path allocates nothing (master + 9 drives + bus)", "[system]
   CHECK(rapr::test::Allocations() == after + 1);
   delete p;
 }
+
+TEST_CASE("default (full) PDO maps work too: 15-byte FD RPDO, 9-byte TPDO", "[system]") {
+  CanopenDriveSystemConfig c;
+  c.master.compact_pdos = false;
+  CanopenDriveSystem s(c);
+  REQUIRE(s.booted());
+  JointCommand cmd;
+  cmd.torque_Nm.fill(-2.5);
+  PlantJointState plant;
+  plant.position_rad.fill(0.25);
+  PlantJointTorque out;
+  JointFeedback fb;
+  for (int i = 0; i < 20; ++i) Tick(s, cmd, plant, &out, &fb);
+  CHECK(fb.all_fresh);
+  CHECK(out.torque_Nm[8] == Approx(-2.5).margin(0.011));
+  CHECK(fb.torque_actual_Nm[8] == Approx(-2.5).margin(0.011));
+  CHECK(fb.motor_position_counts[8] ==
+        static_cast<int64_t>(std::floor(0.25 * s.config().belt_ratio / (2 * M_PI) * (1 << 20))));
+}
+
+TEST_CASE("master: a node that never boots -> boot timeout, clear error", "[system]") {
+  MasterConfig mc;
+  mc.nodes = {MasterNodeConfig{1}, MasterNodeConfig{2}};
+  mc.boot_timeout_us = 100000;
+  Master master(mc);
+  MemoryBus bus(2, 256);
+  Sgd7sNode node(1, Sgd7sConfig{});
+  master.Start(bus.port(0));
+  Frame f;
+  for (int i = 0; i < 400 && master.state() == MasterState::kBooting; ++i) {
+    master.BeginCycle(500, bus.port(0));
+    while (bus.port(1).Receive(&f)) node.OnFrame(f, bus.port(1));
+    node.Process(500, bus.port(1));
+    node.SendSyncTpdos(bus.port(1));
+    while (bus.port(0).Receive(&f)) master.OnFrame(f, bus.port(0));
+    master.EndCycle();
+  }
+  CHECK(master.state() == MasterState::kFailed);
+  INFO(master.error());
+  CHECK(std::string(master.error()).find("node 2: boot timeout (waiting for boot-up") !=
+        std::string::npos);
+  CHECK(master.HasEvent(MasterEventKind::kBootUp, 1));
+  CHECK_FALSE(master.HasEvent(MasterEventKind::kBootUp, 2));
+  CHECK(node.nmt_state() == NmtState::kPreOperational);  // nothing was started
+}
+
+TEST_CASE("master: bad configurations are refused at construction", "[system]") {
+  MasterConfig mc;
+  CHECK_THROWS_AS(Master(mc), std::invalid_argument);
+  mc.nodes = {MasterNodeConfig{3}, MasterNodeConfig{3}};
+  CHECK_THROWS_AS(Master(mc), std::invalid_argument);
+  mc.nodes = {MasterNodeConfig{0}};
+  CHECK_THROWS_AS(Master(mc), std::invalid_argument);
+  CanopenDriveSystemConfig c;
+  c.master.nodes.pop_back();
+  CHECK_THROWS_AS(CanopenDriveSystem(c), std::invalid_argument);
+}
