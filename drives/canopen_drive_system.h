@@ -1,8 +1,8 @@
-// DriveSystem over CANopen: the master + nine emulated SGD7S drives + an in-memory CAN FD bus, for the
-// HIL tick (drives/joint_io.h). Joint side at the interface; the drives work on the motor side of the
-// belt: joint torque = belt_ratio * motor torque, motor angle = belt_ratio * (joint angle - offset).
-// The rotor inertia is in MuJoCo's armature: the drives only turn the plant's joint state into encoder
-// counts and output torque (no motor dynamics integrated here).
+// DriveSystem over CANopen: the master + nine emulated SGD7S drives + an in-memory CAN FD bus, for
+// the HIL tick (drives/joint_io.h). Joint side at the interface; the drives work on the motor side
+// of the belt: joint torque = belt_ratio * motor torque, motor angle = belt_ratio * (joint angle -
+// offset). The rotor inertia is in MuJoCo's armature: the drives only turn the plant's joint state
+// into encoder counts and output torque (no motor dynamics integrated here).
 #pragma once
 
 #include <array>
@@ -18,10 +18,10 @@ namespace rapr::drives {
 struct CanopenDriveSystemConfig {
   double belt_ratio = 2.117647058824;  ///< rapr9.yaml actuation.belt_ratio_unitless (72/34)
   Sgd7sConfig drive;                   ///< motor (SGMCS-05B defaults) and identity of every drive
-  MasterConfig master = DefaultRobotMasterConfig();  ///< nodes 1..9 = joints q11..q33
-  uint32_t period_us = 500;            ///< bus cycle (SYNC period)
+  MasterConfig master = DefaultRobotMasterConfig();   ///< nodes 1..9 = joints q11..q33
+  uint32_t period_us = 500;                           ///< bus cycle (SYNC period)
   std::array<double, kNumJoints> joint_offset_rad{};  ///< joint angle at encoder count 0
-  int boot_max_cycles = 8000;          ///< Reset() gives up after this many cycles (4 s at 2 kHz)
+  int boot_max_cycles = 8000;  ///< Reset() gives up after this many cycles (4 s at 2 kHz)
 };
 
 class CanopenDriveSystem final : public DriveSystem {

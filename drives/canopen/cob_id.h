@@ -1,5 +1,5 @@
-// CANopen function codes and default COB-IDs (CiA 301, pre-defined connection set), and the frame sink
-// protocol objects send through.
+// CANopen function codes and default COB-IDs (CiA 301, pre-defined connection set), and the frame
+// sink protocol objects send through.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +8,8 @@
 
 namespace rapr::canopen {
 
-/// Function codes of the pre-defined connection set; the COB-ID is code + node-ID (except NMT, SYNC).
+/// Function codes of the pre-defined connection set; the COB-ID is code + node-ID (except NMT,
+/// SYNC).
 enum class FunctionCode : uint16_t {
   kNmt = 0x000,        ///< NMT module control (node-ID in byte 1)
   kSync = 0x080,       ///< SYNC (0x1005)
@@ -38,7 +39,8 @@ constexpr uint16_t DefaultRpdoCobId(int n, uint8_t node_id) noexcept {
 }
 
 /// Builds a frame; FD when `fd` or len > 8 (then len is padded to a valid FD length).
-inline Frame MakeFrame(uint16_t cob_id, const uint8_t* data, uint8_t len, bool fd = false) noexcept {
+inline Frame MakeFrame(uint16_t cob_id, const uint8_t* data, uint8_t len,
+                       bool fd = false) noexcept {
   Frame f;
   f.can_id = cob_id & 0x7FFu;
   if (len > kClassicMaxLen) fd = true;

@@ -1,4 +1,5 @@
-// EMCY producer (CiA 301 §7.2.7): COB-ID 0x1014, error register 0x1001, pre-defined error field 0x1003.
+// EMCY producer (CiA 301 §7.2.7): COB-ID 0x1014, error register 0x1001, pre-defined error field
+// 0x1003.
 #pragma once
 
 #include <array>
@@ -10,12 +11,12 @@ namespace rapr::canopen {
 
 /// Error codes used by the emulated drive (CiA 301 / CiA 402 tables); bus values.
 enum EmcyCode : uint16_t {
-  kEmcyNoError = 0x0000,         ///< error reset / no error
+  kEmcyNoError = 0x0000,  ///< error reset / no error
   kEmcyGeneric = 0x1000,
-  kEmcyOverload = 0x2310,        ///< continuous over-current (I²t overload)
-  kEmcyCommunication = 0x8100,   ///< communication, generic: SYNC timeout (as CANopenNode)
-  kEmcyHeartbeat = 0x8130,       ///< life guard / heartbeat error
-  kEmcyPdoLength = 0x8210,       ///< PDO not processed due to length error
+  kEmcyOverload = 0x2310,       ///< continuous over-current (I²t overload)
+  kEmcyCommunication = 0x8100,  ///< communication, generic: SYNC timeout (as CANopenNode)
+  kEmcyHeartbeat = 0x8130,      ///< life guard / heartbeat error
+  kEmcyPdoLength = 0x8210,      ///< PDO not processed due to length error
   kEmcyPdoLengthExceeded = 0x8220,
   kEmcySyncLength = 0x8240,      ///< unexpected SYNC data length
   kEmcyOverspeed = 0x8400,       ///< velocity speed controller (overspeed)
@@ -46,9 +47,9 @@ bool DecodeEmcy(const Frame& f, EmcyMessage* out) noexcept;
 class EmcyProducer {
  public:
   static constexpr int kHistory = 8;
-  uint32_t cob_id = 0;         ///< 0x1014 (bit 31 = invalid)
-  uint8_t error_register = 0;  ///< 0x1001
-  uint8_t history_count = 0;   ///< 0x1003 sub 0 (write 0 clears)
+  uint32_t cob_id = 0;                       ///< 0x1014 (bit 31 = invalid)
+  uint8_t error_register = 0;                ///< 0x1001
+  uint8_t history_count = 0;                 ///< 0x1003 sub 0 (write 0 clears)
   std::array<uint32_t, kHistory> history{};  ///< 0x1003 sub 1.. (newest first): code | info << 16
 
   /// Queues an EMCY: sets `reg_bits` (generic bit added when any set) and records the code.

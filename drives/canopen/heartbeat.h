@@ -1,4 +1,5 @@
-// Heartbeat producer (0x1017, ms) and consumer (0x1016: node-ID << 16 | time ms) (CiA 301 §7.2.8.3.2).
+// Heartbeat producer (0x1017, ms) and consumer (0x1016: node-ID << 16 | time ms) (CiA 301
+// §7.2.8.3.2).
 #pragma once
 
 #include <array>

@@ -1,5 +1,5 @@
-// An in-memory CAN FD bus: every frame one port sends is queued at every other port, in order, as on a
-// real bus. Fixed-capacity queues (allocated at construction); Send/Receive allocate nothing.
+// An in-memory CAN FD bus: every frame one port sends is queued at every other port, in order, as
+// on a real bus. Fixed-capacity queues (allocated at construction); Send/Receive allocate nothing.
 #pragma once
 
 #include <cstdint>

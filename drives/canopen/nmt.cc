@@ -4,10 +4,14 @@ namespace rapr::canopen {
 
 const char* NmtStateName(NmtState s) noexcept {
   switch (s) {
-    case NmtState::kInitialising: return "initialising";
-    case NmtState::kStopped: return "stopped";
-    case NmtState::kOperational: return "operational";
-    case NmtState::kPreOperational: return "pre-operational";
+    case NmtState::kInitialising:
+      return "initialising";
+    case NmtState::kStopped:
+      return "stopped";
+    case NmtState::kOperational:
+      return "operational";
+    case NmtState::kPreOperational:
+      return "pre-operational";
   }
   return "unknown";
 }
@@ -27,12 +31,18 @@ NmtSlave::ResetRequest NmtSlave::OnFrame(const Frame& f) noexcept {
     return ResetRequest::kNone;
   }
   switch (static_cast<NmtCommand>(f.data[0])) {
-    case NmtCommand::kStart: state_ = NmtState::kOperational; return ResetRequest::kNone;
-    case NmtCommand::kStop: state_ = NmtState::kStopped; return ResetRequest::kNone;
+    case NmtCommand::kStart:
+      state_ = NmtState::kOperational;
+      return ResetRequest::kNone;
+    case NmtCommand::kStop:
+      state_ = NmtState::kStopped;
+      return ResetRequest::kNone;
     case NmtCommand::kEnterPreOperational:
       state_ = NmtState::kPreOperational;
       return ResetRequest::kNone;
-    case NmtCommand::kResetNode: state_ = NmtState::kInitialising; return ResetRequest::kNode;
+    case NmtCommand::kResetNode:
+      state_ = NmtState::kInitialising;
+      return ResetRequest::kNode;
     case NmtCommand::kResetCommunication:
       state_ = NmtState::kInitialising;
       return ResetRequest::kCommunication;

@@ -9,28 +9,50 @@ namespace rapr::canopen {
 
 const char* SdoAbortText(uint32_t code) noexcept {
   switch (code) {
-    case kAbortNone: return "no abort";
-    case kAbortToggle: return "toggle bit not alternated";
-    case kAbortTimeout: return "SDO protocol timed out";
-    case kAbortCommand: return "client/server command specifier not valid or unknown";
-    case kAbortOutOfMemory: return "out of memory";
-    case kAbortUnsupported: return "unsupported access to an object";
-    case kAbortWriteOnly: return "attempt to read a write only object";
-    case kAbortReadOnly: return "attempt to write a read only object";
-    case kAbortNoObject: return "object does not exist in the object dictionary";
-    case kAbortNotMappable: return "object cannot be mapped to the PDO";
-    case kAbortPdoLength: return "number and length of mapped objects exceed PDO length";
-    case kAbortParamIncompatible: return "general parameter incompatibility";
-    case kAbortLength: return "data type does not match, length of service parameter does not match";
-    case kAbortLengthHigh: return "length of service parameter too high";
-    case kAbortLengthLow: return "length of service parameter too low";
-    case kAbortNoSub: return "sub-index does not exist";
-    case kAbortValueRange: return "invalid value for parameter";
-    case kAbortValueHigh: return "value of parameter written too high";
-    case kAbortValueLow: return "value of parameter written too low";
-    case kAbortGeneral: return "general error";
-    case kAbortDeviceState: return "data cannot be transferred because of the present device state";
-    default: return "unknown abort code";
+    case kAbortNone:
+      return "no abort";
+    case kAbortToggle:
+      return "toggle bit not alternated";
+    case kAbortTimeout:
+      return "SDO protocol timed out";
+    case kAbortCommand:
+      return "client/server command specifier not valid or unknown";
+    case kAbortOutOfMemory:
+      return "out of memory";
+    case kAbortUnsupported:
+      return "unsupported access to an object";
+    case kAbortWriteOnly:
+      return "attempt to read a write only object";
+    case kAbortReadOnly:
+      return "attempt to write a read only object";
+    case kAbortNoObject:
+      return "object does not exist in the object dictionary";
+    case kAbortNotMappable:
+      return "object cannot be mapped to the PDO";
+    case kAbortPdoLength:
+      return "number and length of mapped objects exceed PDO length";
+    case kAbortParamIncompatible:
+      return "general parameter incompatibility";
+    case kAbortLength:
+      return "data type does not match, length of service parameter does not match";
+    case kAbortLengthHigh:
+      return "length of service parameter too high";
+    case kAbortLengthLow:
+      return "length of service parameter too low";
+    case kAbortNoSub:
+      return "sub-index does not exist";
+    case kAbortValueRange:
+      return "invalid value for parameter";
+    case kAbortValueHigh:
+      return "value of parameter written too high";
+    case kAbortValueLow:
+      return "value of parameter written too low";
+    case kAbortGeneral:
+      return "general error";
+    case kAbortDeviceState:
+      return "data cannot be transferred because of the present device state";
+    default:
+      return "unknown abort code";
   }
 }
 
@@ -38,14 +60,19 @@ uint16_t DataTypeSize(DataType t) noexcept {
   switch (t) {
     case DataType::kBoolean:
     case DataType::kInt8:
-    case DataType::kUint8: return 1;
+    case DataType::kUint8:
+      return 1;
     case DataType::kInt16:
-    case DataType::kUint16: return 2;
+    case DataType::kUint16:
+      return 2;
     case DataType::kInt32:
-    case DataType::kUint32: return 4;
+    case DataType::kUint32:
+      return 4;
     case DataType::kInt64:
-    case DataType::kUint64: return 8;
-    default: return 0;
+    case DataType::kUint64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -145,15 +172,24 @@ int64_t ObjectDictionary::GetInt(const OdEntry& e) noexcept {
   if (!e.is_integer() || e.data == nullptr) return 0;
   switch (e.type) {
     case DataType::kBoolean:
-    case DataType::kUint8: return *static_cast<const uint8_t*>(e.data);
-    case DataType::kInt8: return *static_cast<const int8_t*>(e.data);
-    case DataType::kUint16: return *static_cast<const uint16_t*>(e.data);
-    case DataType::kInt16: return *static_cast<const int16_t*>(e.data);
-    case DataType::kUint32: return *static_cast<const uint32_t*>(e.data);
-    case DataType::kInt32: return *static_cast<const int32_t*>(e.data);
-    case DataType::kUint64: return static_cast<int64_t>(*static_cast<const uint64_t*>(e.data));
-    case DataType::kInt64: return *static_cast<const int64_t*>(e.data);
-    default: return 0;
+    case DataType::kUint8:
+      return *static_cast<const uint8_t*>(e.data);
+    case DataType::kInt8:
+      return *static_cast<const int8_t*>(e.data);
+    case DataType::kUint16:
+      return *static_cast<const uint16_t*>(e.data);
+    case DataType::kInt16:
+      return *static_cast<const int16_t*>(e.data);
+    case DataType::kUint32:
+      return *static_cast<const uint32_t*>(e.data);
+    case DataType::kInt32:
+      return *static_cast<const int32_t*>(e.data);
+    case DataType::kUint64:
+      return static_cast<int64_t>(*static_cast<const uint64_t*>(e.data));
+    case DataType::kInt64:
+      return *static_cast<const int64_t*>(e.data);
+    default:
+      return 0;
   }
 }
 

@@ -1,6 +1,6 @@
-// The object dictionary (CiA 301 §7.4): typed entries with access, PDO-mappable flag, value range and
-// default, stored in the owner's memory. Built once at construction (allocates then); lookups, reads and
-// writes afterwards allocate nothing and never throw.
+// The object dictionary (CiA 301 §7.4): typed entries with access, PDO-mappable flag, value range
+// and default, stored in the owner's memory. Built once at construction (allocates then); lookups,
+// reads and writes afterwards allocate nothing and never throw.
 #pragma once
 
 #include <cstddef>
@@ -61,7 +61,8 @@ enum SdoAbort : uint32_t {
 const char* SdoAbortText(uint32_t code) noexcept;
 
 struct OdEntry;
-/// Called before a write is stored. Returns kAbortNone to accept (the OD then stores `data`) or an abort.
+/// Called before a write is stored. Returns kAbortNone to accept (the OD then stores `data`) or an
+/// abort.
 using OdWriteHook = uint32_t (*)(void* ctx, const OdEntry& entry, const uint8_t* data, size_t len);
 
 /// One sub-index.
@@ -76,8 +77,8 @@ struct OdEntry {
   uint16_t size = 0;           ///< bytes (strings/domains: capacity)
   uint16_t* length = nullptr;  ///< strings/domains: current length (else nullptr)
   bool has_range = false;
-  int64_t low = 0, high = 0;   ///< inclusive value range when has_range
-  int64_t default_value = 0;   ///< integers: default
+  int64_t low = 0, high = 0;             ///< inclusive value range when has_range
+  int64_t default_value = 0;             ///< integers: default
   const char* default_string = nullptr;  ///< strings: default
   bool node_id_relative = false;         ///< EDS: default is "$NODEID+..."
   OdWriteHook hook = nullptr;
@@ -129,10 +130,12 @@ class ObjectDictionary {
   OdEntry* Find(uint16_t index, uint8_t sub, uint32_t* abort = nullptr) noexcept;
   const OdObject* FindObject(uint16_t index) const noexcept;
 
-  /// SDO-style read of the value (little-endian bytes) into out[0..cap). Returns bytes or 0 + abort.
+  /// SDO-style read of the value (little-endian bytes) into out[0..cap). Returns bytes or 0 +
+  /// abort.
   size_t Read(const OdEntry& e, uint8_t* out, size_t cap, uint32_t* abort) const noexcept;
-  /// SDO-style write: checks access, length, range and the hook, then stores. Returns the abort code.
-  /// `check_access` false lets the owner write read-only values (e.g. resets) — still range checked.
+  /// SDO-style write: checks access, length, range and the hook, then stores. Returns the abort
+  /// code. `check_access` false lets the owner write read-only values (e.g. resets) — still range
+  /// checked.
   uint32_t Write(OdEntry& e, const uint8_t* data, size_t len, bool check_access = true) noexcept;
 
   /// Integer value of an entry (sign-extended for signed types).

@@ -17,7 +17,7 @@ uint32_t CommHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) 
     if (v & 0x20000000u) return kAbortValueRange;  // 29-bit identifiers not supported
     if (now_valid) {
       uint16_t id = static_cast<uint16_t>(v & 0x7FF);
-      if (id < 0x181 || id > 0x57F) return kAbortValueRange;  // restricted COB-IDs
+      if (id < 0x181 || id > 0x57F) return kAbortValueRange;     // restricted COB-IDs
       if (was_valid && id != p->cob()) return kAbortValueRange;  // change only while invalid
     }
   } else if (e.sub == 2) {
@@ -70,7 +70,8 @@ bool Pdo::Rebuild() noexcept {
   unsigned len = 0;
   for (uint8_t i = 0; i < map_count; ++i) {
     if (CheckPdoMapping(*od, map[i], is_rpdo) != kAbortNone) return false;
-    const OdEntry* e = od->Find(static_cast<uint16_t>(map[i] >> 16), static_cast<uint8_t>(map[i] >> 8));
+    const OdEntry* e =
+        od->Find(static_cast<uint16_t>(map[i] >> 16), static_cast<uint8_t>(map[i] >> 8));
     refs_[i] = {static_cast<uint8_t*>(e->data), static_cast<uint8_t>(e->size)};
     len += e->size;
   }
@@ -83,10 +84,12 @@ bool Pdo::Rebuild() noexcept {
 
 void Pdo::Register(ObjectDictionary& o, uint8_t node_id) {
   od = &o;
-  static const char* kRpdoComm[4] = {"RPDO1 communication parameter", "RPDO2 communication parameter",
-                                     "RPDO3 communication parameter", "RPDO4 communication parameter"};
-  static const char* kTpdoComm[4] = {"TPDO1 communication parameter", "TPDO2 communication parameter",
-                                     "TPDO3 communication parameter", "TPDO4 communication parameter"};
+  static const char* kRpdoComm[4] = {
+      "RPDO1 communication parameter", "RPDO2 communication parameter",
+      "RPDO3 communication parameter", "RPDO4 communication parameter"};
+  static const char* kTpdoComm[4] = {
+      "TPDO1 communication parameter", "TPDO2 communication parameter",
+      "TPDO3 communication parameter", "TPDO4 communication parameter"};
   static const char* kRpdoMap[4] = {"RPDO1 mapping parameter", "RPDO2 mapping parameter",
                                     "RPDO3 mapping parameter", "RPDO4 mapping parameter"};
   static const char* kTpdoMap[4] = {"TPDO1 mapping parameter", "TPDO2 mapping parameter",

@@ -23,15 +23,15 @@ constexpr uint32_t PdoMapEntry(uint16_t index, uint8_t sub, uint8_t bits) noexce
 class Pdo {
  public:
   bool is_rpdo = true;
-  uint8_t number = 0;              ///< 0..3
-  uint32_t cob_id = kCobIdInvalid; ///< sub 1 (bit 31 = invalid)
-  uint8_t transmission_type = 1;   ///< sub 2: 0..240 synchronous, 254/255 event-driven
-  uint16_t inhibit_100us = 0;      ///< TPDO sub 3 (stored, not enforced)
-  uint16_t event_timer_ms = 0;     ///< sub 5: TPDO event timer / RPDO deadline (stored)
-  uint8_t sync_start = 0;          ///< TPDO sub 6 (stored)
-  uint8_t map_count = 0;           ///< mapping sub 0
+  uint8_t number = 0;                         ///< 0..3
+  uint32_t cob_id = kCobIdInvalid;            ///< sub 1 (bit 31 = invalid)
+  uint8_t transmission_type = 1;              ///< sub 2: 0..240 synchronous, 254/255 event-driven
+  uint16_t inhibit_100us = 0;                 ///< TPDO sub 3 (stored, not enforced)
+  uint16_t event_timer_ms = 0;                ///< sub 5: TPDO event timer / RPDO deadline (stored)
+  uint8_t sync_start = 0;                     ///< TPDO sub 6 (stored)
+  uint8_t map_count = 0;                      ///< mapping sub 0
   std::array<uint32_t, kPdoMaxMapped> map{};  ///< mapping sub 1..16
-  const NmtState* nmt = nullptr;   ///< owner's NMT state, for the "not in this state" check
+  const NmtState* nmt = nullptr;  ///< owner's NMT state, for the "not in this state" check
   const ObjectDictionary* od = nullptr;
 
   /// Recomputes the copy list from `map`; false (and PDO unusable) when an entry does not resolve.
@@ -63,8 +63,9 @@ class Rpdo : public Pdo {
  public:
   enum class Result : uint8_t { kIgnored, kBuffered, kApplied, kTooShort, kTooLong };
   Rpdo() { is_rpdo = true; }
-  /// A frame on cob(): too short -> kTooShort (not applied, caller sends EMCY 0x8210); longer than the
-  /// (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until ApplySync().
+  /// A frame on cob(): too short -> kTooShort (not applied, caller sends EMCY 0x8210); longer than
+  /// the (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until
+  /// ApplySync().
   Result OnFrame(const Frame& f) noexcept;
   /// At SYNC: copies the buffered data into the OD. True when new data was applied.
   bool ApplySync() noexcept;

@@ -167,7 +167,8 @@ void SdoClient::OnFrame(const Frame& f, FrameSink& tx) noexcept {
       }
       return SendNextSegment(tx);
     }
-    default: return;
+    default:
+      return;
   }
 }
 

@@ -1,5 +1,6 @@
-// SDO client (CiA 301 §7.2.4), non-blocking: expedited and segmented upload/download to one server at a
-// time, driven by OnFrame/Process. Used by the master and the conformance suite. No allocation.
+// SDO client (CiA 301 §7.2.4), non-blocking: expedited and segmented upload/download to one server
+// at a time, driven by OnFrame/Process. Used by the master and the conformance suite. No
+// allocation.
 #pragma once
 
 #include <array>
@@ -23,7 +24,8 @@ class SdoClient {
   /// Starts writing `len` bytes (<= kBufferSize); expedited when len <= 4 unless `segmented`.
   bool StartDownload(uint16_t index, uint8_t sub, const uint8_t* data, size_t len, FrameSink& tx,
                      bool segmented = false) noexcept;
-  bool StartDownloadU32(uint16_t index, uint8_t sub, uint32_t v, size_t len, FrameSink& tx) noexcept;
+  bool StartDownloadU32(uint16_t index, uint8_t sub, uint32_t v, size_t len,
+                        FrameSink& tx) noexcept;
   /// A frame from the bus (only 0x580+server is looked at).
   void OnFrame(const Frame& f, FrameSink& tx) noexcept;
   /// Advances the response timeout; on expiry sends abort 0x05040000 and ends with kTimeout.

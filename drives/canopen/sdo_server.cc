@@ -31,12 +31,24 @@ void SdoServer::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   uint8_t ccs = f.data[0] >> 5;
   switch (ccs) {
-    case kCcsInitiateDownload: InitiateDownload(f, tx); break;
-    case kCcsDownloadSegment: DownloadSegment(f, tx); break;
-    case kCcsInitiateUpload: InitiateUpload(f, tx); break;
-    case kCcsUploadSegment: UploadSegment(f, tx); break;
-    case kCcsAbort: state_ = State::kIdle; break;  // client aborted: no answer
-    default: Abort(tx, GetU16(f.data + 1), f.data[3], kAbortCommand); break;
+    case kCcsInitiateDownload:
+      InitiateDownload(f, tx);
+      break;
+    case kCcsDownloadSegment:
+      DownloadSegment(f, tx);
+      break;
+    case kCcsInitiateUpload:
+      InitiateUpload(f, tx);
+      break;
+    case kCcsUploadSegment:
+      UploadSegment(f, tx);
+      break;
+    case kCcsAbort:
+      state_ = State::kIdle;
+      break;  // client aborted: no answer
+    default:
+      Abort(tx, GetU16(f.data + 1), f.data[3], kAbortCommand);
+      break;
   }
 }
 

@@ -40,7 +40,8 @@ class SdoServer {
   uint16_t rx_cob_id() const noexcept { return static_cast<uint16_t>(0x600 + node_id_); }
   uint16_t tx_cob_id() const noexcept { return static_cast<uint16_t>(0x580 + node_id_); }
 
-  /// Handles a frame on rx_cob_id(); answers on tx. Frames not 8 bytes long are ignored and counted.
+  /// Handles a frame on rx_cob_id(); answers on tx. Frames not 8 bytes long are ignored and
+  /// counted.
   void OnFrame(const Frame& f, FrameSink& tx) noexcept;
   /// Advances the segmented-transfer timeout; on expiry sends abort 0x05040000.
   void Process(uint32_t elapsed_us, FrameSink& tx) noexcept;

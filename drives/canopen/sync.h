@@ -1,5 +1,5 @@
-// SYNC consumer and producer (CiA 301 §7.2.5): COB-ID 0x1005, communication cycle period 0x1006 (µs),
-// synchronous counter overflow 0x1019.
+// SYNC consumer and producer (CiA 301 §7.2.5): COB-ID 0x1005, communication cycle period 0x1006
+// (µs), synchronous counter overflow 0x1019.
 #pragma once
 
 #include <cstdint>

@@ -4,37 +4,53 @@ namespace rapr::cia402 {
 
 const char* StateName(State s) noexcept {
   switch (s) {
-    case State::kNotReadyToSwitchOn: return "Not ready to switch on";
-    case State::kSwitchOnDisabled: return "Switch on disabled";
-    case State::kReadyToSwitchOn: return "Ready to switch on";
-    case State::kSwitchedOn: return "Switched on";
-    case State::kOperationEnabled: return "Operation enabled";
-    case State::kQuickStopActive: return "Quick stop active";
-    case State::kFaultReactionActive: return "Fault reaction active";
-    case State::kFault: return "Fault";
+    case State::kNotReadyToSwitchOn:
+      return "Not ready to switch on";
+    case State::kSwitchOnDisabled:
+      return "Switch on disabled";
+    case State::kReadyToSwitchOn:
+      return "Ready to switch on";
+    case State::kSwitchedOn:
+      return "Switched on";
+    case State::kOperationEnabled:
+      return "Operation enabled";
+    case State::kQuickStopActive:
+      return "Quick stop active";
+    case State::kFaultReactionActive:
+      return "Fault reaction active";
+    case State::kFault:
+      return "Fault";
   }
   return "?";
 }
 
 Command DecodeCommand(uint16_t cw) noexcept {
-  if ((cw & 0x0002) == 0) return Command::kDisableVoltage;                // xxxx xx0x
-  if ((cw & 0x0006) == 0x0002) return Command::kQuickStop;                // xxxx x01x
-  if ((cw & 0x0007) == 0x0006) return Command::kShutdown;                 // xxxx x110
-  if ((cw & 0x000F) == 0x0007) return Command::kSwitchOn;                 // xxxx 0111 (= disable op.)
-  if ((cw & 0x000F) == 0x000F) return Command::kSwitchOnEnable;           // xxxx 1111
+  if ((cw & 0x0002) == 0) return Command::kDisableVoltage;       // xxxx xx0x
+  if ((cw & 0x0006) == 0x0002) return Command::kQuickStop;       // xxxx x01x
+  if ((cw & 0x0007) == 0x0006) return Command::kShutdown;        // xxxx x110
+  if ((cw & 0x000F) == 0x0007) return Command::kSwitchOn;        // xxxx 0111 (= disable op.)
+  if ((cw & 0x000F) == 0x000F) return Command::kSwitchOnEnable;  // xxxx 1111
   return Command::kNone;
 }
 
 uint16_t StateBits(State s) noexcept {
   switch (s) {
-    case State::kNotReadyToSwitchOn: return 0x0000;
-    case State::kSwitchOnDisabled: return 0x0040;
-    case State::kReadyToSwitchOn: return 0x0021;
-    case State::kSwitchedOn: return 0x0023;
-    case State::kOperationEnabled: return 0x0027;
-    case State::kQuickStopActive: return 0x0007;
-    case State::kFaultReactionActive: return 0x000F;
-    case State::kFault: return 0x0008;
+    case State::kNotReadyToSwitchOn:
+      return 0x0000;
+    case State::kSwitchOnDisabled:
+      return 0x0040;
+    case State::kReadyToSwitchOn:
+      return 0x0021;
+    case State::kSwitchedOn:
+      return 0x0023;
+    case State::kOperationEnabled:
+      return 0x0027;
+    case State::kQuickStopActive:
+      return 0x0007;
+    case State::kFaultReactionActive:
+      return 0x000F;
+    case State::kFault:
+      return 0x0008;
   }
   return 0;
 }
@@ -89,24 +105,32 @@ StepResult StateMachine::Step(uint16_t cw, int16_t qs_option, bool fault, bool f
       break;
     case State::kReadyToSwitchOn:
       if (reset_held) break;
-      if (c == Command::kSwitchOn) go(State::kSwitchedOn, 3);
-      else if (c == Command::kSwitchOnEnable) go(State::kOperationEnabled, 4);  // 3 + 4
+      if (c == Command::kSwitchOn)
+        go(State::kSwitchedOn, 3);
+      else if (c == Command::kSwitchOnEnable)
+        go(State::kOperationEnabled, 4);  // 3 + 4
       else if (c == Command::kDisableVoltage || c == Command::kQuickStop)
         go(State::kSwitchOnDisabled, 7);
       break;
     case State::kSwitchedOn:
       if (reset_held) break;
-      if (c == Command::kSwitchOnEnable) go(State::kOperationEnabled, 4);
-      else if (c == Command::kShutdown) go(State::kReadyToSwitchOn, 6);
+      if (c == Command::kSwitchOnEnable)
+        go(State::kOperationEnabled, 4);
+      else if (c == Command::kShutdown)
+        go(State::kReadyToSwitchOn, 6);
       else if (c == Command::kDisableVoltage || c == Command::kQuickStop)
         go(State::kSwitchOnDisabled, 10);
       break;
     case State::kOperationEnabled:
       if (reset_held) break;
-      if (c == Command::kSwitchOn) go(State::kSwitchedOn, 5);  // disable operation
-      else if (c == Command::kShutdown) go(State::kReadyToSwitchOn, 8);
-      else if (c == Command::kDisableVoltage) go(State::kSwitchOnDisabled, 9);
-      else if (c == Command::kQuickStop) go(State::kQuickStopActive, 11);
+      if (c == Command::kSwitchOn)
+        go(State::kSwitchedOn, 5);  // disable operation
+      else if (c == Command::kShutdown)
+        go(State::kReadyToSwitchOn, 8);
+      else if (c == Command::kDisableVoltage)
+        go(State::kSwitchOnDisabled, 9);
+      else if (c == Command::kQuickStop)
+        go(State::kQuickStopActive, 11);
       break;
     case State::kQuickStopActive:
       if (c == Command::kDisableVoltage) {

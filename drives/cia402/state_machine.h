@@ -52,7 +52,8 @@ enum Controlword : uint16_t {
   kCmdFaultReset = 0x0080,
 };
 
-/// Device-control command decoded from a controlword (fault reset is handled as an edge separately).
+/// Device-control command decoded from a controlword (fault reset is handled as an edge
+/// separately).
 enum class Command : uint8_t {
   kNone,
   kShutdown,
@@ -72,11 +73,11 @@ State StateFromStatusword(uint16_t sw) noexcept;
 
 /// Quick stop option codes (0x605A) this drive supports.
 enum QuickStopOption : int16_t {
-  kQsDisable = 0,          ///< disable drive function (torque off) -> Switch on disabled
-  kQsSlowDown = 1,         ///< slow-down ramp, then Switch on disabled
-  kQsQuickStopRamp = 2,    ///< quick-stop ramp, then Switch on disabled (default)
-  kQsSlowDownStay = 5,     ///< slow-down ramp, stay in Quick stop active
-  kQsQuickStopStay = 6,    ///< quick-stop ramp, stay in Quick stop active
+  kQsDisable = 0,        ///< disable drive function (torque off) -> Switch on disabled
+  kQsSlowDown = 1,       ///< slow-down ramp, then Switch on disabled
+  kQsQuickStopRamp = 2,  ///< quick-stop ramp, then Switch on disabled (default)
+  kQsSlowDownStay = 5,   ///< slow-down ramp, stay in Quick stop active
+  kQsQuickStopStay = 6,  ///< quick-stop ramp, stay in Quick stop active
 };
 bool IsValidQuickStopOption(int16_t v) noexcept;
 
@@ -91,8 +92,9 @@ class StateMachine {
   /// Power-on: transition 0 to Not ready to switch on.
   void PowerOn() noexcept;
   /// One evaluation. `fault` true raises a fault (transition 13, from any state but Fault/FRA);
-  /// `fault_reaction_done` ends Fault reaction active (14); `quick_stop_done` ends Quick stop active
-  /// for options 0..2 (12); `fault_cleared` allows a fault reset (15) on a rising edge of bit 7.
+  /// `fault_reaction_done` ends Fault reaction active (14); `quick_stop_done` ends Quick stop
+  /// active for options 0..2 (12); `fault_cleared` allows a fault reset (15) on a rising edge of
+  /// bit 7.
   StepResult Step(uint16_t controlword, int16_t quick_stop_option, bool fault, bool fault_cleared,
                   bool quick_stop_done, bool fault_reaction_done) noexcept;
   State state() const noexcept { return state_; }

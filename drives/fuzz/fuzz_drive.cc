@@ -46,8 +46,8 @@ struct Sink final : FrameSink {
   }
 };
 
-#define FUZZ_CHECK(c) \
-  do {                \
+#define FUZZ_CHECK(c)           \
+  do {                          \
     if (!(c)) __builtin_trap(); \
   } while (0)
 
@@ -101,7 +101,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         FUZZ_CHECK(cia402::StateFromStatusword(node.statusword()) == node.state());
         break;
       }
-      case 4: node.SamplePlant(r.f64(), r.f64()); break;
+      case 4:
+        node.SamplePlant(r.f64(), r.f64());
+        break;
       case 5: {  // the bare state machine
         uint16_t cw = r.u16();
         uint8_t flags = r.u8();
@@ -118,7 +120,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (r.u8() == 0xA5) master.RequestShutdown();
         break;
       }
-      case 7: node.InjectFault(r.u16()); break;
+      case 7:
+        node.InjectFault(r.u16());
+        break;
     }
   }
   // After anything: the node either is in NMT stopped/initialising or answers an SDO upload.

@@ -24,13 +24,20 @@ MasterConfig DefaultRobotMasterConfig() {
 
 const char* MasterStateName(MasterState s) noexcept {
   switch (s) {
-    case MasterState::kIdle: return "idle";
-    case MasterState::kBooting: return "booting";
-    case MasterState::kOperational: return "operational";
-    case MasterState::kSafeStop: return "safe stop";
-    case MasterState::kShuttingDown: return "shutting down";
-    case MasterState::kStopped: return "stopped";
-    case MasterState::kFailed: return "failed";
+    case MasterState::kIdle:
+      return "idle";
+    case MasterState::kBooting:
+      return "booting";
+    case MasterState::kOperational:
+      return "operational";
+    case MasterState::kSafeStop:
+      return "safe stop";
+    case MasterState::kShuttingDown:
+      return "shutting down";
+    case MasterState::kStopped:
+      return "stopped";
+    case MasterState::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -43,22 +50,38 @@ int FormatMasterEvent(const MasterEvent& e, uint32_t period_us, char* buf, size_
 
 const char* MasterEventName(MasterEventKind k) noexcept {
   switch (k) {
-    case MasterEventKind::kBootUp: return "boot-up";
-    case MasterEventKind::kIdentityOk: return "identity ok";
-    case MasterEventKind::kIdentityMismatch: return "identity mismatch";
-    case MasterEventKind::kSdoFailed: return "SDO failed";
-    case MasterEventKind::kConfigured: return "configured";
-    case MasterEventKind::kNmtStart: return "NMT start";
-    case MasterEventKind::kEnabled: return "operation enabled";
-    case MasterEventKind::kBootTimeout: return "boot timeout";
-    case MasterEventKind::kEmcy: return "EMCY";
-    case MasterEventKind::kDriveFault: return "drive fault";
-    case MasterEventKind::kTpdoMissing: return "TPDO missing";
-    case MasterEventKind::kHeartbeatLost: return "heartbeat lost";
-    case MasterEventKind::kQuickStopAll: return "quick stop all";
-    case MasterEventKind::kRecovery: return "recovery";
-    case MasterEventKind::kShutdown: return "shutdown";
-    case MasterEventKind::kNmtStop: return "NMT stop";
+    case MasterEventKind::kBootUp:
+      return "boot-up";
+    case MasterEventKind::kIdentityOk:
+      return "identity ok";
+    case MasterEventKind::kIdentityMismatch:
+      return "identity mismatch";
+    case MasterEventKind::kSdoFailed:
+      return "SDO failed";
+    case MasterEventKind::kConfigured:
+      return "configured";
+    case MasterEventKind::kNmtStart:
+      return "NMT start";
+    case MasterEventKind::kEnabled:
+      return "operation enabled";
+    case MasterEventKind::kBootTimeout:
+      return "boot timeout";
+    case MasterEventKind::kEmcy:
+      return "EMCY";
+    case MasterEventKind::kDriveFault:
+      return "drive fault";
+    case MasterEventKind::kTpdoMissing:
+      return "TPDO missing";
+    case MasterEventKind::kHeartbeatLost:
+      return "heartbeat lost";
+    case MasterEventKind::kQuickStopAll:
+      return "quick stop all";
+    case MasterEventKind::kRecovery:
+      return "recovery";
+    case MasterEventKind::kShutdown:
+      return "shutdown";
+    case MasterEventKind::kNmtStop:
+      return "NMT stop";
   }
   return "?";
 }
@@ -121,8 +144,10 @@ void Master::BuildSteps() {
 
 void Master::Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept {
   MasterEvent& e = log_[(log_head_ + log_count_) % kLogSize];
-  if (log_count_ == kLogSize) log_head_ = (log_head_ + 1) % kLogSize;
-  else ++log_count_;
+  if (log_count_ == kLogSize)
+    log_head_ = (log_head_ + 1) % kLogSize;
+  else
+    ++log_count_;
   e.cycle = cycle_;
   e.node_id = node;
   e.kind = k;
@@ -130,9 +155,7 @@ void Master::Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept {
 }
 
 int Master::event_count() const noexcept { return log_count_; }
-const MasterEvent& Master::event(int i) const noexcept {
-  return log_[(log_head_ + i) % kLogSize];
-}
+const MasterEvent& Master::event(int i) const noexcept { return log_[(log_head_ + i) % kLogSize]; }
 bool Master::HasEvent(MasterEventKind k, uint8_t node_id) const noexcept {
   for (int i = 0; i < log_count_; ++i) {
     const MasterEvent& e = event(i);
@@ -269,8 +292,10 @@ void Master::RunBootStep(Node& n, FrameSink& tx) noexcept {
     static constexpr uint8_t kSub[4] = {1, 2, 3, 0};
     if (st == SdoClient::Status::kDone && n.step < 4) {
       uint32_t v = n.sdo.value_u32();
-      if (n.step < 3) n.identity[n.step] = v;
-      else n.rated_mNm = v == 0 ? 5000 : v;
+      if (n.step < 3)
+        n.identity[n.step] = v;
+      else
+        n.rated_mNm = v == 0 ? 5000 : v;
       ++n.step;
       n.sdo.Reset();
     }
@@ -318,9 +343,15 @@ void Master::Walk402(Node& n) noexcept {
     case State::kFault:
       n.controlword = (n.controlword & cia402::kCwFaultReset) ? 0x0000 : cia402::kCmdFaultReset;
       break;
-    case State::kSwitchOnDisabled: n.controlword = cia402::kCmdShutdown; break;
-    case State::kReadyToSwitchOn: n.controlword = cia402::kCmdSwitchOn; break;
-    case State::kSwitchedOn: n.controlword = cia402::kCmdEnableOperation; break;
+    case State::kSwitchOnDisabled:
+      n.controlword = cia402::kCmdShutdown;
+      break;
+    case State::kReadyToSwitchOn:
+      n.controlword = cia402::kCmdSwitchOn;
+      break;
+    case State::kSwitchedOn:
+      n.controlword = cia402::kCmdEnableOperation;
+      break;
     case State::kOperationEnabled:
       n.controlword = cia402::kCmdEnableOperation;
       if (n.phase != NodePhase::kEnabled) {
@@ -328,8 +359,12 @@ void Master::Walk402(Node& n) noexcept {
         Log(n.cfg.node_id, MasterEventKind::kEnabled, sw);
       }
       break;
-    case State::kQuickStopActive: n.controlword = cia402::kCmdDisableVoltage; break;
-    default: n.controlword = 0; break;
+    case State::kQuickStopActive:
+      n.controlword = cia402::kCmdDisableVoltage;
+      break;
+    default:
+      n.controlword = 0;
+      break;
   }
 }
 
@@ -431,8 +466,9 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
       // A node ready to start waits for the others: the slow ones are to blame.
       if (n.phase != NodePhase::kEnabled && n.phase != NodePhase::kReadyToStart &&
           n.phase_us > cfg_.boot_timeout_us && state_ == MasterState::kBooting) {
-        static const char* kPhase[] = {"waiting for boot-up", "reading identity", "configuring",
-                                       "ready to start", "enabling (402)", "enabled", "failed"};
+        static const char* kPhase[] = {
+            "waiting for boot-up", "reading identity", "configuring", "ready to start",
+            "enabling (402)",      "enabled",          "failed"};
         std::snprintf(error_, sizeof(error_), "node %u: boot timeout (%s, statusword 0x%04X)",
                       n.cfg.node_id, kPhase[static_cast<int>(n.phase)], n.fb.statusword);
         Log(n.cfg.node_id, MasterEventKind::kBootTimeout, static_cast<uint32_t>(n.phase));
@@ -452,7 +488,8 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     }
     sync_on_ = true;
   }
-  if (state_ == MasterState::kBooting && all_enabled && sync_on_) state_ = MasterState::kOperational;
+  if (state_ == MasterState::kBooting && all_enabled && sync_on_)
+    state_ = MasterState::kOperational;
   if (state_ == MasterState::kOperational) {
     for (int i = 0; i < num_nodes_; ++i)
       nodes_[i].controlword = enable_ ? cia402::kCmdEnableOperation : cia402::kCmdDisableOperation;
@@ -461,8 +498,8 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     bool all_off = true;
     for (int i = 0; i < num_nodes_; ++i) {
       State s = cia402::StateFromStatusword(nodes_[i].fb.statusword);
-      all_off &= s != State::kOperationEnabled && s != State::kQuickStopActive &&
-                 s != State::kSwitchedOn;
+      all_off &=
+          s != State::kOperationEnabled && s != State::kQuickStopActive && s != State::kSwitchedOn;
     }
     if ((all_off && shutdown_cycles_ > 0) || ++shutdown_cycles_ > 200) {
       tx.Send(MakeNmtFrame(NmtCommand::kStop, 0));
@@ -486,8 +523,10 @@ void Master::EndCycle() noexcept {
     Node& n = nodes_[i];
     const uint8_t id = n.cfg.node_id;
     n.fb.fresh = n.tpdo_this_cycle;
-    if (n.tpdo_this_cycle) n.missed = 0;
-    else ++n.missed;
+    if (n.tpdo_this_cycle)
+      n.missed = 0;
+    else
+      ++n.missed;
     const bool drive_fault = (n.fb.statusword & cia402::kSwFault) != 0 && n.have_pos;
     if (state_ == MasterState::kBooting && n.phase == NodePhase::kEnabling && n.tpdo_this_cycle)
       Walk402(n);

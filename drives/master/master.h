@@ -1,10 +1,10 @@
 // The CANopen master the controller uses (CiA 301 NMT master, SDO client, SYNC producer, heartbeat
 // consumer/producer; CiA 402 device control). Per node: wait for boot-up, check identity 0x1018,
-// configure PDOs, heartbeat and SYNC monitoring over SDO, NMT start, walk the 402 machine to Operation
-// enabled in CST (0x6060 = 10). Then each cycle: RPDOs + SYNC out (BeginCycle), TPDOs in (EndCycle).
-// Fault reaction (missing TPDO, drive fault, lost heartbeat, EMCY): quick stop of every drive, master to
-// kSafeStop, event logged. Transport-agnostic: frames in through OnFrame, out through a FrameSink.
-// After construction nothing allocates or throws.
+// configure PDOs, heartbeat and SYNC monitoring over SDO, NMT start, walk the 402 machine to
+// Operation enabled in CST (0x6060 = 10). Then each cycle: RPDOs + SYNC out (BeginCycle), TPDOs in
+// (EndCycle). Fault reaction (missing TPDO, drive fault, lost heartbeat, EMCY): quick stop of every
+// drive, master to kSafeStop, event logged. Transport-agnostic: frames in through OnFrame, out
+// through a FrameSink. After construction nothing allocates or throws.
 #pragma once
 
 #include <array>
@@ -28,18 +28,18 @@ struct MasterNodeConfig {
 };
 
 struct MasterConfig {
-  std::vector<MasterNodeConfig> nodes;  ///< up to kMaxNodes
-  uint8_t master_node_id = 0x7F;        ///< the master's heartbeat COB-ID is 0x700 + this
-  uint32_t cycle_period_us = 500;       ///< SYNC period; written to the drives' 0x1006
-  uint16_t drive_heartbeat_ms = 10;     ///< written to the drives' 0x1017
+  std::vector<MasterNodeConfig> nodes;        ///< up to kMaxNodes
+  uint8_t master_node_id = 0x7F;              ///< the master's heartbeat COB-ID is 0x700 + this
+  uint32_t cycle_period_us = 500;             ///< SYNC period; written to the drives' 0x1006
+  uint16_t drive_heartbeat_ms = 10;           ///< written to the drives' 0x1017
   uint16_t drive_heartbeat_timeout_ms = 30;   ///< master's consumer time for the drives
   uint16_t master_heartbeat_ms = 10;          ///< master's own heartbeat period
   uint16_t master_heartbeat_timeout_ms = 50;  ///< written to the drives' 0x1016:1
-  uint32_t boot_timeout_us = 2000000;   ///< boot-up to Operation enabled, per node
+  uint32_t boot_timeout_us = 2000000;         ///< boot-up to Operation enabled, per node
   uint32_t sdo_timeout_us = 50000;
-  int max_missed_tpdo_cycles = 2;       ///< consecutive cycles without TPDO -> fault reaction
-  uint16_t max_torque_per_mille = 3000; ///< written to 0x6072
-  int16_t quick_stop_option = 2;        ///< written to 0x605A
+  int max_missed_tpdo_cycles = 2;        ///< consecutive cycles without TPDO -> fault reaction
+  uint16_t max_torque_per_mille = 3000;  ///< written to 0x6072
+  int16_t quick_stop_option = 2;         ///< written to 0x605A
   bool compact_pdos = true;  ///< RPDO1 = 6040,6071; TPDO1 = 6041,6064,606C,6077 (remapped over SDO)
   /// false (CiA 301 order, the real robot's): SYNC, then the RPDOs, which the drives actuate at the
   /// next SYNC -> one cycle of command latency. true: RPDOs before SYNC -> actuated at this SYNC.
@@ -55,8 +55,8 @@ enum class MasterState : uint8_t {
   kOperational,  ///< every node in Operation enabled, cyclic exchange running
   kSafeStop,     ///< fault reaction: all drives quick-stopped, commands ignored
   kShuttingDown,
-  kStopped,      ///< orderly shutdown done (NMT stopped)
-  kFailed,       ///< boot failed (identity mismatch, SDO abort, timeout): see error()
+  kStopped,  ///< orderly shutdown done (NMT stopped)
+  kFailed,   ///< boot failed (identity mismatch, SDO abort, timeout): see error()
 };
 const char* MasterStateName(MasterState s) noexcept;
 
@@ -87,7 +87,8 @@ struct MasterEvent {
   uint32_t value = 0;  ///< EMCY code, SDO abort, statusword, ...
 };
 
-/// One log line ("cycle 1234 (t = 0.6170 s) node 3: EMCY 0x8400") into buf; returns snprintf's value.
+/// One log line ("cycle 1234 (t = 0.6170 s) node 3: EMCY 0x8400") into buf; returns snprintf's
+/// value.
 int FormatMasterEvent(const MasterEvent& e, uint32_t period_us, char* buf, size_t n) noexcept;
 
 /// What the master knows about one node after EndCycle().
@@ -139,7 +140,13 @@ class Master {
 
  private:
   enum class NodePhase : uint8_t {
-    kWaitBootUp, kIdentity, kConfigure, kReadyToStart, kEnabling, kEnabled, kFailed
+    kWaitBootUp,
+    kIdentity,
+    kConfigure,
+    kReadyToStart,
+    kEnabling,
+    kEnabled,
+    kFailed
   };
   struct SdoStep {
     uint16_t index;

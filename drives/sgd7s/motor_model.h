@@ -1,6 +1,7 @@
 // SGMCS-05B-class motor and SGD7S-class amplifier, motor side of the belt: first-order torque lag,
-// torque limit, I²t overload, overspeed and encoder quantisation. The rotor inertia is NOT integrated
-// here (MuJoCo's armature holds it): the plant supplies position and velocity, the model returns torque.
+// torque limit, I²t overload, overspeed and encoder quantisation. The rotor inertia is NOT
+// integrated here (MuJoCo's armature holds it): the plant supplies position and velocity, the model
+// returns torque.
 #pragma once
 
 #include <cstdint>
@@ -9,13 +10,13 @@ namespace rapr::drives {
 
 /// Motor + amplifier parameters (defaults: SGMCS-05B catalogue values, SGD7S-like loops).
 struct MotorConfig {
-  double rated_torque_Nm = 5.0;          ///< 0x6076 (mN·m on the bus)
-  double peak_torque_Nm = 15.0;          ///< instantaneous maximum
-  double max_speed_rpm = 500.0;          ///< catalogue maximum speed
-  double overspeed_rpm = 550.0;          ///< overspeed fault threshold (A.510-like)
-  double rotor_inertia_kgm2 = 51e-4;     ///< informational (already in MuJoCo's armature)
+  double rated_torque_Nm = 5.0;            ///< 0x6076 (mN·m on the bus)
+  double peak_torque_Nm = 15.0;            ///< instantaneous maximum
+  double max_speed_rpm = 500.0;            ///< catalogue maximum speed
+  double overspeed_rpm = 550.0;            ///< overspeed fault threshold (A.510-like)
+  double rotor_inertia_kgm2 = 51e-4;       ///< informational (already in MuJoCo's armature)
   double torque_time_constant_s = 250e-6;  ///< first-order torque-loop lag
-  int encoder_bits_per_turn = 20;        ///< 2^20 counts per motor turn, multi-turn
+  int encoder_bits_per_turn = 20;          ///< 2^20 counts per motor turn, multi-turn
   /// I²t overload: thermal state x' = ((τ/τ_rated)² − x)/T; fault when x > ratio².
   /// With T = 35 s, ratio = 1.15: 350 % trips after ~4.0 s, 300 % (peak) after ~5.6 s.
   double overload_time_constant_s = 35.0;
@@ -25,14 +26,14 @@ struct MotorConfig {
   double velocity_kp_Nm_per_rad_s = 3.0;
   double velocity_ki_Nm_per_rad = 150.0;
   double position_kp_per_s = 60.0;
-  double standstill_rad_per_s = 0.2;     ///< quick stop is complete below this speed
+  double standstill_rad_per_s = 0.2;  ///< quick stop is complete below this speed
 };
 
 /// Result of one amplifier step.
 struct MotorStep {
-  double torque_avg_Nm = 0;   ///< mean torque over the step (what the plant gets)
-  double torque_end_Nm = 0;   ///< torque at the end of the step (0x6077)
-  bool limited = false;       ///< demand exceeded the limit (statusword bit 11)
+  double torque_avg_Nm = 0;  ///< mean torque over the step (what the plant gets)
+  double torque_end_Nm = 0;  ///< torque at the end of the step (0x6077)
+  bool limited = false;      ///< demand exceeded the limit (statusword bit 11)
 };
 
 class MotorModel {

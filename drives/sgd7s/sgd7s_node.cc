@@ -42,11 +42,7 @@ constexpr const char* kDeviceName = "SGD7S emulated (rapr-bench)";
 }  // namespace
 
 Sgd7sNode::Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config)
-    : node_id_(node_id),
-      cfg_(config),
-      nmt_(node_id),
-      sdo_(&od_, node_id),
-      motor_(config.motor) {
+    : node_id_(node_id), cfg_(config), nmt_(node_id), sdo_(&od_, node_id), motor_(config.motor) {
   if (node_id < 1 || node_id > 127) throw std::logic_error("sgd7s: node-ID must be 1..127");
   BuildOd();
   sdo_.SetWrittenCallback(&Sgd7sNode::Written, this);
@@ -159,8 +155,8 @@ void Sgd7sNode::BuildOd() {
   o.AddVar(0x606C, "Velocity actual value", DataType::kInt32, Access::kRO, &velocity_actual_, true);
   o.AddVar(0x6071, "Target torque", DataType::kInt16, Access::kRW, &target_torque_, true);
   OdEntry& mt = o.AddVar(0x6072, "Max torque", DataType::kUint16, Access::kRW, &max_torque_, true,
-                         static_cast<int64_t>(std::lround(
-                             1000.0 * cfg_.motor.peak_torque_Nm / cfg_.motor.rated_torque_Nm)));
+                         static_cast<int64_t>(std::lround(1000.0 * cfg_.motor.peak_torque_Nm /
+                                                          cfg_.motor.rated_torque_Nm)));
   mt.has_range = true;
   mt.low = 0;
   mt.high = 10000;
@@ -254,9 +250,15 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   const NmtState st = nmt_.state();
   if (id == 0x000) {
     switch (nmt_.OnFrame(f)) {
-      case NmtSlave::ResetRequest::kNode: ResetApplication(); ResetCommunication(); break;
-      case NmtSlave::ResetRequest::kCommunication: ResetCommunication(); break;
-      case NmtSlave::ResetRequest::kNone: break;
+      case NmtSlave::ResetRequest::kNode:
+        ResetApplication();
+        ResetCommunication();
+        break;
+      case NmtSlave::ResetRequest::kCommunication:
+        ResetCommunication();
+        break;
+      case NmtSlave::ResetRequest::kNone:
+        break;
     }
     nmt_cache_ = nmt_.state();
     if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
@@ -293,11 +295,14 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     for (auto& p : rpdo_) {
       if (!p.valid() || p.cob() != id) continue;
       switch (p.OnFrame(f)) {
-        case Rpdo::Result::kTooShort: emcy_.Raise(kEmcyPdoLength, kErrRegCommunication); break;
+        case Rpdo::Result::kTooShort:
+          emcy_.Raise(kEmcyPdoLength, kErrRegCommunication);
+          break;
         case Rpdo::Result::kTooLong:
           emcy_.Raise(kEmcyPdoLengthExceeded, kErrRegCommunication);
           break;
-        default: break;
+        default:
+          break;
       }
       return;
     }
@@ -333,19 +338,23 @@ double Sgd7sNode::Demand(double dt) noexcept {
     return 0;
   }
   switch (static_cast<OpMode>(mode_display_)) {
-    case OpMode::kCst: return (target_torque_ + torque_offset_) * rated / 1000.0;
-    case OpMode::kCsv: return velocity_loop(target_velocity_ / cpr);
+    case OpMode::kCst:
+      return (target_torque_ + torque_offset_) * rated / 1000.0;
+    case OpMode::kCsv:
+      return velocity_loop(target_velocity_ / cpr);
     case OpMode::kCsp: {
       int32_t err = static_cast<int32_t>(static_cast<uint32_t>(target_position_) -
                                          static_cast<uint32_t>(position_actual_));
-      if (following_window_ != 0 && static_cast<uint32_t>(std::abs(static_cast<int64_t>(err))) >
-                                        following_window_) {
+      if (following_window_ != 0 &&
+          static_cast<uint32_t>(std::abs(static_cast<int64_t>(err))) > following_window_) {
         following_error_ = true;
         RaiseFault(kEmcyFollowingError, kErrRegProfile);
       }
       return velocity_loop(m.position_kp_per_s * err / cpr);
     }
-    default: vel_integral_ = 0; return 0;
+    default:
+      vel_integral_ = 0;
+      return 0;
   }
 }
 
@@ -362,16 +371,20 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   if (uint8_t lost = hb_consumer_.Process(elapsed_us)) {
     (void)lost;
     hb_lost_ = true;
-    if (power) RaiseFault(kEmcyHeartbeat, kErrRegCommunication);
-    else emcy_.Raise(kEmcyHeartbeat, kErrRegCommunication);
+    if (power)
+      RaiseFault(kEmcyHeartbeat, kErrRegCommunication);
+    else
+      emcy_.Raise(kEmcyHeartbeat, kErrRegCommunication);
   } else if (hb_lost_ && !hb_consumer_.any_lost()) {
     hb_lost_ = false;
     if (pending_fault_ != kEmcyHeartbeat && error_code_ != kEmcyHeartbeat)
       emcy_.Clear(kErrRegCommunication);
   }
   if (sync_.Process(elapsed_us, nmt_.state() == NmtState::kOperational) == SyncEvent::kTimeout) {
-    if (power) RaiseFault(kEmcyCommunication, kErrRegCommunication);
-    else emcy_.Raise(kEmcyCommunication, kErrRegCommunication);
+    if (power)
+      RaiseFault(kEmcyCommunication, kErrRegCommunication);
+    else
+      emcy_.Raise(kEmcyCommunication, kErrRegCommunication);
   }
   if (motor_.overspeed(motor_velocity_)) RaiseFault(kEmcyOverspeed, kErrRegProfile);
   if (motor_.overloaded()) RaiseFault(kEmcyOverload, kErrRegCurrent);
@@ -387,16 +400,27 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   bool fault_now = !in_fault && pending_fault_ != 0;
   bool cleared = true;
   switch (error_code_) {
-    case kEmcyOverspeed: cleared = !motor_.overspeed(motor_velocity_); break;
-    case kEmcyOverload: cleared = motor_.overload_cleared(); break;
-    case kEmcyHeartbeat: cleared = !hb_consumer_.any_lost(); break;
-    case kEmcyCommunication: cleared = !sync_.timed_out(); break;
-    default: break;
+    case kEmcyOverspeed:
+      cleared = !motor_.overspeed(motor_velocity_);
+      break;
+    case kEmcyOverload:
+      cleared = motor_.overload_cleared();
+      break;
+    case kEmcyHeartbeat:
+      cleared = !hb_consumer_.any_lost();
+      break;
+    case kEmcyCommunication:
+      cleared = !sync_.timed_out();
+      break;
+    default:
+      break;
   }
   bool qs_done = std::fabs(motor_velocity_) < cfg_.motor.standstill_rad_per_s ||
                  quick_stop_option_ == cia402::kQsDisable;
-  if (before == State::kFaultReactionActive) fra_us_ += elapsed_us;
-  else fra_us_ = 0;
+  if (before == State::kFaultReactionActive)
+    fra_us_ += elapsed_us;
+  else
+    fra_us_ = 0;
   cia402::StepResult r = sm_.Step(controlword_, quick_stop_option_, fault_now, cleared, qs_done,
                                   fra_us_ >= cfg_.fault_reaction_time_us);
   if (r.transition >= 0) last_transition_ = r.transition;
@@ -421,9 +445,9 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   if (sm_.state() == State::kQuickStopActive &&
       (quick_stop_option_ == cia402::kQsSlowDown || quick_stop_option_ == cia402::kQsSlowDownStay))
     limit *= 0.5;
-  bool power_on = sm_.state() == State::kOperationEnabled ||
-                  (sm_.state() == State::kQuickStopActive &&
-                   quick_stop_option_ != cia402::kQsDisable);
+  bool power_on =
+      sm_.state() == State::kOperationEnabled ||
+      (sm_.state() == State::kQuickStopActive && quick_stop_option_ != cia402::kQsDisable);
   MotorStep s = motor_.Step(demand, limit, power_on, dt);
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
@@ -447,7 +471,8 @@ void Sgd7sNode::UpdateStatusword() noexcept {
     if (m == OpMode::kCst || m == OpMode::kCsv || m == OpMode::kCsp) sw |= cia402::kSwOpMode12;
     if (following_error_) sw |= cia402::kSwOpMode13;
     bool reached = false;
-    if (m == OpMode::kCst) reached = std::abs(torque_actual_ - torque_demand_) <= 20;
+    if (m == OpMode::kCst)
+      reached = std::abs(torque_actual_ - torque_demand_) <= 20;
     else if (m == OpMode::kCsv)
       reached = std::fabs(target_velocity_ - velocity_actual_) < 0.01 * motor_.counts_per_rad();
     else if (m == OpMode::kCsp)

@@ -21,11 +21,11 @@ namespace rapr::drives {
 
 /// Identity 0x1018 and device type 0x1000.
 struct DriveIdentity {
-  uint32_t device_type = 0x00020192;  ///< 0x1000: CiA 402 servo drive
-  uint32_t vendor_id = 0x00000539;    ///< 0x1018:1 Yaskawa
-  uint32_t product_code = 0x02200301; ///< 0x1018:2 SGD7S (EtherCAT servopack's code)
-  uint32_t revision = 0x00010001;     ///< 0x1018:3
-  uint32_t serial_base = 0x52000000;  ///< 0x1018:4 = serial_base + node-ID
+  uint32_t device_type = 0x00020192;   ///< 0x1000: CiA 402 servo drive
+  uint32_t vendor_id = 0x00000539;     ///< 0x1018:1 Yaskawa
+  uint32_t product_code = 0x02200301;  ///< 0x1018:2 SGD7S (EtherCAT servopack's code)
+  uint32_t revision = 0x00010001;      ///< 0x1018:3
+  uint32_t serial_base = 0x52000000;   ///< 0x1018:4 = serial_base + node-ID
 };
 
 struct Sgd7sConfig {
@@ -118,26 +118,26 @@ class Sgd7sNode {
   uint16_t inject_ = 0;  ///< 0x2F00
 
   // --- OD storage (CiA 402) ---
-  uint16_t controlword_ = 0;      ///< 0x6040
-  uint16_t statusword_ = 0;       ///< 0x6041
-  int16_t quick_stop_option_ = 2; ///< 0x605A
-  int8_t mode_ = 0;               ///< 0x6060
-  int8_t mode_display_ = 0;       ///< 0x6061
-  int32_t position_actual_ = 0;   ///< 0x6064
-  uint32_t following_window_ = 0; ///< 0x6065
-  int32_t velocity_actual_ = 0;   ///< 0x606C counts/s
-  int16_t target_torque_ = 0;     ///< 0x6071 ‰ of rated
-  uint16_t max_torque_ = 3000;    ///< 0x6072 ‰ of rated
-  int16_t torque_demand_ = 0;     ///< 0x6074
-  uint32_t rated_torque_mNm_ = 0; ///< 0x6076
-  int16_t torque_actual_ = 0;     ///< 0x6077
-  int32_t target_position_ = 0;   ///< 0x607A
-  uint32_t quick_stop_decel_ = 0; ///< 0x6085 counts/s² (stored)
-  int16_t torque_offset_ = 0;     ///< 0x60B2
+  uint16_t controlword_ = 0;       ///< 0x6040
+  uint16_t statusword_ = 0;        ///< 0x6041
+  int16_t quick_stop_option_ = 2;  ///< 0x605A
+  int8_t mode_ = 0;                ///< 0x6060
+  int8_t mode_display_ = 0;        ///< 0x6061
+  int32_t position_actual_ = 0;    ///< 0x6064
+  uint32_t following_window_ = 0;  ///< 0x6065
+  int32_t velocity_actual_ = 0;    ///< 0x606C counts/s
+  int16_t target_torque_ = 0;      ///< 0x6071 ‰ of rated
+  uint16_t max_torque_ = 3000;     ///< 0x6072 ‰ of rated
+  int16_t torque_demand_ = 0;      ///< 0x6074
+  uint32_t rated_torque_mNm_ = 0;  ///< 0x6076
+  int16_t torque_actual_ = 0;      ///< 0x6077
+  int32_t target_position_ = 0;    ///< 0x607A
+  uint32_t quick_stop_decel_ = 0;  ///< 0x6085 counts/s² (stored)
+  int16_t torque_offset_ = 0;      ///< 0x60B2
   uint8_t interp_count_ = 2;
-  uint8_t interp_period_ = 5;     ///< 0x60C2:1
-  int8_t interp_index_ = -4;      ///< 0x60C2:2 (5e-4 s)
-  int32_t target_velocity_ = 0;   ///< 0x60FF counts/s
+  uint8_t interp_period_ = 5;              ///< 0x60C2:1
+  int8_t interp_index_ = -4;               ///< 0x60C2:2 (5e-4 s)
+  int32_t target_velocity_ = 0;            ///< 0x60FF counts/s
   uint32_t supported_modes_ = 0x00000380;  ///< 0x6502: CSP, CSV, CST
 
   // --- runtime ---
@@ -149,7 +149,7 @@ class Sgd7sNode {
   double vel_integral_ = 0;
   bool limited_ = false;
   bool following_error_ = false;
-  uint16_t error_code_ = 0;   ///< 0x603F
+  uint16_t error_code_ = 0;  ///< 0x603F
   uint8_t fault_reg_ = 0;
   uint16_t pending_fault_ = 0;
   uint8_t pending_reg_ = 0;

@@ -1,8 +1,8 @@
 #include "drives/tools/conformance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <functional>
 #include <memory>
 #include <sstream>
@@ -91,8 +91,9 @@ class Suite {
     const Frame* hb = h->Last(Cob(0x700));
     Check("boot", "pre-operational after boot (heartbeat 0x7F)", hb && hb->data[0] == 0x7F,
           hb ? "state " + Hex(hb->data[0], 2) : "no heartbeat");
-    Check("boot", "heartbeat producer 0x1017 = 10 ms", h->Count(Cob(0x700)) >= 2 &&
-          h->Count(Cob(0x700)) <= 3, std::to_string(h->Count(Cob(0x700))) + " in 22.5 ms");
+    Check("boot", "heartbeat producer 0x1017 = 10 ms",
+          h->Count(Cob(0x700)) >= 2 && h->Count(Cob(0x700)) <= 3,
+          std::to_string(h->Count(Cob(0x700))) + " in 22.5 ms");
     uint32_t v = 0;
     uint32_t a = h->UploadU32(0x1000, 0, &v);
     Check("identity", "0x1000 device type", a == 0 && v == 0x00020192, Hex(v));
@@ -116,7 +117,8 @@ class Suite {
     uint32_t v = 0;
     uint32_t a = h->DownloadU32(0x6071, 0, 0x0123, 2);
     uint32_t b = h->UploadU32(0x6071, 0, &v);
-    Check("sdo", "expedited download + upload (0x6071)", a == 0 && b == 0 && v == 0x0123, Hex(v, 4));
+    Check("sdo", "expedited download + upload (0x6071)", a == 0 && b == 0 && v == 0x0123,
+          Hex(v, 4));
     std::vector<uint8_t> d;
     a = h->Upload(0x1008, 0, &d);
     Check("sdo", "segmented upload (0x1008 device name)", a == 0 && d.size() > 4,
@@ -207,8 +209,8 @@ class Suite {
     g->Step();
     uint32_t cw = 1;
     g->UploadU32(0x6040, 0, &cw);
-    Check("pdo", "RPDO too short -> EMCY 0x8210, not applied", g->SawEmcy(kEmcyPdoLength) && cw == 0,
-          "0x6040 = " + Hex(cw, 4));
+    Check("pdo", "RPDO too short -> EMCY 0x8210, not applied",
+          g->SawEmcy(kEmcyPdoLength) && cw == 0, "0x6040 = " + Hex(cw, 4));
   }
 
   void Nmt() {
@@ -245,7 +247,8 @@ class Suite {
     std::vector<uint8_t> lab;
     h->Upload(0x2000, 0, &lab);
     Check("nmt", "reset communication: boot-up, 0x1xxx defaults, 0x2000 kept",
-          h->Count(Cob(0x700)) >= 1 && hbt == 0 && lab.size() == 1, "0x1017 = " + std::to_string(hbt));
+          h->Count(Cob(0x700)) >= 1 && hbt == 0 && lab.size() == 1,
+          "0x1017 = " + std::to_string(hbt));
     h->ClearRx();
     h->Nmt(0x81, 0);
     h->Steps(2);
@@ -258,7 +261,8 @@ class Suite {
     auto h = Fresh();
     uint32_t sw = 0;
     h->UploadU32(0x6041, 0, &sw);
-    Check("402", "0+1: power on -> Switch on disabled (x1xx 0000)", (sw & 0x4F) == 0x40, Hex(sw, 4));
+    Check("402", "0+1: power on -> Switch on disabled (x1xx 0000)", (sw & 0x4F) == 0x40,
+          Hex(sw, 4));
     h->DownloadU32(0x6060, 0, 10, 1);
     Operational(*h);
     std::string d;
@@ -394,27 +398,31 @@ class Suite {
 
   void Faults() {
     auto none = [](NodeHarness&) {};
-    FaultCase("overspeed", kEmcyOverspeed, none,
-              [&](NodeHarness& h) {
-                h.motor_velocity_rad_per_s = 1.2 * opt_.node_config.motor.overspeed_rpm * M_PI / 30;
-                h.Cycle(0x0F, 0);
-              },
-              [](NodeHarness& h) { h.motor_velocity_rad_per_s = 0; }, 20);
-    FaultCase("I2t overload at peak torque", kEmcyOverload, none,
-              [](NodeHarness& h) { h.Cycle(0x0F, 3000, 10, 0, 0, 3000); },
-              [](NodeHarness& h) { h.Steps(10000); }, 30000);
+    FaultCase(
+        "overspeed", kEmcyOverspeed, none,
+        [&](NodeHarness& h) {
+          h.motor_velocity_rad_per_s = 1.2 * opt_.node_config.motor.overspeed_rpm * M_PI / 30;
+          h.Cycle(0x0F, 0);
+        },
+        [](NodeHarness& h) { h.motor_velocity_rad_per_s = 0; }, 20);
+    FaultCase(
+        "I2t overload at peak torque", kEmcyOverload, none,
+        [](NodeHarness& h) { h.Cycle(0x0F, 3000, 10, 0, 0, 3000); },
+        [](NodeHarness& h) { h.Steps(10000); }, 30000);
     uint8_t op = 5;
-    FaultCase("heartbeat loss (consumer 0x1016 = 20 ms)", kEmcyHeartbeat,
-              [&](NodeHarness& h) {
-                h.DownloadU32(0x1016, 1, (0x7Fu << 16) | 20, 4);
-                h.Send(MakeFrame(0x77F, &op, 1));
-              },
-              [](NodeHarness& h) { h.Cycle(0x0F, 0); },
-              [&](NodeHarness& h) { h.Send(MakeFrame(0x77F, &op, 1)); }, 200);
-    FaultCase("SYNC loss (0x1006 = 500 us)", kEmcyCommunication,
-              [](NodeHarness& h) { h.DownloadU32(0x1006, 0, 500, 4); },
-              [](NodeHarness& h) { h.Step(); },  // no SYNC any more
-              [](NodeHarness& h) { h.SendSync(); }, 20, true);
+    FaultCase(
+        "heartbeat loss (consumer 0x1016 = 20 ms)", kEmcyHeartbeat,
+        [&](NodeHarness& h) {
+          h.DownloadU32(0x1016, 1, (0x7Fu << 16) | 20, 4);
+          h.Send(MakeFrame(0x77F, &op, 1));
+        },
+        [](NodeHarness& h) { h.Cycle(0x0F, 0); },
+        [&](NodeHarness& h) { h.Send(MakeFrame(0x77F, &op, 1)); }, 200);
+    FaultCase(
+        "SYNC loss (0x1006 = 500 us)", kEmcyCommunication,
+        [](NodeHarness& h) { h.DownloadU32(0x1006, 0, 500, 4); },
+        [](NodeHarness& h) { h.Step(); },  // no SYNC any more
+        [](NodeHarness& h) { h.SendSync(); }, 20, true);
   }
 
   ConformanceOptions opt_;

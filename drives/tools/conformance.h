@@ -1,5 +1,6 @@
-// The conformance suite `rapr conform` runs against one node over the bus interface (the tester only
-// sends and receives frames; it reads the node's state only through SDO, PDO, EMCY and heartbeat).
+// The conformance suite `rapr conform` runs against one node over the bus interface (the tester
+// only sends and receives frames; it reads the node's state only through SDO, PDO, EMCY and
+// heartbeat).
 #pragma once
 
 #include <string>
@@ -18,13 +19,14 @@ struct ConformanceCheck {
 
 struct ConformanceOptions {
   uint8_t node_id = 1;
-  Sgd7sConfig node_config;   ///< the emulated node under test
-  DriveIdentity expected;    ///< the identity the suite expects
+  Sgd7sConfig node_config;  ///< the emulated node under test
+  DriveIdentity expected;   ///< the identity the suite expects
 };
 
 /// Runs every check; returns true when all pass. Simulated time, a few seconds of CPU at most.
 bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCheck>* checks);
-/// The checks as a text table (only the failed ones when `failures_only`), then "N/M checks passed".
+/// The checks as a text table (only the failed ones when `failures_only`), then "N/M checks
+/// passed".
 std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks,
                                    bool failures_only = false);
 

@@ -18,10 +18,14 @@ std::string Hex(uint64_t v, int digits) {
 
 const char* AccessName(Access a) {
   switch (a) {
-    case Access::kRO: return "ro";
-    case Access::kWO: return "wo";
-    case Access::kRW: return "rw";
-    case Access::kConst: return "const";
+    case Access::kRO:
+      return "ro";
+    case Access::kWO:
+      return "wo";
+    case Access::kRW:
+      return "rw";
+    case Access::kConst:
+      return "const";
   }
   return "ro";
 }
@@ -86,9 +90,12 @@ std::string WriteEds(const ObjectDictionary& od, uint8_t node_id, const DriveIde
   o << "[Comments]\nLines=1\nLine1=0x2F00 is an emulator-only fault injection object.\n\n";
   std::vector<uint16_t> mandatory, optional, manufacturer;
   for (const OdObject& ob : od.objects()) {
-    if (ob.index == 0x1000 || ob.index == 0x1001 || ob.index == 0x1018) mandatory.push_back(ob.index);
-    else if (ob.index >= 0x2000 && ob.index <= 0x5FFF) manufacturer.push_back(ob.index);
-    else optional.push_back(ob.index);
+    if (ob.index == 0x1000 || ob.index == 0x1001 || ob.index == 0x1018)
+      mandatory.push_back(ob.index);
+    else if (ob.index >= 0x2000 && ob.index <= 0x5FFF)
+      manufacturer.push_back(ob.index);
+    else
+      optional.push_back(ob.index);
   }
   auto list = [&](const char* name, const std::vector<uint16_t>& v) {
     o << "[" << name << "]\nSupportedObjects=" << v.size() << "\n";
@@ -104,8 +111,9 @@ std::string WriteEds(const ObjectDictionary& od, uint8_t node_id, const DriveIde
       WriteEntry(o, Section(ob.index), *first, node_id);
       continue;
     }
-    o << "[" << Section(ob.index) << "]\nParameterName=" << ob.name << "\nObjectType="
-      << Hex(static_cast<uint8_t>(ob.type), 0) << "\nSubNumber=" << ob.count << "\n\n";
+    o << "[" << Section(ob.index) << "]\nParameterName=" << ob.name
+      << "\nObjectType=" << Hex(static_cast<uint8_t>(ob.type), 0) << "\nSubNumber=" << ob.count
+      << "\n\n";
     for (uint32_t k = 0; k < ob.count; ++k) {
       const OdEntry& e = od.entries()[ob.first + k];
       char sec[16];

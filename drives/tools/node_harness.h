@@ -1,6 +1,6 @@
-// A test bench for one emulated drive: the node on an in-memory bus with a tester port, simulated time,
-// blocking SDO helpers and a record of every frame the node sent. Used by `rapr conform` and the tests.
-// Not for the tick path (it allocates).
+// A test bench for one emulated drive: the node on an in-memory bus with a tester port, simulated
+// time, blocking SDO helpers and a record of every frame the node sent. Used by `rapr conform` and
+// the tests. Not for the tick path (it allocates).
 #pragma once
 
 #include <cstdint>
@@ -38,8 +38,7 @@ class NodeHarness {
   void Boot();
   /// Sends the default RPDO1 (6040, 607A, 60FF, 6071, 6072, 6060) and SYNC, then Step.
   void Cycle(uint16_t controlword, int16_t torque_per_mille, int8_t mode = 10,
-             int32_t target_position = 0, int32_t target_velocity = 0,
-             uint16_t max_torque = 3000);
+             int32_t target_position = 0, int32_t target_velocity = 0, uint16_t max_torque = 3000);
 
   /// Blocking SDO transfers; return the abort code (0 = success).
   uint32_t Upload(uint16_t index, uint8_t sub, std::vector<uint8_t>* out = nullptr);

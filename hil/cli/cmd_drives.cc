@@ -1,6 +1,6 @@
 // `rapr eds`: the CiA 306 EDS of the emulated SGD7S drive, from its object dictionary.
-// `rapr conform`: the CiA 301/402 conformance suite against an emulated node over the bus interface.
-// `rapr bench drives`: cycle cost of the master + nine drives over the in-memory bus.
+// `rapr conform`: the CiA 301/402 conformance suite against an emulated node over the bus
+// interface. `rapr bench drives`: cycle cost of the master + nine drives over the in-memory bus.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -44,7 +44,8 @@ uint32_t ParseHex(const std::string& s, const char* what) {
   char* end = nullptr;
   unsigned long v = std::strtoul(s.c_str(), &end, 0);
   if (s.empty() || *end != 0 || v > 0xFFFFFFFFul)
-    throw Exit{kExitBadInput, std::string("conform: ") + what + " '" + s + "' is not a 32-bit number"};
+    throw Exit{kExitBadInput,
+               std::string("conform: ") + what + " '" + s + "' is not a 32-bit number"};
   return static_cast<uint32_t>(v);
 }
 
@@ -154,8 +155,8 @@ int BenchDrives(int scale) {
   auto b1 = Clock::now();
   const double base_us = 1e6 * std::chrono::duration<double>(b1 - b0).count() / cycles;
 
-  // Second baseline, same run: the same traffic through the in-memory bus alone (SYNC + 9 RPDOs from
-  // the master port, one TPDO from each drive port, every port drained), no protocol work.
+  // Second baseline, same run: the same traffic through the in-memory bus alone (SYNC + 9 RPDOs
+  // from the master port, one TPDO from each drive port, every port drained), no protocol work.
   double bus_us = 0;
   {
     rapr::canopen::MemoryBus bus(kNumJoints + 1, 512);
@@ -183,20 +184,25 @@ int BenchDrives(int scale) {
     sink += got;
   }
 
-  std::printf("# master + 9 emulated SGD7S drives over the in-memory CAN FD bus, %d cycles of 500 us "
-              "(lockstep, no pacing); this machine, shared and noisy\n", cycles);
+  std::printf(
+      "# master + 9 emulated SGD7S drives over the in-memory CAN FD bus, %d cycles of 500 us "
+      "(lockstep, no pacing); this machine, shared and noisy\n",
+      cycles);
   std::printf("  %-44s %10.3f us  (%s)\n", "cycle cost (Write+Process+Sample+Read)", us_per_cycle,
               healthy ? "all 9 drives operation enabled, all TPDOs fresh" : "NOT healthy");
   std::printf("  %-44s %10.2f frames (%.1f payload bytes)\n", "bus frames per cycle",
               static_cast<double>(frames) / cycles, static_cast<double>(bytes) / cycles);
   std::printf("  %-44s %10.0f frames/s\n", "frames/s processed (CPU throughput)", frames / s);
-  std::printf("  %-44s %10.0f frames/s\n", "frames/s on the emulated bus at 2 kHz", frames / (cycles * 500e-6));
-  std::printf("  %-44s %10.3f us  (%d frames x 72 B per cycle)\n", "baseline: bare memcpy of the frames",
-              base_us, per_cycle);
-  std::printf("  %-44s %10.1fx\n", "cycle cost / memcpy baseline", us_per_cycle / std::max(base_us, 1e-9));
+  std::printf("  %-44s %10.0f frames/s\n", "frames/s on the emulated bus at 2 kHz",
+              frames / (cycles * 500e-6));
+  std::printf("  %-44s %10.3f us  (%d frames x 72 B per cycle)\n",
+              "baseline: bare memcpy of the frames", base_us, per_cycle);
+  std::printf("  %-44s %10.1fx\n", "cycle cost / memcpy baseline",
+              us_per_cycle / std::max(base_us, 1e-9));
   std::printf("  %-44s %10.3f us  (19 frames broadcast to 10 ports, drained)\n",
               "baseline: the same traffic on the bus alone", bus_us);
-  std::printf("  %-44s %10.1fx\n", "cycle cost / bus-alone baseline", us_per_cycle / std::max(bus_us, 1e-9));
+  std::printf("  %-44s %10.1fx\n", "cycle cost / bus-alone baseline",
+              us_per_cycle / std::max(bus_us, 1e-9));
   std::printf("  %-44s %10.2f %%\n", "share of the 500 us period", 100.0 * us_per_cycle / 500.0);
   if (counting)
     std::printf("  %-44s %10.4f  (%llu operator new calls in %d cycles)\n", "allocations per cycle",
@@ -208,10 +214,11 @@ int BenchDrives(int scale) {
   return healthy && (!counting || news == 0) ? kExitOk : kExitFailed;
 }
 
-BenchRegistrar bench_drives("drives",
-                            "master + 9 emulated drives over the in-memory bus: us/cycle, frames/s, "
-                            "allocations/cycle vs a memcpy of the same frames",
-                            BenchDrives);
+BenchRegistrar bench_drives(
+    "drives",
+    "master + 9 emulated drives over the in-memory bus: us/cycle, frames/s, "
+    "allocations/cycle vs a memcpy of the same frames",
+    BenchDrives);
 
 }  // namespace
 }  // namespace rapr::cli

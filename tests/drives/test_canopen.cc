@@ -1,5 +1,5 @@
-// CiA 301 layer of the emulated drive: frames, OD, NMT, SDO (expedited, segmented, aborts), PDO, SYNC,
-// EMCY, heartbeat.
+// CiA 301 layer of the emulated drive: frames, OD, NMT, SDO (expedited, segmented, aborts), PDO,
+// SYNC, EMCY, heartbeat.
 #include <catch2/catch.hpp>
 
 #include <cstring>
@@ -121,8 +121,8 @@ TEST_CASE("SDO abort codes", "[canopen][sdo]") {
   CHECK(h.DownloadU32(0x6041, 0, 1, 2) == kAbortReadOnly);
   CHECK(h.UploadU32(0x1234, 0, &v) == kAbortNoObject);
   CHECK(h.UploadU32(0x1018, 9, &v) == kAbortNoSub);
-  CHECK(h.DownloadU32(0x6040, 0, 6, 4) == kAbortLength);       // 4 bytes into UNSIGNED16
-  CHECK(h.DownloadU32(0x6060, 0, 3, 1) == kAbortValueRange);   // mode 3 not supported
+  CHECK(h.DownloadU32(0x6040, 0, 6, 4) == kAbortLength);      // 4 bytes into UNSIGNED16
+  CHECK(h.DownloadU32(0x6060, 0, 3, 1) == kAbortValueRange);  // mode 3 not supported
   CHECK(h.DownloadU32(0x605A, 0, 7, 2) == kAbortValueRange);
   // Not mappable: map the device type into a TPDO.
   CHECK(h.DownloadU32(0x1801, 1, 0x80000281, 4) == 0);
@@ -214,7 +214,7 @@ TEST_CASE("PDO: default maps, CAN FD TPDO, remap over SDO", "[canopen][pdo]") {
   const Frame* t = h.Last(0x182);
   REQUIRE(t != nullptr);
   CHECK(t->is_fd());
-  CHECK(t->len == 12);  // 9 bytes mapped, FD-padded
+  CHECK(t->len == 12);         // 9 bytes mapped, FD-padded
   CHECK(h.Count(0x282) == 0);  // TPDO2 invalid by default
   // Remap TPDO1 to a 64-byte FD PDO (16 x 32 bit) in pre-operational.
   h.Nmt(0x80, 2);
@@ -330,7 +330,8 @@ TEST_CASE("EMCY decode rejects non-EMCY frames", "[canopen][emcy]") {
   CHECK_FALSE(DecodeEmcy(MakeFrame(0x081, d, 7), &m));
 }
 
-TEST_CASE("malformed frames: never a crash, ignored and counted, node still answers", "[canopen][bad]") {
+TEST_CASE("malformed frames: never a crash, ignored and counted, node still answers",
+          "[canopen][bad]") {
   NodeHarness h(1);
   h.Boot();
   h.Nmt(1, 1);
@@ -352,8 +353,8 @@ TEST_CASE("malformed frames: never a crash, ignored and counted, node still answ
     f.len = static_cast<uint8_t>(rnd() % 65);
     if (!IsValidLength(f.len, f.is_fd())) ++malformed_sent;
     for (int k = 0; k < f.len; ++k) f.data[k] = static_cast<uint8_t>(rnd());
-    if (f.cob_id() == 0x000 && f.len == 2 && (f.data[0] == 0x81 || f.data[0] == 0x82 ||
-                                             f.data[0] == 0x02))
+    if (f.cob_id() == 0x000 && f.len == 2 &&
+        (f.data[0] == 0x81 || f.data[0] == 0x82 || f.data[0] == 0x02))
       f.data[0] = 0x01;  // keep it operational and answering
     h.Send(f);
     if (i % 16 == 0) h.Step();

@@ -79,7 +79,7 @@ TEST_CASE("transitions 0..16", "[cia402]") {
   CHECK(m.state() == State::kFault);
   CHECK(Go(m, 0x0F).transition == -1);
   CHECK(Go(m, 0x80, kQsQuickStopRamp, false, false).transition == -1);  // cause still present
-  CHECK(Go(m, 0x80).transition == -1);  // no rising edge
+  CHECK(Go(m, 0x80).transition == -1);                                  // no rising edge
   Go(m, 0x00);
   CHECK(Go(m, 0x80).transition == 15);
   CHECK(m.state() == State::kSwitchOnDisabled);

@@ -87,9 +87,9 @@ TEST_CASE("402 over the bus: statuswords of the walk and CST torque following", 
   CHECK(h.node().applied_torque_Nm() == Approx(2.0).epsilon(1e-6));
   const Frame* t = h.Last(0x181);
   REQUIRE(t);
-  CHECK(GetU16(t->data) & 0x0400);                              // target reached
-  CHECK(static_cast<int16_t>(GetU16(t->data + 6)) == 400);      // 0x6077
-  CHECK(static_cast<int8_t>(t->data[8]) == 10);                 // 0x6061
+  CHECK(GetU16(t->data) & 0x0400);                          // target reached
+  CHECK(static_cast<int16_t>(GetU16(t->data + 6)) == 400);  // 0x6077
+  CHECK(static_cast<int8_t>(t->data[8]) == 10);             // 0x6061
   // Max torque 0x6072 limits: 100 % while asking 250 %.
   for (int i = 0; i < 20; ++i) h.Cycle(0x0F, 2500, 10, 0, 0, 1000);
   CHECK(h.node().applied_torque_Nm() == Approx(5.0).epsilon(1e-6));
@@ -130,7 +130,7 @@ TEST_CASE("overspeed -> fault 0x8400, EMCY, 0x603F, reset on rising edge", "[dri
   CHECK(h.node().state() == State::kFaultReactionActive);
   CHECK((h.node().statusword() & 0x4F) == 0x0F);
   CHECK(h.node().applied_torque_Nm() == 0);  // torque off during the reaction
-  h.Steps(4);                                 // 2 ms reaction time
+  h.Steps(4);                                // 2 ms reaction time
   CHECK(h.node().state() == State::kFault);
   CHECK((h.node().statusword() & 0x4F) == 0x08);
   CHECK(h.SawEmcy(kEmcyOverspeed));
