@@ -180,6 +180,15 @@ WorkspaceReport WorkspaceAnalyzer::Check(const KinematicState& st, IkStatus ik) 
   for (int i = 0; i < 3; ++i) {
     const LegState& ls = st.legs[i];
     const LegDescription& L = d.legs[i];
+    // Assembly mode: the leg must be in the mode its FK (eqs. 2-3) assumes, else the controller's
+    // pose estimate from the encoders would be another pose.
+    {
+      const Vector3d& B = ls.tip_W_m[0];
+      double m = ls.d_W.dot((B - ls.tip_W_m[1]).cross(B - ls.tip_W_m[2]));
+      if ((m > 0 ? 1 : -1) != L.fk_assembly_mode_sign)
+        why.push_back("leg " + std::to_string(i + 1) +
+                      " is in the other assembly mode (its FK would give another pose)");
+    }
     // Spherical joint at S_i: distal-link direction S -> B in the body frame vs the neutral axis.
     Vector3d dir_B = R.transpose() * (-ls.d_W);
     r.spherical_joint_angle_deg[i] =

@@ -168,9 +168,12 @@ TEST_CASE("rapr model: no IK solution, malformed JSON, unknown keys, bad robot f
     REQUIRE(pos != std::string::npos);
     yaml.replace(pos, 18, "  mass_kg: -0.6   #");
     std::string robot = sb.Write("bad_robot.yaml", yaml);
-    RunResult r = sb.Rapr("model --robot '" + robot + "'", kHomeState);
-    CHECK(r.exit_code == 2);
-    CHECK_THAT(r.err, Catch::Contains(robot) && Catch::Contains("platform.mass_kg"));
+    for (const char* cmd : {"model", "workspace", "accel"}) {
+      INFO("rapr " << cmd);
+      RunResult r = sb.Rapr(std::string(cmd) + " --robot '" + robot + "'", kHomeState);
+      CHECK(r.exit_code == 2);
+      CHECK_THAT(r.err, Catch::Contains(robot) && Catch::Contains("platform.mass_kg"));
+    }
   }
 }
 

@@ -1,8 +1,5 @@
-// DISABLED (not in tests/robot/CMakeLists.txt): fails against the code under test; see the note
-// below and the test report. Re-enable by adding this file to test_robot's sources once the
-// workspace analyzer (or the FK's assembly-mode rule) is fixed.
 //
-// Finding: WorkspaceAnalyzer::Check() accepts poses (in_workspace = true) at which a leg's IK
+// Regression: WorkspaceAnalyzer::Check() accepted poses (in_workspace = true) at which a leg's IK
 // solution is in the other assembly mode (sign det J_li != fk_assembly_mode_sign_unitless). The FK
 // of eqs. (2)-(3), which uses the file's assembly mode, then returns a different pose (several cm,
 // tens of degrees away), so Controller::StepFromJoints would estimate a wrong pose there.
