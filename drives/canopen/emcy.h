@@ -19,6 +19,7 @@ enum EmcyCode : uint16_t {
   kEmcyPdoLength = 0x8210,      ///< PDO not processed due to length error
   kEmcyPdoLengthExceeded = 0x8220,
   kEmcySyncLength = 0x8240,      ///< unexpected SYNC data length
+  kEmcyRpdoTimeout = 0x8250,     ///< RPDO timeout (deadline monitoring, 0x140x:5)
   kEmcyOverspeed = 0x8400,       ///< velocity speed controller (overspeed)
   kEmcyFollowingError = 0x8611,  ///< following error
 };

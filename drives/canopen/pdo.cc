@@ -156,6 +156,8 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
   uint8_t padded = f.is_fd() ? FdPaddedLength(length_) : length_;
   if (f.len > padded) r = Result::kTooLong;
   ++received_;
+  since_us_ = 0;
+  timed_out_ = false;
   if (synchronous()) {
     std::memcpy(buffer_.data(), f.data, length_);
     pending_ = true;
@@ -171,6 +173,14 @@ void Rpdo::Apply(const uint8_t* data) noexcept {
     std::memcpy(refs_[i].data, data + off, refs_[i].size);
     off += refs_[i].size;
   }
+}
+
+bool Rpdo::ProcessDeadline(uint32_t elapsed_us) noexcept {
+  if (event_timer_ms == 0 || received_ == 0 || timed_out_ || !valid()) return false;
+  since_us_ += elapsed_us;
+  if (since_us_ <= static_cast<uint64_t>(event_timer_ms) * 1000) return false;
+  timed_out_ = true;
+  return true;
 }
 
 bool Rpdo::ApplySync() noexcept {
@@ -195,6 +205,14 @@ Frame Tpdo::Encode() const noexcept {
     f.len = length_;
   }
   return f;
+}
+
+bool Tpdo::ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
+  if (!valid() || synchronous() || event_timer_ms == 0) return false;
+  timer_us_ += elapsed_us;
+  if (timer_us_ < static_cast<uint64_t>(event_timer_ms) * 1000) return false;
+  timer_us_ = 0;
+  return tx.Send(Encode());
 }
 
 bool Tpdo::OnSync(FrameSink& tx) noexcept {

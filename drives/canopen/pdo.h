@@ -71,12 +71,17 @@ class Rpdo : public Pdo {
   bool ApplySync() noexcept;
   /// Decodes `data` (length() bytes) into the OD directly.
   void Apply(const uint8_t* data) noexcept;
+  /// Deadline monitoring (sub 5 = event timer, ms; 0 = off): true once when no RPDO arrived within
+  /// the time after the first one (caller sends EMCY 0x8250).
+  bool ProcessDeadline(uint32_t elapsed_us) noexcept;
   uint32_t received() const noexcept { return received_; }
 
  private:
   std::array<uint8_t, kFdMaxLen> buffer_{};
   bool pending_ = false;
   uint32_t received_ = 0;
+  uint64_t since_us_ = 0;
+  bool timed_out_ = false;
 };
 
 class Tpdo : public Pdo {
@@ -86,10 +91,16 @@ class Tpdo : public Pdo {
   Frame Encode() const noexcept;
   /// Called at each SYNC: sends when the transmission type's SYNC count is reached.
   bool OnSync(FrameSink& tx) noexcept;
-  void ResetCounter() noexcept { sync_count_ = 0; }
+  /// Event-driven (254/255) with an event timer (sub 5, ms): sends when the timer expires.
+  bool ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept;
+  void ResetCounter() noexcept {
+    sync_count_ = 0;
+    timer_us_ = 0;
+  }
 
  private:
   uint8_t sync_count_ = 0;
+  uint64_t timer_us_ = 0;
 };
 
 }  // namespace rapr::canopen

@@ -279,9 +279,18 @@ void Master::RunBootStep(Node& n, FrameSink& tx) noexcept {
   if (n.sdo.busy()) return;
   SdoClient::Status st = n.sdo.status();
   if (st == SdoClient::Status::kAborted || st == SdoClient::Status::kTimeout) {
+    uint16_t idx = 0x1018;
+    uint8_t sub = static_cast<uint8_t>(n.step + 1);
+    if (n.phase == NodePhase::kConfigure && n.step < static_cast<int>(steps_.size())) {
+      idx = steps_[n.step].index;
+      sub = steps_[n.step].sub;
+    } else if (n.step == 3) {
+      idx = 0x6076;
+      sub = 0;
+    }
     n.phase = NodePhase::kFailed;
-    std::snprintf(error_, sizeof(error_), "node %u: SDO %s at step %d: 0x%08X (%s)", id,
-                  st == SdoClient::Status::kTimeout ? "timeout" : "abort", n.step,
+    std::snprintf(error_, sizeof(error_), "node %u: SDO %s on 0x%04X:%u: 0x%08X (%s)", id,
+                  st == SdoClient::Status::kTimeout ? "timeout" : "abort", idx, sub,
                   n.sdo.abort_code(), SdoAbortText(n.sdo.abort_code()));
     Log(id, MasterEventKind::kSdoFailed, n.sdo.abort_code());
     state_ = MasterState::kFailed;

@@ -380,6 +380,11 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     if (pending_fault_ != kEmcyHeartbeat && error_code_ != kEmcyHeartbeat)
       emcy_.Clear(kErrRegCommunication);
   }
+  if (nmt_.state() == NmtState::kOperational) {
+    for (auto& p : rpdo_)
+      if (p.ProcessDeadline(elapsed_us)) emcy_.Raise(kEmcyRpdoTimeout, kErrRegCommunication);
+    for (auto& p : tpdo_) p.ProcessTimer(elapsed_us, tx);
+  }
   if (sync_.Process(elapsed_us, nmt_.state() == NmtState::kOperational) == SyncEvent::kTimeout) {
     if (power)
       RaiseFault(kEmcyCommunication, kErrRegCommunication);

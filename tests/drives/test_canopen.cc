@@ -367,3 +367,26 @@ TEST_CASE("malformed frames: never a crash, ignored and counted, node still answ
   CHECK(h.UploadU32(0x1000, 0, &v) == 0);
   CHECK(v == 0x00020192);
 }
+
+TEST_CASE("PDO: TPDO event timer (type 255) and RPDO deadline monitoring (EMCY 0x8250)",
+          "[canopen][pdo]") {
+  NodeHarness h(1);
+  h.Boot();
+  REQUIRE(h.DownloadU32(0x1801, 1, 0x80000281, 4) == 0);
+  REQUIRE(h.DownloadU32(0x1801, 2, 255, 1) == 0);
+  REQUIRE(h.DownloadU32(0x1801, 5, 5, 2) == 0);  // every 5 ms
+  REQUIRE(h.DownloadU32(0x1801, 1, 0x281, 4) == 0);
+  REQUIRE(h.DownloadU32(0x1400, 5, 3, 2) == 0);  // RPDO1 deadline 3 ms
+  h.Nmt(1, 1);
+  h.Step();
+  h.ClearRx();
+  h.Steps(40);  // 20 ms, no SYNC
+  CHECK(h.Count(0x281) == 4);
+  CHECK(h.Count(0x181) == 0);  // TPDO1 is synchronous
+  CHECK_FALSE(h.SawEmcy(kEmcyRpdoTimeout));  // not armed before the first RPDO
+  h.Cycle(0x06, 0);
+  h.Steps(4);
+  CHECK_FALSE(h.SawEmcy(kEmcyRpdoTimeout));
+  h.Steps(4);
+  CHECK(h.SawEmcy(kEmcyRpdoTimeout));
+}

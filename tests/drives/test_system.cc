@@ -338,3 +338,15 @@ TEST_CASE("master: bad configurations are refused at construction", "[system]") 
   c.master.nodes.pop_back();
   CHECK_THROWS_AS(CanopenDriveSystem(c), std::invalid_argument);
 }
+
+TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object", "[system]") {
+  CanopenDriveSystemConfig c;
+  c.master.max_torque_per_mille = 20000;  // 0x6072 accepts 0..10000
+  CanopenDriveSystem s(c);
+  CHECK_FALSE(s.booted());
+  CHECK(s.master().state() == MasterState::kFailed);
+  INFO(s.master().error());
+  CHECK(std::string(s.master().error()).find("SDO abort on 0x6072:0: 0x06090031") !=
+        std::string::npos);
+  CHECK(s.master().HasEvent(MasterEventKind::kSdoFailed));
+}
