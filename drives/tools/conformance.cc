@@ -134,7 +134,11 @@ class Suite {
     uint8_t init[8] = {0x40, 0x08, 0x10, 0x00};
     h->RawSdo(init);
     uint8_t seg_t1[8] = {0x70};
-    abort("toggle bit", kAbortToggle, h->RawSdo(seg_t1));
+    abort("toggle bit (segmented upload)", kAbortToggle, h->RawSdo(seg_t1));
+    uint8_t dl_init[8] = {0x21, 0x00, 0x20, 0x00, 14, 0, 0, 0};
+    h->RawSdo(dl_init);
+    uint8_t dl_t1[8] = {0x10, 'a', 'b', 'c', 'd', 'e', 'f', 'g'};  // toggle 1, expected 0
+    abort("toggle bit (segmented download)", kAbortToggle, h->RawSdo(dl_t1));
     uint8_t dl[8] = {0x21, 0x00, 0x20, 0x00, 10, 0, 0, 0};
     h->RawSdo(dl);
     abort("timeout", kAbortTimeout, h->WaitAbort(2200));
@@ -211,6 +215,35 @@ class Suite {
     g->UploadU32(0x6040, 0, &cw);
     Check("pdo", "RPDO too short -> EMCY 0x8210, not applied",
           g->SawEmcy(kEmcyPdoLength) && cw == 0, "0x6040 = " + Hex(cw, 4));
+    g->ClearRx();
+    uint8_t longer[24] = {0x06};
+    g->Send(MakeFrame(Cob(0x200), longer, 24));  // 15 mapped, FD-padded 16: 24 is too long
+    g->SendSync();
+    g->Step();
+    g->UploadU32(0x6040, 0, &cw);
+    Check("pdo", "RPDO too long -> EMCY 0x8220, applied",
+          g->SawEmcy(kEmcyPdoLengthExceeded) && cw == 6, "0x6040 = " + Hex(cw, 4));
+    g->ClearRx();
+    uint8_t one = 1;
+    g->Send(MakeFrame(0x080, &one, 1));
+    g->Step();
+    Check("pdo", "SYNC with a counter byte while 0x1019 = 0 -> EMCY 0x8240",
+          g->SawEmcy(kEmcySyncLength), "");
+    // Event-driven TPDO and RPDO deadline.
+    auto e = Fresh();
+    bool cfg = e->DownloadU32(0x1801, 1, 0x80000000u | Cob(0x280), 4) == 0 &&
+               e->DownloadU32(0x1801, 2, 255, 1) == 0 && e->DownloadU32(0x1801, 5, 5, 2) == 0 &&
+               e->DownloadU32(0x1801, 1, Cob(0x280), 4) == 0 &&
+               e->DownloadU32(0x1400, 5, 3, 2) == 0;
+    Operational(*e);
+    e->ClearRx();
+    e->Steps(40);
+    Check("pdo", "TPDO2 type 255, event timer 5 ms: 4 frames in 20 ms",
+          cfg && e->Count(Cob(0x280)) == 4, std::to_string(e->Count(Cob(0x280))) + " frames");
+    e->Cycle(0x06, 0);
+    e->ClearRx();
+    e->Steps(8);
+    Check("pdo", "RPDO1 deadline 3 ms missed -> EMCY 0x8250", e->SawEmcy(kEmcyRpdoTimeout), "");
   }
 
   void Nmt() {
@@ -319,6 +352,14 @@ class Suite {
     Expect(*h, 0x02, 0x6F, 0x07, &d);
     t("0x605A = 6: stays in Quick stop active at standstill", 0x02, 0x6F, 0x07);
     t("16: enable operation -> Operation enabled", 0x0F, 0x6F, 0x27);
+    h->motor_velocity_rad_per_s = 0;
+    h->DownloadU32(0x605A, 0, 2, 2);  // allowed in operational (not a PDO parameter)
+    h->Nmt(0x80, opt_.node_id);
+    h->Steps(3);
+    uint32_t s2 = 0;
+    h->UploadU32(0x6041, 0, &s2);
+    Check("402", "NMT leaves operational in Operation enabled -> quick stop, Switch on disabled",
+          (s2 & 0x4F) == 0x40, Hex(s2, 4));
   }
 
   void Cst() {
