@@ -268,6 +268,7 @@ CommandRegistrar reg_accel(12, [](CLI::App& app, int* exit_code) {
       std::string text = ReadAll(f);
       try {
         json in = json::parse(text);
+        RejectUnknownKeys(in, "", {"pose", "twist", "target", "gains", "W", "tau0", "options"});
         if (!in.contains("pose")) throw JsonInputError{"pose", "missing"};
         pose = PoseFromJson(in["pose"], "pose");
       } catch (const json::parse_error& e) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "drives/canopen_drive_system.h"
 #include "hil/sim/trajectory.h"
 #include "plugin/mujoco/rapr_plugin.h"
 
@@ -125,6 +126,26 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     return res;
   }
   plugin::HilPlugin* P = plugin::Instance(handle);
+  if (sc.drives == "canopen") {
+    // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
+    const robot::ActuationDescription& act = P->robot().actuation;
+    drives::CanopenDriveSystemConfig c;
+    c.belt_ratio = act.belt_ratio;
+    c.period_us = static_cast<uint32_t>(sc.period_us);
+    c.drive.motor.rated_torque_Nm = act.motor_rated_torque_Nm;
+    c.drive.motor.peak_torque_Nm = act.motor_peak_torque_Nm;
+    c.drive.motor.rotor_inertia_kgm2 = act.rotor_inertia_kgm2;
+    auto ds = std::make_unique<drives::CanopenDriveSystem>(c);
+    if (!ds->booted()) {
+      res.error = "the CANopen master did not bring the nine drives to Operation enabled";
+      rapr_plugin_destroy(handle);
+      mj_deleteData(d);
+      mj_deleteModel(m);
+      return res;
+    }
+    P->SetDriveSystem(std::move(ds));
+    P->Reset(m, d);
+  }
   mj_kinematics(m, d);  // body poses at qpos0 (mj_forward would run a tick through mjcb_control)
   const int handle_body = P->handle_body();
   const int platform_dof = m->body_dofadr[P->platform_body()];

@@ -52,15 +52,15 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d, const 
                                      ? *controller_config
                                      : control::ControllerConfig::FromDescription(p->robot_);
   try {
-    p->controller_ = std::make_unique<control::Controller>(p->robot_, cc);
+    p->side_ = std::make_unique<ControllerSide>(p->robot_, cc, config.period_s(),
+                                                config.velocity_filter_hz);
   } catch (const std::invalid_argument& e) {
     *error = std::string("rapr plugin: ") + e.what();
     return nullptr;
   }
-  p->encoder_.belt_ratio = p->robot_.actuation.belt_ratio;
   IdealDriveSystem::Config dc;
   dc.peak_torque_Nm = p->robot_.actuation.joint_peak_torque_Nm;
-  dc.encoder = p->encoder_;
+  dc.encoder = p->side_->encoder();
   dc.latency_cycles = config.latency_cycles;
   p->drives_ = std::make_unique<IdealDriveSystem>(dc);
   p->Reset(m, d);
@@ -69,11 +69,9 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d, const 
 
 void HilPlugin::Reset(const mjModel* m, mjData* d) noexcept {
   drives_->Reset();
-  velocity_.Configure(config_.period_s(), config_.velocity_filter_hz);
-  velocity_.Reset();
+  side_->Reset();
   step_count_ = 0;
   ticked_ = false;
-  hold_target_set_ = false;
   record_ = TickRecord{};
   for (int k = 0; k < 9; ++k) d->ctrl[actuator_[k]] = 0;
 }
@@ -94,28 +92,13 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   // 2. Controller: what the real one sees.
   drives::JointFeedback fb;
   drives_->ReadFeedback(&fb);
-  std::array<double, 9> q;
-  for (int k = 0; k < 9; ++k) q[k] = encoder_.ToJointAngle(fb.motor_position_counts[k]);
-  const std::array<double, 9>& qdot = velocity_.Update(q);
-  robot::Vector9d qv = Eigen::Map<const robot::Vector9d>(q.data());
-  robot::Vector9d qdv = Eigen::Map<const robot::Vector9d>(qdot.data());
   control::Target target;
-  if (target_source_) {
-    target_source_->Sample(d->time, &target);
-  } else {
-    if (!hold_target_set_) {  // no trajectory: hold the pose the robot starts in
-      robot::Pose p0;
-      hold_target_.pose = controller_->kinematics().ForwardKinematics(qv, &p0) ? p0 : robot_.home;
-      hold_target_set_ = true;
-    }
-    target = hold_target_;
-  }
-  controller_->StepFromJoints(qv, qdv, target, &out_);
+  if (target_source_) target_source_->Sample(d->time, &target);
+  drives::JointCommand cmd;
+  side_->Tick(fb, target_source_ ? &target : nullptr, &cmd);
+  const control::ControllerOutput& out_ = side_->output();
 
   // 3. Command -> drives -> MuJoCo ctrl.
-  drives::JointCommand cmd;
-  for (int k = 0; k < 9; ++k) cmd.torque_Nm[k] = out_.tau_Nm[k];
-  cmd.enable = true;
   drives_->WriteCommand(cmd);
   drives::PlantJointTorque applied;
   drives_->ProcessCycle(static_cast<uint32_t>(config_.period_us), &applied);
@@ -125,8 +108,8 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   TickRecord& r = record_;
   ++r.tick;
   r.time_s = d->time;
-  r.q_meas_rad = q;
-  r.qdot_est_rad_per_s = qdot;
+  r.q_meas_rad = side_->q_meas_rad();
+  r.qdot_est_rad_per_s = side_->qdot_est_rad_per_s();
   r.q_true_rad = plant.position_rad;
   for (int k = 0; k < 9; ++k) {
     r.tau_cmd_Nm[k] = out_.tau_Nm[k];
@@ -143,7 +126,7 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
     r.twist_true.tail<3>() =
         r.pose_true.R_WB * Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_ + 3);
   }
-  r.target = target;
+  r.target = side_->target();
   if (force_sensor_adr_ >= 0)
     r.ft_wrench.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->sensordata + force_sensor_adr_);
   if (torque_sensor_adr_ >= 0)

@@ -19,6 +19,7 @@
 
 #include "drives/joint_io.h"
 #include "plugin/control/controller.h"
+#include "plugin/mujoco/controller_side.h"
 #include "plugin/mujoco/encoder.h"
 #include "plugin/mujoco/plugin_config.h"
 
@@ -69,7 +70,9 @@ class HilPlugin {
   /// Swaps the drives (the ideal drive by default). Not on the tick path.
   void SetDriveSystem(std::unique_ptr<drives::DriveSystem> drives) { drives_ = std::move(drives); }
   void SetTargetSource(TargetSource* source) noexcept { target_source_ = source; }
-  control::Controller& controller() noexcept { return *controller_; }
+  control::Controller& controller() noexcept { return side_->controller(); }
+  ControllerSide& controller_side() noexcept { return *side_; }
+  drives::DriveSystem& drive_system() noexcept { return *drives_; }
   const robot::RobotDescription& robot() const noexcept { return robot_; }
   const PluginConfig& config() const noexcept { return config_; }
   const TickRecord& last_tick() const noexcept { return record_; }
@@ -87,20 +90,15 @@ class HilPlugin {
 
   PluginConfig config_;
   robot::RobotDescription robot_;
-  std::unique_ptr<control::Controller> controller_;
+  std::unique_ptr<ControllerSide> side_;
   std::unique_ptr<drives::DriveSystem> drives_;
   TargetSource* target_source_ = nullptr;
-  EncoderModel encoder_;
-  VelocityEstimator<9> velocity_;
   std::array<int, 9> qpos_adr_{}, dof_adr_{}, actuator_{};
   int platform_body_ = -1, handle_body_ = -1, platform_qvel_adr_ = -1;
   int force_sensor_adr_ = -1, torque_sensor_adr_ = -1;
   uint64_t step_count_ = 0;
   bool ticked_ = false;
-  control::Target hold_target_;
-  bool hold_target_set_ = false;
   TickRecord record_;
-  control::ControllerOutput out_;
 };
 
 }  // namespace rapr::plugin

@@ -14,6 +14,9 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 
 double Clamp1(double x) { return std::max(-1.0, std::min(1.0, x)); }
 
+// Angle between unit vectors, exact near 0 and pi (acos loses half the digits there).
+double AngleBetweenUnit(const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+
 double PointSegmentDistance(const Vector3d& x, const Vector3d& a, const Vector3d& b) {
   Vector3d ab = b - a;
   double t = ab.squaredNorm() > 0 ? std::clamp((x - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
@@ -192,7 +195,7 @@ WorkspaceReport WorkspaceAnalyzer::Check(const KinematicState& st, IkStatus ik) 
     // Spherical joint at S_i: distal-link direction S -> B in the body frame vs the neutral axis.
     Vector3d dir_B = R.transpose() * (-ls.d_W);
     r.spherical_joint_angle_deg[i] =
-        std::acos(Clamp1(dir_B.dot(L.spherical_joint_neutral_axis_B))) * kRadToDeg;
+        AngleBetweenUnit(dir_B, L.spherical_joint_neutral_axis_B) * kRadToDeg;
     if (r.spherical_joint_angle_deg[i] > d.platform.spherical_joint_max_angle_deg)
       why.push_back("leg " + std::to_string(i + 1) + " spherical joint at " +
                     Fmt(r.spherical_joint_angle_deg[i], 1) + " deg > " +
@@ -209,7 +212,7 @@ WorkspaceReport WorkspaceAnalyzer::Check(const KinematicState& st, IkStatus ik) 
                       Fmt(C.u_joint_max_lateral_deg, 1) + " deg");
     for (int j = 0; j < 2; ++j) {
       Vector3d v = RodDirectionInDistalFrame(ls, i, j);
-      double ang = std::acos(Clamp1(v.dot(rod_home_dir_[i][j]))) * kRadToDeg;
+      double ang = AngleBetweenUnit(v, rod_home_dir_[i][j]) * kRadToDeg;
       r.rod_spherical_joint_deg[2 * i + j] = ang;
       if (ang > C.rod_spherical_joint_max_deg)
         why.push_back("leg " + std::to_string(i + 1) + " rod " + std::to_string(j + 2) +

@@ -1,0 +1,42 @@
+#include "plugin/mujoco/controller_side.h"
+
+namespace rapr::plugin {
+
+ControllerSide::ControllerSide(const robot::RobotDescription& robot,
+                               const control::ControllerConfig& config, double period_s,
+                               double velocity_filter_hz)
+    : robot_(robot), controller_(std::make_unique<control::Controller>(robot, config)) {
+  encoder_.belt_ratio = robot.actuation.belt_ratio;
+  velocity_.Configure(period_s, velocity_filter_hz);
+  Reset();
+}
+
+void ControllerSide::Reset() noexcept {
+  velocity_.Reset();
+  hold_target_set_ = false;
+  out_ = control::ControllerOutput{};
+}
+
+void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target* target,
+                          drives::JointCommand* cmd) noexcept {
+  for (int k = 0; k < 9; ++k) q_[k] = encoder_.ToJointAngle(fb.motor_position_counts[k]);
+  const std::array<double, 9>& qdot = velocity_.Update(q_);
+  const robot::Vector9d qv = Eigen::Map<const robot::Vector9d>(q_.data());
+  const robot::Vector9d qdv = Eigen::Map<const robot::Vector9d>(qdot.data());
+  if (target) {
+    target_ = *target;
+  } else {
+    if (!hold_target_set_) {  // no trajectory: hold the pose the robot starts in
+      robot::Pose p0;
+      hold_target_ = control::Target{};
+      hold_target_.pose = controller_->kinematics().ForwardKinematics(qv, &p0) ? p0 : robot_.home;
+      hold_target_set_ = true;
+    }
+    target_ = hold_target_;
+  }
+  controller_->StepFromJoints(qv, qdv, target_, &out_);
+  for (int k = 0; k < 9; ++k) cmd->torque_Nm[k] = out_.tau_Nm[k];
+  cmd->enable = true;
+}
+
+}  // namespace rapr::plugin

@@ -1,0 +1,50 @@
+// The controller side of the tick, as on the real robot's controller PC: drive feedback in (encoder
+// counts), joint torque command out. Encoder counts -> joint angles, differentiated and filtered
+// velocities, the controller (FK pose, impedance law, distribution, saturation). No MuJoCo: the
+// in-process plugin (hil_plugin.h) and the split `rapr controller` process both run exactly this.
+// Tick() is noexcept and allocates nothing.
+#pragma once
+
+#include <array>
+#include <memory>
+
+#include "drives/joint_io.h"
+#include "plugin/control/controller.h"
+#include "plugin/mujoco/encoder.h"
+
+namespace rapr::plugin {
+
+class ControllerSide {
+ public:
+  /// @throws std::invalid_argument as control::Controller.
+  ControllerSide(const robot::RobotDescription& robot, const control::ControllerConfig& config,
+                 double period_s, double velocity_filter_hz);
+
+  /// Forgets the velocity filter's history and the held target.
+  void Reset() noexcept;
+
+  /// One tick. `target` null: hold the pose estimated at the first tick after Reset().
+  void Tick(const drives::JointFeedback& feedback, const control::Target* target,
+            drives::JointCommand* command) noexcept;
+
+  control::Controller& controller() noexcept { return *controller_; }
+  const control::Controller& controller() const noexcept { return *controller_; }
+  const EncoderModel& encoder() const noexcept { return encoder_; }
+  /// Results of the last tick.
+  const std::array<double, 9>& q_meas_rad() const noexcept { return q_; }
+  const std::array<double, 9>& qdot_est_rad_per_s() const noexcept { return velocity_.value(); }
+  const control::ControllerOutput& output() const noexcept { return out_; }
+  const control::Target& target() const noexcept { return target_; }
+
+ private:
+  robot::RobotDescription robot_;
+  std::unique_ptr<control::Controller> controller_;
+  EncoderModel encoder_;
+  VelocityEstimator<9> velocity_;
+  std::array<double, 9> q_{};
+  control::Target target_, hold_target_;
+  bool hold_target_set_ = false;
+  control::ControllerOutput out_;
+};
+
+}  // namespace rapr::plugin
