@@ -1,0 +1,158 @@
+// `rapr plant`, `rapr controller`: the HIL loop split into two processes over real buses;
+// `rapr split pair` (both in one process over in-process buses), `rapr split compare` (logs vs the
+// in-process run) and `rapr bench realtime` (hil/split).
+// Exit codes: 0 ok, 1 failed, 2 bad input, 3 environment (bus, peer never appeared), 4 peer lost
+// (safe stop done and logged).
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "hil/cli/command_registry.h"
+#include "hil/split/log_compare.h"
+#include "hil/split/rt_stats.h"
+#include "hil/split/split_run.h"
+
+namespace rapr::cli {
+namespace {
+
+struct SplitArgs {
+  std::vector<std::string> buses;
+  std::string scenario, out;
+  int peer_timeout_ms = 1000, start_timeout_ms = 30000, loss_cycles = 20;
+  long long die_at_tick = -1;
+  bool realtime = false, quiet = false;
+};
+
+void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
+  sub->add_option("scenario", a->scenario, "Scenario file (scenes/scenarios/*.yaml)")->required();
+  sub->add_option("--bus", a->buses,
+                  "Bus spec, repeatable: one per bus, nodes split evenly (default: dds:leg0 dds:leg1 "
+                  "dds:leg2); socketcan:vcan0, dds:leg0?domain=3&partition=X, inproc:leg0");
+  sub->add_option("--out", a->out, "Output folder (default runs/split-<scenario name>)");
+  sub->add_option("--peer-timeout-ms", a->peer_timeout_ms,
+                  "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")->capture_default_str();
+  sub->add_option("--start-timeout-ms", a->start_timeout_ms, "Wait for the peer to appear")->capture_default_str();
+  sub->add_option("--loss-cycles", a->loss_cycles,
+                  "Cycles run (and logged) after a peer loss; real time: cycles without feedback "
+                  "that make a loss")->capture_default_str();
+  sub->add_option("--die-at-tick", a->die_at_tick, "Test hook: SIGKILL this process at that tick");
+  sub->add_flag("--realtime", a->realtime,
+                "2 kHz absolute deadlines (controller paces, plant follows SYNC), SCHED_FIFO and "
+                "mlockall when permitted; prints jitter and latency figures");
+  sub->add_flag("--quiet", a->quiet, "No progress lines");
+}
+
+split::SplitOptions ToOptions(const SplitArgs& a) {
+  split::SplitOptions o;
+  o.buses = a.buses.empty() ? std::vector<std::string>{"dds:leg0", "dds:leg1", "dds:leg2"} : a.buses;
+  o.scenario_file = a.scenario;
+  o.source_dir = SourceDir();
+  o.out_dir = a.out.empty() ? "runs/split" : a.out;
+  o.peer_timeout_ms = a.peer_timeout_ms;
+  o.start_timeout_ms = a.start_timeout_ms;
+  o.loss_cycles = a.loss_cycles;
+  o.die_at_tick = a.die_at_tick;
+  o.realtime = a.realtime;
+  o.quiet = a.quiet;
+  return o;
+}
+
+int Report(const split::SplitResult& r) {
+  if (r.rt.used) std::cout << r.rt.Format();
+  (r.exit_code == 0 ? std::cout : std::cerr) << r.message << "\n";
+  if (!r.log_path.empty()) std::cout << "log: " << r.log_path << "\n";
+  return r.exit_code;
+}
+
+CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
+  auto pa = std::make_shared<SplitArgs>();
+  auto* plant = app.add_subcommand(
+      "plant", "Split HIL: MuJoCo + nine emulated drives on the buses; waits for a controller");
+  AddSplitOptions(plant, pa.get());
+  plant->callback([=]() { *exit_code = Report(split::RunPlant(ToOptions(*pa))); });
+
+  auto ca = std::make_shared<SplitArgs>();
+  auto* ctl = app.add_subcommand(
+      "controller", "Split HIL: CANopen master + controller on the buses; boots the drives, runs the scenario");
+  AddSplitOptions(ctl, ca.get());
+  ctl->callback([=]() { *exit_code = Report(split::RunController(ToOptions(*ca))); });
+
+  auto* sp = app.add_subcommand("split", "Split-HIL helpers");
+  sp->require_subcommand(1);
+  auto ia = std::make_shared<SplitArgs>();
+  auto* pair = sp->add_subcommand("pair", "Plant and controller as two threads over in-process buses");
+  AddSplitOptions(pair, ia.get());
+  pair->callback([=]() {
+    SplitArgs a = *ia;
+    if (a.buses.empty()) a.buses = {"inproc:leg0", "inproc:leg1", "inproc:leg2"};
+    *exit_code = Report(split::RunInProcessPair(ToOptions(a)));
+  });
+  auto ref = std::make_shared<std::string>();
+  auto cand = std::make_shared<std::vector<std::string>>();
+  auto tol = std::make_shared<double>(1e-9);
+  auto runner = std::make_shared<bool>(false);
+  auto prefix = std::make_shared<bool>(false);
+  auto* cmp = sp->add_subcommand("compare", "Compare split logs with an in-process log, column by column");
+  cmp->add_option("reference", *ref, "Reference CSV (rapr run's log.csv, or a split log)")->required();
+  cmp->add_option("candidates", *cand, "plant.csv / controller.csv")->required();
+  cmp->add_option("--tolerance", *tol, "Largest |difference| accepted")->capture_default_str();
+  cmp->add_flag("--runner-format", *runner,
+                "The reference is rapr run's log.csv (rounded): compare after printing the candidate "
+                "with the runner's formats");
+  cmp->add_flag("--prefix", *prefix, "The candidate may stop early (a vanished peer)");
+  cmp->callback([=]() {
+    int rc = kExitOk;
+    for (const auto& c : *cand) {
+      split::LogComparison r = split::CompareLogs(*ref, c, *tol, *runner, !*prefix);
+      std::printf("%s: %zu rows x %zu shared columns, max |diff| %.3g, text mismatches %zu%s%s  %s\n",
+                  c.c_str(), r.rows, r.columns, r.max_abs_diff, r.text_mismatches,
+                  r.worst.empty() ? "" : "; worst ", r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
+      if (!r.error.empty()) std::fprintf(stderr, "compare: %s\n", r.error.c_str());
+      if (!r.ok) rc = r.error.empty() ? kExitFailed : kExitBadInput;
+    }
+    *exit_code = rc;
+  });
+});
+
+// `rapr bench realtime`: the pacing loop alone (baseline), then the split pair in real time over
+// in-process buses (the plant in a second thread, SYNC-driven).
+BenchRegistrar bench("realtime",
+                     "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
+                     [](int scale) {
+  const int cycles = 4000 * (scale > 0 ? scale : 1);
+  split::RtReport base;
+  split::EnterRealtime(&base);
+  base.wake_late_ns.Reserve(cycles);
+  base.period_ns.Reserve(cycles);
+  split::Pacer p(500'000);
+  int64_t last = 0;
+  for (int i = 0; i < cycles; ++i) {
+    int64_t late = p.WaitNext();
+    int64_t now = split::MonotonicNs();
+    base.wake_late_ns.Add(late < 0 ? 0 : late);
+    if (last) base.period_ns.Add(now - last);
+    if (late > 500'000) ++base.deadline_misses;
+    last = now;
+    ++base.cycles;
+  }
+  std::cout << "== baseline: empty 2 kHz loop, " << cycles << " cycles ==\n" << base.Format();
+  split::SplitOptions o;
+  o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
+  o.source_dir = SourceDir();
+  o.out_dir = "runs/bench-realtime";
+  o.realtime = true;
+  o.quiet = true;
+  split::SplitResult r = split::RunInProcessPair(o);
+  std::cout << "\n== split pair over in-process buses (plant thread SYNC-driven), " << o.scenario_file
+            << " ==\n"
+            << r.rt.Format() << r.message << "\n";
+  const double b99 = static_cast<double>(base.wake_late_ns.Percentile(0.99));
+  if (b99 > 0)
+    std::printf("wake-up lateness p99, HIL loop / empty loop: %.2fx\n",
+                static_cast<double>(r.rt.wake_late_ns.Percentile(0.99)) / b99);
+  return r.exit_code == 0 ? 0 : 1;
+});
+
+}  // namespace
+}  // namespace rapr::cli
