@@ -1,7 +1,6 @@
 #include "plugin/robot/kinematics.h"
 
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <cmath>
 
 namespace rapr::robot {
@@ -123,20 +122,26 @@ bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
   std::array<Vector3d, 3> s;
   for (int i = 0; i < kNumLegs; ++i)
     if (!LegForward(i, q.segment<3>(3 * i), &s[i])) return false;
-  // Rigid fit (Kabsch) of the body points u_i onto the S_i.
+  // Eqs. (2)-(3): the platform frame from the triangle S_1 S_2 S_3: origin at the centroid's image,
+  // x towards S_1, z normal to the triangle (S_i counter-clockwise), y = z x x; the same frame built
+  // from the u_i gives R = F_s F_u^T. Exact when the S_i are consistent (closed form, no SVD).
   Vector3d u_bar = Vector3d::Zero(), s_bar = Vector3d::Zero();
   for (int i = 0; i < 3; ++i) {
     u_bar += d_.platform.u_B_m[i] / 3.0;
     s_bar += s[i] / 3.0;
   }
-  Matrix3d H = Matrix3d::Zero();
-  for (int i = 0; i < 3; ++i) H += (d_.platform.u_B_m[i] - u_bar) * (s[i] - s_bar).transpose();
-  Eigen::JacobiSVD<Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Matrix3d V = svd.matrixV(), U = svd.matrixU();
-  double sign = (V * U.transpose()).determinant() < 0 ? -1.0 : 1.0;
-  Matrix3d S = Matrix3d::Identity();
-  S(2, 2) = sign;
-  pose->R_WB = V * S * U.transpose();
+  auto frame = [](const Vector3d& a, const Vector3d& b, const Vector3d& c, const Vector3d& centre) {
+    Matrix3d F;
+    Vector3d z = (b - a).cross(c - a).normalized();
+    Vector3d x = (a - centre);
+    x = (x - z * z.dot(x)).normalized();
+    F.col(0) = x;
+    F.col(1) = z.cross(x);
+    F.col(2) = z;
+    return F;
+  };
+  const auto& u = d_.platform.u_B_m;
+  pose->R_WB = frame(s[0], s[1], s[2], s_bar) * frame(u[0], u[1], u[2], u_bar).transpose();
   pose->p_WP_W = s_bar - pose->R_WB * u_bar;
   if (fit_residual_m) {
     double sum = 0;

@@ -62,9 +62,10 @@ class RobotKinematics {
   /// Platform IK, eq. (1) and the leg IK: s_i = p + R u_i.
   IkStatus InverseKinematics(const Pose& pose, Vector9d* q_rad) const noexcept;
 
-  /// Platform FK, eqs. (2)-(3): the leg FKs give S_i; the pose is the rigid fit of u_i onto S_i
-  /// (least squares, exact when the S_i are consistent). `fit_residual_m` (optional) receives the RMS
-  /// distance between p + R u_i and the legs' S_i (quantisation shows up here).
+  /// Platform FK, eqs. (2)-(3): the leg FKs give S_i; the pose is the frame of the triangle
+  /// S_1 S_2 S_3 (centroid, x towards S_1, z its normal) mapped from the same frame of the u_i:
+  /// exact when the S_i are consistent. `fit_residual_m` (optional) receives the RMS distance between
+  /// p + R u_i and the legs' S_i (quantisation and closure errors show up here).
   bool ForwardKinematics(const Vector9d& q_rad, Pose* pose,
                          double* fit_residual_m = nullptr) const noexcept;
 
