@@ -10,6 +10,7 @@
 
 #include "hil/cli/command_registry.h"
 #include "hil/split/log_compare.h"
+#include "hil/split/reference_run.h"
 #include "hil/split/rt_stats.h"
 #include "hil/split/split_run.h"
 
@@ -28,7 +29,10 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
   sub->add_option("scenario", a->scenario, "Scenario file (scenes/scenarios/*.yaml)")->required();
   sub->add_option("--bus", a->buses,
                   "Bus spec, repeatable: one per bus, nodes split evenly (default: dds:leg0 dds:leg1 "
-                  "dds:leg2); socketcan:vcan0, dds:leg0?domain=3&partition=X, inproc:leg0");
+                  "dds:leg2); socketcan:vcan0, dds:leg0?domain=3&partition=X, inproc:leg0")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   sub->add_option("--out", a->out, "Output folder (default runs/split-<scenario name>)");
   sub->add_option("--peer-timeout-ms", a->peer_timeout_ms,
                   "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")->capture_default_str();
@@ -87,6 +91,19 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
     SplitArgs a = *ia;
     if (a.buses.empty()) a.buses = {"inproc:leg0", "inproc:leg1", "inproc:leg2"};
     *exit_code = Report(split::RunInProcessPair(ToOptions(a)));
+  });
+  auto rs = std::make_shared<std::string>();
+  auto ro = std::make_shared<std::string>("runs/split-reference");
+  auto* refc = sp->add_subcommand("reference",
+                                  "The in-process run (HilPlugin + CanopenDriveSystem) logged at full "
+                                  "precision with the split logs' columns");
+  refc->add_option("scenario", *rs, "Scenario file")->required();
+  refc->add_option("--out", *ro, "Output folder")->capture_default_str();
+  refc->callback([=]() {
+    std::string err = split::RunInProcessReference(*rs, SourceDir(), *ro);
+    if (!err.empty()) throw Exit{kExitBadInput, "split reference: " + err};
+    std::cout << "reference: " << *ro << "/plant.csv, " << *ro << "/controller.csv\n";
+    *exit_code = kExitOk;
   });
   auto ref = std::make_shared<std::string>();
   auto cand = std::make_shared<std::vector<std::string>>();

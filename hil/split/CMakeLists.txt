@@ -1,7 +1,7 @@
 # rapr::split — `rapr plant` / `rapr controller`: the HIL loop split over real buses, lockstep or real
 # time, peer-loss safe stop, log comparison with the in-process run.
 add_library(rapr_split STATIC lockstep_bus.cc plant.cc controller.cc inprocess_pair.cc rt_stats.cc
-                              log_compare.cc)
+                              log_compare.cc reference_run.cc)
 add_library(rapr::split ALIAS rapr_split)
 target_include_directories(rapr_split PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rapr_split PUBLIC rapr::sim rapr::bus rapr::drives rapr::plugin Threads::Threads

@@ -11,6 +11,7 @@
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
 #include "hil/split/lockstep_bus.h"
+#include "hil/split/operator_force.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
 #include "plugin/mujoco/plugin_config.h"
@@ -22,24 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 using sim::OperatorSpec;
 using sim::Vector3d;
-
-// hil/sim/runner.cc's hand path (copied: it is file-local there), quintic between waypoints.
-Vector3d HandPosition(const OperatorSpec& op, const Vector3d& start, double t, Vector3d* vel) {
-  Vector3d from = Vector3d::Zero();
-  double t0 = 0;
-  vel->setZero();
-  for (const auto& [offset, dur] : op.hand_path) {
-    if (t < t0 + dur) {
-      double s, ds, dds;
-      sim::Quintic((t - t0) / dur, &s, &ds, &dds);
-      *vel = (ds / dur) * (offset - from);
-      return start + from + s * (offset - from);
-    }
-    from = offset;
-    t0 += dur;
-  }
-  return start + from;
-}
 
 struct Mj {
   mjModel* m = nullptr;
@@ -264,42 +247,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
       }
       process();
       if (lost && res.safe_stop_cycles < 0 && fault_mask() == 0x1FF) res.safe_stop_cycles = lost_cycles;
-      // Operator force on the handle (runner.cc, world frame at the handle's centre of mass).
-      const double tp = d->time - t0;
-      Vector3d F = Vector3d::Zero();
-      const OperatorSpec& op = ph.op;
-      if (handle_body >= 0 && tp >= op.start_s && tp < op.stop_s) {
-        switch (op.kind) {
-          case OperatorSpec::Kind::kNone: break;
-          case OperatorSpec::Kind::kConstant: F = op.force_N; break;
-          case OperatorSpec::Kind::kSinusoid:
-            F[op.axis] = op.amplitude_N * std::sin(2 * M_PI * op.frequency_hz * (tp - op.start_s) + op.phase_deg * M_PI / 180);
-            break;
-          case OperatorSpec::Kind::kHand: {
-            Vector3d hv;
-            Vector3d h = HandPosition(op, handle_start, tp - op.start_s, &hv);
-            mjtNum v6[6];
-            mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
-            Vector3d x = Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body);
-            F = op.stiffness_N_per_m * (h - x) + op.damping_Ns_per_m * (hv - Vector3d(v6[3], v6[4], v6[5]));
-            break;
-          }
-        }
-      }
-      Vector3d Tq = Vector3d::Zero();
-      if (handle_body >= 0 && op.kind != OperatorSpec::Kind::kNone && tp >= op.start_s && tp < op.stop_s) {
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rh(d->xmat + 9 * handle_body);
-        Eigen::AngleAxisd aa(Eigen::Matrix3d(R_grip * Rh.transpose()));
-        mjtNum v6[6];
-        mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
-        Tq = op.wrist_stiffness_Nm_per_rad * aa.angle() * aa.axis() -
-             op.wrist_damping_Nms_per_rad * Vector3d(v6[0], v6[1], v6[2]);
-      }
-      if (handle_body >= 0)
-        for (int c = 0; c < 3; ++c) {
-          d->xfrc_applied[6 * handle_body + c] = F[c];
-          d->xfrc_applied[6 * handle_body + 3 + c] = Tq[c];
-        }
+      Vector3d F, Tq;
+      detail::OperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, d->time - t0, &F, &Tq);
       // ctrl before mj_step = ctrl set in mjcb_control (read only in mj_fwdActuation).
       for (int j = 0; j < 9; ++j) d->ctrl[act[j]] = applied.torque_Nm[j];
       // What HilPlugin::Compute records inside the first mj_step: the F/T sensors of the previous
