@@ -69,11 +69,16 @@ json RunModel(const RobotDescription& desc, const json& in) {
   if (in.contains("tau0")) cfg.tau0_Nm = VectorFromJson<9>(in["tau0"], "tau0");
   if (in.contains("options")) {
     const json& o = in["options"];
-    RejectUnknownKeys(o, "options", {"include_link_gravity"});
+    RejectUnknownKeys(o, "options", {"include_link_gravity", "include_link_inertia"});
     if (o.contains("include_link_gravity")) {
       if (!o["include_link_gravity"].is_boolean())
         throw JsonInputError{"options.include_link_gravity", "expected true or false"};
       cfg.dynamics.include_link_gravity = o["include_link_gravity"].get<bool>();
+    }
+    if (o.contains("include_link_inertia")) {
+      if (!o["include_link_inertia"].is_boolean())
+        throw JsonInputError{"options.include_link_inertia", "expected true or false"};
+      cfg.dynamics.include_link_inertia = o["include_link_inertia"].get<bool>();
     }
   }
   std::unique_ptr<Controller> ctl;

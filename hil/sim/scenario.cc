@@ -237,9 +237,10 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   s.controller = control::ControllerConfig::FromDescription(robot);
   if (top.Has("controller")) {
     Node c = top["controller"];
-    c.Only({"include_link_gravity", "saturation", "velocity_filter_hz", "collaborative_damping",
+    c.Only({"include_link_gravity", "include_link_inertia", "saturation", "velocity_filter_hz", "collaborative_damping",
             "gains", "wall", "tau0_Nm"});
     if (c.Has("include_link_gravity")) s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
+    if (c.Has("include_link_inertia")) s.controller.dynamics.include_link_inertia = c["include_link_inertia"].Bool();
     if (c.Has("saturation")) {
       std::string v = c["saturation"].Str();
       if (v == "scale") s.controller.saturation = control::SaturationPolicy::kScaleUniform;

@@ -48,6 +48,7 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
   out->C.setZero();
   out->C.bottomRightCorner<3, 3>() = Skew(w) * I_W;
   out->C.noalias() += Im * st.J.transpose() * Jdot;
+  if (options.include_link_inertia) out->M += LinkInertia(st);
   out->g.setZero();
   out->g.head<3>() = -d_.platform.mass_kg * d_.gravity_W_mps2;
   out->g_links.setZero();
@@ -57,6 +58,40 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
     out->g_links.noalias() = st.J.transpose() * dV_dq + st.Jp.transpose() * dV_ds;
     out->g += out->g_links;
   }
+}
+
+Matrix6d RobotDynamics::LinkInertia(const KinematicState& st) const noexcept {
+  using Mat36 = Eigen::Matrix<double, 3, 6>;
+  const LinksDescription& Lk = d_.links;
+  Matrix6d M = Matrix6d::Zero();
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
+    const LegState& ls = st.legs[i];
+    const Eigen::Matrix<double, 3, 6> Ji = st.J.middleRows<3>(3 * i);
+    const Mat36 Jp = st.Jp.middleRows<3>(3 * i);
+    Mat36 tip[3];  // d(tip_k)/dt = t_k q_dot_k
+    for (int k = 0; k < 3; ++k) {
+      tip[k] = ls.tip_rate_W_m[k] * Ji.row(k);
+      // Crank: rotation about its axis (inertia about the axis includes the COM offset).
+      M += Lk.crank_inertia_about_axis_kgm2[k] * Ji.row(k).transpose() * Ji.row(k);
+    }
+    const Mat36 ddot = (Jp - tip[0]) / L.distal_link_length_m;  // perpendicular to d
+    {
+      double f = Lk.distal_link_com_fraction_from_u_joint;
+      Mat36 vc = (1 - f) * tip[0] + f * Jp;
+      M += Lk.distal_link_mass_kg * vc.transpose() * vc;
+      M += Lk.distal_link_inertia_perp_com_kgm2 * ddot.transpose() * ddot;  // |w_perp| = |d_dot|
+    }
+    for (int j = 0; j < 2; ++j) {
+      Mat36 edot = tip[0] + L.rod_attachment_m[j] * ddot;
+      Mat36 udot = (edot - tip[j + 1]) / L.rod_length_m[j];
+      double f = Lk.rod_com_fraction_from_crank[j];
+      Mat36 vc = (1 - f) * tip[j + 1] + f * edot;
+      M += Lk.rod_mass_kg[j] * vc.transpose() * vc;
+      M += Lk.rod_inertia_perp_com_kgm2[j] * udot.transpose() * udot;
+    }
+  }
+  return M;
 }
 
 double RobotDynamics::PotentialEnergy(const KinematicState& st,

@@ -13,6 +13,12 @@ namespace rapr::robot {
 
 struct DynamicsOptions {
   bool include_link_gravity = true;  ///< add the links' weight to g (the paper's experiments do)
+  /// Add the moving links' inertia to M (default off = the paper's eq. 16): each crank's rotation,
+  /// each distal link's and rod's COM translation and rotation perpendicular to its axis, as
+  /// M += sum m J_c^T J_c + I J_w^T J_w with J_c, J_w the Jacobians of the link's COM velocity and
+  /// angular velocity with respect to the twist. C is left without the links' Coriolis terms, so
+  /// M_dot - 2C is no longer skew-symmetric with this option on.
+  bool include_link_inertia = false;
 };
 
 struct DynamicsTerms {
@@ -29,6 +35,9 @@ class RobotDynamics {
   /// M, C, g at `state` with twist `twist` and the J_dot of that twist.
   void Compute(const KinematicState& state, const Vector6d& twist, const Matrix96d& Jdot,
                const DynamicsOptions& options, DynamicsTerms* out) const noexcept;
+
+  /// The links' contribution to M at `state` (what include_link_inertia adds).
+  Matrix6d LinkInertia(const KinematicState& state) const noexcept;
 
   /// Potential energy of the platform (and, when included, the links), J; zero at z = 0.
   double PotentialEnergy(const KinematicState& state, const DynamicsOptions& options) const noexcept;

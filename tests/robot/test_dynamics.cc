@@ -113,3 +113,56 @@ TEST_CASE("g is the gradient of the potential energy along any twist", "[dynamic
     }
   }
 }
+
+TEST_CASE("the links' inertia option: 1/2 t^T M_links t is the links' kinetic energy by finite differences",
+          "[dynamics]") {
+  Model m;
+  const RobotDescription& d = Rapr9();
+  const LinksDescription& Lk = d.links;
+  std::mt19937 rng(7);
+  int checked = 0;
+  for (int n = 0; n < 40 && checked < 20; ++n) {
+    Pose x;
+    Vector9d q;
+    if (!rapr::test::RandomReachablePose(m.kin, rng, &x, &q)) continue;
+    Vector6d t = rapr::test::RandomTwist(rng);
+    const double h = 1e-6;
+    KinematicState sp = m.State(Move(x, t, h)), sm = m.State(Move(x, t, -h)), s0 = m.State(x);
+    auto rate = [&](const Vector3d& a, const Vector3d& b) { return Vector3d((a - b) / (2 * h)); };
+    double ke = 0;
+    for (int i = 0; i < 3; ++i) {
+      const LegDescription& L = d.legs[i];
+      const LegState &P = sp.legs[i], &Q = sm.legs[i];
+      for (int k = 0; k < 3; ++k) {
+        double qd = (sp.q_rad[3 * i + k] - sm.q_rad[3 * i + k]) / (2 * h);
+        ke += 0.5 * Lk.crank_inertia_about_axis_kgm2[k] * qd * qd;
+      }
+      double f = Lk.distal_link_com_fraction_from_u_joint;
+      Vector3d vc = rate((1 - f) * P.tip_W_m[0] + f * P.s_W_m, (1 - f) * Q.tip_W_m[0] + f * Q.s_W_m);
+      ke += 0.5 * Lk.distal_link_mass_kg * vc.squaredNorm();
+      ke += 0.5 * Lk.distal_link_inertia_perp_com_kgm2 * rate(P.d_W, Q.d_W).squaredNorm();
+      for (int j = 0; j < 2; ++j) {
+        double fr = Lk.rod_com_fraction_from_crank[j];
+        Vector3d vr = rate((1 - fr) * P.tip_W_m[j + 1] + fr * P.e_W_m[j],
+                           (1 - fr) * Q.tip_W_m[j + 1] + fr * Q.e_W_m[j]);
+        ke += 0.5 * Lk.rod_mass_kg[j] * vr.squaredNorm();
+        ke += 0.5 * Lk.rod_inertia_perp_com_kgm2[j] * rate(P.rod_dir_W[j], Q.rod_dir_W[j]).squaredNorm();
+      }
+      (void)L;
+    }
+    Matrix6d Ml = m.dyn.LinkInertia(s0);
+    CHECK_THAT(0.5 * t.dot(Ml * t), WithinRel(ke, 1e-5));
+    CHECK((Ml - Ml.transpose()).norm() < 1e-12);
+    // And Compute adds exactly this to M when asked.
+    DynamicsOptions o;
+    o.include_link_inertia = true;
+    DynamicsTerms with, without;
+    Matrix96d Jdot = Matrix96d::Zero();
+    m.dyn.Compute(s0, t, Jdot, o, &with);
+    o.include_link_inertia = false;
+    m.dyn.Compute(s0, t, Jdot, o, &without);
+    CHECK((with.M - without.M - Ml).norm() < 1e-12);
+    ++checked;
+  }
+  CHECK(checked >= 10);
+}
