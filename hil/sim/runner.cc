@@ -152,6 +152,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
 
   FILE* log = nullptr;
+  std::vector<char> log_buffer(1 << 16);  // FILE buffer; flushed every 200 ticks and at the end
   if (opt.write_log) {
     std::error_code ec;
     fs::create_directories(opt.out_dir, ec);
@@ -164,8 +165,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
       mj_deleteModel(m);
       return res;
     }
-    static char buf[1 << 16];
-    std::setvbuf(log, buf, _IOFBF, sizeof buf);
+    std::setvbuf(log, log_buffer.data(), _IOFBF, log_buffer.size());
     WriteHeader(log);
     json side = {{"scenario", sc.name}, {"scenario_file", sc.file}, {"description", sc.description},
                  {"robot_file", sc.robot_file}, {"robot_file_fnv1a64", FileHash(sc.robot_file)},
