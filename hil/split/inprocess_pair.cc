@@ -9,7 +9,15 @@ SplitResult RunInProcessPair(const SplitOptions& options) {
   SplitOptions o = options;
   if (o.buses.empty()) o.buses = {"inproc:leg0", "inproc:leg1", "inproc:leg2"};
   for (const auto& s : o.buses) {
-    bus::BusSpec spec = bus::ParseBusSpec(s);
+    bus::BusSpec spec;
+    try {
+      spec = bus::ParseBusSpec(s);
+    } catch (const std::exception& e) {
+      SplitResult r;
+      r.exit_code = 2;
+      r.message = e.what();
+      return r;
+    }
     if (spec.kind != bus::BusSpec::Kind::kInProcess) {
       SplitResult r;
       r.exit_code = 2;
