@@ -10,9 +10,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "drives/canopen_drive_system.h"
+#include "hil/sim/hil_session.h"
 #include "hil/sim/trajectory.h"
-#include "plugin/mujoco/rapr_plugin.h"
 
 namespace rapr::sim {
 
@@ -50,24 +49,6 @@ struct Welford {
   double Rms() const { return n ? std::sqrt(sum2 / n) : 0; }
 };
 
-// Smooth hand path: quintic between cumulative waypoints (offsets from the start position).
-Vector3d HandPosition(const OperatorSpec& op, const Vector3d& start, double t, Vector3d* vel) {
-  Vector3d from = Vector3d::Zero();
-  double t0 = 0;
-  vel->setZero();
-  for (const auto& [offset, dur] : op.hand_path) {
-    if (t < t0 + dur) {
-      double s, ds, dds;
-      Quintic((t - t0) / dur, &s, &ds, &dds);
-      *vel = (ds / dur) * (offset - from);
-      return start + from + s * (offset - from);
-    }
-    from = offset;
-    t0 += dur;
-  }
-  return start + from;
-}
-
 void WriteHeader(FILE* f) {
   std::fprintf(f, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
   auto names9 = [&](const char* prefix, const char* unit) {
@@ -100,53 +81,15 @@ void WritePose(FILE* f, const Pose& p) {
 RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   RunResult res;
   namespace fs = std::filesystem;
-  char err[1024] = "";
-  mjModel* m = mj_loadXML(sc.scene_file.c_str(), nullptr, err, sizeof err);
-  if (!m) {
-    res.error = sc.scene_file + ": MuJoCo could not load the scene: " + err;
-    return res;
-  }
-  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
-  m->opt.enableflags |= mjENBL_ENERGY;
-  mjData* d = mj_makeData(m);
   std::string e;
-  auto cfg = plugin::PluginConfig::FromModel(m, fs::path(sc.scene_file).parent_path().string(), nullptr, &e);
-  rapr_plugin* handle = nullptr;
-  if (cfg) {
-    cfg->robot_file = sc.robot_file;
-    cfg->period_us = sc.period_us;
-    cfg->substeps = sc.substeps;
-    cfg->velocity_filter_hz = sc.velocity_filter_hz;
-    handle = plugin::CreateInstalled(m, d, *cfg, &sc.controller, &e);
-  }
-  if (!handle) {
+  std::unique_ptr<HilSession> session = HilSession::Create(sc, &e);
+  if (!session) {
     res.error = e;
-    mj_deleteData(d);
-    mj_deleteModel(m);
     return res;
   }
-  plugin::HilPlugin* P = plugin::Instance(handle);
-  if (sc.drives == "canopen") {
-    // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
-    const robot::ActuationDescription& act = P->robot().actuation;
-    drives::CanopenDriveSystemConfig c;
-    c.belt_ratio = act.belt_ratio;
-    c.period_us = static_cast<uint32_t>(sc.period_us);
-    c.drive.motor.rated_torque_Nm = act.motor_rated_torque_Nm;
-    c.drive.motor.peak_torque_Nm = act.motor_peak_torque_Nm;
-    c.drive.motor.rotor_inertia_kgm2 = act.rotor_inertia_kgm2;
-    auto ds = std::make_unique<drives::CanopenDriveSystem>(c);
-    if (!ds->booted()) {
-      res.error = "the CANopen master did not bring the nine drives to Operation enabled";
-      rapr_plugin_destroy(handle);
-      mj_deleteData(d);
-      mj_deleteModel(m);
-      return res;
-    }
-    P->SetDriveSystem(std::move(ds));
-    P->Reset(m, d);
-  }
-  mj_kinematics(m, d);  // body poses at qpos0 (mj_forward would run a tick through mjcb_control)
+  mjModel* m = session->model();
+  mjData* d = session->data();
+  plugin::HilPlugin* P = &session->plugin();
   const int handle_body = P->handle_body();
   const int platform_dof = m->body_dofadr[P->platform_body()];
   const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
@@ -160,9 +103,6 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     log = std::fopen(res.log_path.c_str(), "w");
     if (!log) {
       res.error = res.log_path + ": cannot write the log";
-      rapr_plugin_destroy(handle);
-      mj_deleteData(d);
-      mj_deleteModel(m);
       return res;
     }
     std::setvbuf(log, log_buffer.data(), _IOFBF, log_buffer.size());
@@ -236,42 +176,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
         break;
       }
       const double tp = d->time - t0;
-      // Operator force on the handle (world frame, at the handle's centre of mass).
-      Vector3d F = Vector3d::Zero();
+      // The operator's wrench on the handle (world frame, at the handle's centre of mass).
       const OperatorSpec& op = ph.op;
-      if (handle_body >= 0 && tp >= op.start_s && tp < op.stop_s) {
-        switch (op.kind) {
-          case OperatorSpec::Kind::kNone: break;
-          case OperatorSpec::Kind::kConstant: F = op.force_N; break;
-          case OperatorSpec::Kind::kSinusoid:
-            F[op.axis] = op.amplitude_N * std::sin(2 * M_PI * op.frequency_hz * (tp - op.start_s) + op.phase_deg * M_PI / 180);
-            break;
-          case OperatorSpec::Kind::kHand: {
-            Vector3d hv;
-            Vector3d h = HandPosition(op, handle_start, tp - op.start_s, &hv);
-            mjtNum v6[6];
-            mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
-            Vector3d x = Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body);
-            F = op.stiffness_N_per_m * (h - x) + op.damping_Ns_per_m * (hv - Vector3d(v6[3], v6[4], v6[5]));
-            break;
-          }
-        }
-      }
-      Vector3d Tq = Vector3d::Zero();
-      if (handle_body >= 0 && op.kind != OperatorSpec::Kind::kNone && tp >= op.start_s && tp < op.stop_s) {
-        // The grip: the hand holds the handle's orientation like a wrist.
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rh(d->xmat + 9 * handle_body);
-        Eigen::AngleAxisd aa(Eigen::Matrix3d(R_grip * Rh.transpose()));
-        mjtNum v6[6];
-        mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
-        Tq = op.wrist_stiffness_Nm_per_rad * aa.angle() * aa.axis() -
-             op.wrist_damping_Nms_per_rad * Vector3d(v6[0], v6[1], v6[2]);
-      }
-      if (handle_body >= 0)
-        for (int c = 0; c < 3; ++c) {
-          d->xfrc_applied[6 * handle_body + c] = F[c];
-          d->xfrc_applied[6 * handle_body + 3 + c] = Tq[c];
-        }
+      Vector3d F, Tq;
+      ApplyOperatorWrench(m, d, op, handle_body, handle_start, R_grip, tp, &F, &Tq);
       for (int s = 0; s < sc.substeps; ++s) mj_step(m, d);
       if (!std::isfinite(d->qpos[0]) || !std::isfinite(d->qvel[0])) {
         res.error = "the simulation diverged at t = " + std::to_string(d->time) + " s";
@@ -467,9 +375,6 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     res.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";
   }
-  rapr_plugin_destroy(handle);
-  mj_deleteData(d);
-  mj_deleteModel(m);
   return res;
 }
 

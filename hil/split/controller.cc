@@ -9,6 +9,7 @@
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
 #include "hil/split/lockstep_bus.h"
+#include "hil/sim/hil_session.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
 #include "plugin/mujoco/controller_side.h"
@@ -39,7 +40,7 @@ SplitResult RunController(const SplitOptions& opt) {
   } catch (const std::exception& e) {
     return fail(2, e.what());
   }
-  const drives::CanopenDriveSystemConfig dc = detail::DriveConfig(robot, sc.period_us);
+  const drives::CanopenDriveSystemConfig dc = sim::CanopenConfigFor(robot, sc.period_us);
   drives::Master master(dc.master);
   std::unique_ptr<LockstepBus> bus;
   try {

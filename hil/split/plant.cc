@@ -11,7 +11,7 @@
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
 #include "hil/split/lockstep_bus.h"
-#include "hil/split/operator_force.h"
+#include "hil/sim/hil_session.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
 #include "plugin/mujoco/plugin_config.h"
@@ -96,7 +96,7 @@ SplitResult RunPlant(const SplitOptions& opt) {
   mj_kinematics(m, d);                              // as the runner
 
   // The drives.
-  const drives::CanopenDriveSystemConfig dc = detail::DriveConfig(robot, sc.period_us);
+  const drives::CanopenDriveSystemConfig dc = sim::CanopenConfigFor(robot, sc.period_us);
   std::array<std::unique_ptr<drives::Sgd7sNode>, 9> drv;
   for (int k = 0; k < 9; ++k)
     drv[k] = std::make_unique<drives::Sgd7sNode>(dc.master.nodes[k].node_id, dc.drive);
@@ -248,7 +248,7 @@ SplitResult RunPlant(const SplitOptions& opt) {
       process();
       if (lost && res.safe_stop_cycles < 0 && fault_mask() == 0x1FF) res.safe_stop_cycles = lost_cycles;
       Vector3d F, Tq;
-      detail::OperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, d->time - t0, &F, &Tq);
+      sim::ApplyOperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, d->time - t0, &F, &Tq);
       // ctrl before mj_step = ctrl set in mjcb_control (read only in mj_fwdActuation).
       for (int j = 0; j < 9; ++j) d->ctrl[act[j]] = applied.torque_Nm[j];
       // What HilPlugin::Compute records inside the first mj_step: the F/T sensors of the previous

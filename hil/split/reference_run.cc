@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "hil/sim/trajectory.h"
-#include "hil/split/operator_force.h"
+#include "hil/sim/hil_session.h"
 #include "hil/split/split_common.h"
 #include "plugin/mujoco/rapr_plugin.h"
 
@@ -21,42 +21,12 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
   } catch (const std::exception& e) {
     return e.what();
   }
-  char err[1024] = "";
-  mjModel* m = mj_loadXML(sc.scene_file.c_str(), nullptr, err, sizeof err);
-  if (!m) return sc.scene_file + ": " + err;
-  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
-  m->opt.enableflags |= mjENBL_ENERGY;
-  mjData* d = mj_makeData(m);
   std::string e;
-  auto cfg = plugin::PluginConfig::FromModel(m, fs::path(sc.scene_file).parent_path().string(), nullptr, &e);
-  rapr_plugin* handle = nullptr;
-  if (cfg) {
-    cfg->robot_file = sc.robot_file;
-    cfg->period_us = sc.period_us;
-    cfg->substeps = sc.substeps;
-    cfg->velocity_filter_hz = sc.velocity_filter_hz;
-    handle = plugin::CreateInstalled(m, d, *cfg, &sc.controller, &e);
-  }
-  auto cleanup = [&] {
-    if (handle) rapr_plugin_destroy(handle);
-    mj_deleteData(d);
-    mj_deleteModel(m);
-  };
-  if (!handle) {
-    cleanup();
-    return e;
-  }
-  plugin::HilPlugin* P = plugin::Instance(handle);
-  if (sc.drives == "canopen") {
-    auto ds = std::make_unique<drives::CanopenDriveSystem>(detail::DriveConfig(P->robot(), sc.period_us));
-    if (!ds->booted()) {
-      cleanup();
-      return "the CANopen master did not boot the drives";
-    }
-    P->SetDriveSystem(std::move(ds));
-    P->Reset(m, d);
-  }
-  mj_kinematics(m, d);
+  std::unique_ptr<sim::HilSession> session = sim::HilSession::Create(sc, &e);
+  if (!session) return e;
+  mjModel* m = session->model();
+  mjData* d = session->data();
+  plugin::HilPlugin* P = &session->plugin();
   const int handle_body = P->handle_body();
   const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
   std::error_code ec;
@@ -66,7 +36,6 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
   if (!pl || !cl) {
     if (pl) std::fclose(pl);
     if (cl) std::fclose(cl);
-    cleanup();
     return out_dir + ": cannot write the reference logs";
   }
   std::fprintf(pl, "time_s,tick,phase");
@@ -103,7 +72,7 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
     for (uint64_t k = 0; k < n; ++k) {
       const double tp = d->time - t0;
       sim::Vector3d F, Tq;
-      detail::OperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, tp, &F, &Tq);
+      sim::ApplyOperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, tp, &F, &Tq);
       for (int s = 0; s < sc.substeps; ++s) mj_step(m, d);
       if (!std::isfinite(d->qpos[0])) {
         error = "the in-process reference diverged";
@@ -143,7 +112,6 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
   }
   std::fclose(pl);
   std::fclose(cl);
-  cleanup();
   return error;
 }
 

@@ -1,5 +1,5 @@
-// Internal to hil/split: what both sides of a split run share (drive configuration as the
-// in-process runner builds it, log helpers).
+// Internal to hil/split: what both sides of a split run share (log helpers). The drive
+// configuration and the operator are hil/sim/hil_session.h's, as the in-process runner uses them.
 #pragma once
 
 #include <cstdio>
@@ -10,19 +10,7 @@
 
 namespace rapr::split::detail {
 
-/// The drive/master configuration of hil/sim/runner.cc for `drives: canopen`.
-inline drives::CanopenDriveSystemConfig DriveConfig(const robot::RobotDescription& robot,
-                                                    int period_us) {
-  const robot::ActuationDescription& act = robot.actuation;
-  drives::CanopenDriveSystemConfig c;
-  c.belt_ratio = act.belt_ratio;
-  c.period_us = static_cast<uint32_t>(period_us);
-  c.drive.motor.rated_torque_Nm = act.motor_rated_torque_Nm;
-  c.drive.motor.peak_torque_Nm = act.motor_peak_torque_Nm;
-  c.drive.motor.rotor_inertia_kgm2 = act.rotor_inertia_kgm2;
-  return c;
-}
-
+/// Joint names in robot order, for the CSV headers.
 inline const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22",
                                            "q23", "q31", "q32", "q33"};
 
