@@ -19,10 +19,14 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
   auto out = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
   auto list = std::make_shared<bool>(false);
+  auto realtime = std::make_shared<bool>(false);
   sub->add_option("scenario", *file, "Scenario file (scenes/scenarios/*.yaml)");
   sub->add_option("--out", *out, "Output folder (default runs/<scenario name>)");
   sub->add_flag("--quiet", *quiet, "No progress output");
   sub->add_flag("--list-metrics", *list, "List the metric names assertions can use");
+  sub->add_flag("--realtime", *realtime,
+                "Pace the ticks to absolute 2 kHz wall-clock deadlines (SCHED_FIFO, mlockall when "
+                "permitted) and report jitter, deadline misses and tick latency");
   sub->callback([=]() {
     if (*list) {
       for (const auto& m : sim::KnownMetrics()) std::cout << m << "\n";
@@ -40,6 +44,7 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     opt.out_dir = out->empty() ? "runs/" + sc.name : *out;
     opt.progress = !*quiet;
     opt.stop = &g_stop;
+    opt.realtime = *realtime;
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
     sim::RunResult r = sim::RunScenario(sc, opt);
@@ -55,6 +60,7 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     for (const auto& c : r.checks)
       std::cout << "  assert " << std::left << std::setw(34) << c.metric << c.value << " in ["
                 << c.min << ", " << c.max << "]  " << (c.pass ? "ok" : "FAILED") << "\n";
+    if (*realtime) std::cout << r.realtime.Format();
     if (!r.log_path.empty()) std::cout << "log: " << r.log_path << "\nmetrics: " << r.metrics_path << "\n";
     if (r.interrupted) {
       std::cerr << "rapr: interrupted at t = " << r.sim_time_s << " s; the log is complete up to tick "

@@ -11,7 +11,7 @@
 #include "hil/cli/command_registry.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
-#include "hil/split/rt_stats.h"
+#include "hil/time/realtime.h"
 #include "hil/split/split_run.h"
 
 namespace rapr::cli {
@@ -138,15 +138,15 @@ BenchRegistrar bench("realtime",
                      "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
                      [](int scale) {
   const int cycles = 4000 * (scale > 0 ? scale : 1);
-  split::RtReport base;
-  split::EnterRealtime(&base);
+  rt::RtReport base;
+  rt::EnterRealtime(&base);
   base.wake_late_ns.Reserve(cycles);
   base.period_ns.Reserve(cycles);
-  split::Pacer p(500'000);
+  rt::Pacer p(500'000);
   int64_t last = 0;
   for (int i = 0; i < cycles; ++i) {
     int64_t late = p.WaitNext();
-    int64_t now = split::MonotonicNs();
+    int64_t now = rt::MonotonicNs();
     base.wake_late_ns.Add(late < 0 ? 0 : late);
     if (last) base.period_ns.Add(now - last);
     if (late > 500'000) ++base.deadline_misses;

@@ -130,6 +130,22 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   const double T = sc.period_us * 1e-6;
   const bool tty = opt.progress && isatty(fileno(stderr));
   const uint64_t total_ticks = static_cast<uint64_t>(std::llround(sc.duration_s() / T));
+  std::unique_ptr<rt::Pacer> pacer;
+  int64_t last_wake_ns = 0, last_late_ns = 0;
+  auto now_ns = [] {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
+  if (opt.realtime) {
+    rt::RtReport& R = res.realtime;
+    R.latency_name = "tick (encoders -> controller -> drives -> mj_step)";
+    R.wake_late_ns.Reserve(total_ticks);
+    R.period_ns.Reserve(total_ticks);
+    R.sync_to_feedback_ns.Reserve(total_ticks);
+    rt::EnterRealtime(&R);
+    pacer = std::make_unique<rt::Pacer>(int64_t{sc.period_us} * 1000);
+  }
   auto wall_t0 = std::chrono::steady_clock::now();
   Pose start_pose = P->robot().home;
   control::ControlMode prev_mode = control::ControlMode::kTask;
@@ -180,7 +196,23 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
       const OperatorSpec& op = ph.op;
       Vector3d F, Tq;
       ApplyOperatorWrench(m, d, op, handle_body, handle_start, R_grip, tp, &F, &Tq);
+      if (pacer) {
+        rt::RtReport& R = res.realtime;
+        last_late_ns = pacer->WaitNext();
+        R.wake_late_ns.Add(last_late_ns);
+        const int64_t wake = now_ns();
+        if (last_wake_ns) R.period_ns.Add(wake - last_wake_ns);
+        last_wake_ns = wake;
+      }
       for (int s = 0; s < sc.substeps; ++s) mj_step(m, d);
+      if (pacer) {
+        rt::RtReport& R = res.realtime;
+        const int64_t done = now_ns();
+        R.sync_to_feedback_ns.Add(done - last_wake_ns);
+        ++R.cycles;
+        // The tick's work must end within one period of its deadline (a late wake-up counts).
+        if (done - last_wake_ns + last_late_ns > int64_t{sc.period_us} * 1000) ++R.deadline_misses;
+      }
       if (!std::isfinite(d->qpos[0]) || !std::isfinite(d->qvel[0])) {
         res.error = "the simulation diverged at t = " + std::to_string(d->time) + " s";
         stopped = true;
@@ -372,6 +404,16 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     mj["sim_time_s"] = res.sim_time_s;
     mj["wall_time_s"] = res.wall_time_s;
     mj["real_time_factor"] = res.wall_time_s > 0 ? res.sim_time_s / res.wall_time_s : 0;
+    if (opt.realtime) {
+      const rt::RtReport& R = res.realtime;
+      auto us = [](int64_t ns) { return ns * 1e-3; };
+      mj["realtime"] = {
+          {"sched_fifo", R.sched_fifo}, {"mlockall", R.mlocked}, {"notes", R.notes},
+          {"cycles", R.cycles}, {"deadline_misses", R.deadline_misses},
+          {"wake_late_us", {{"p50", us(R.wake_late_ns.Percentile(0.5))}, {"p99", us(R.wake_late_ns.Percentile(0.99))}, {"max", us(R.wake_late_ns.Max())}}},
+          {"period_us", {{"p50", us(R.period_ns.Percentile(0.5))}, {"p99", us(R.period_ns.Percentile(0.99))}, {"max", us(R.period_ns.Max())}}},
+          {"tick_us", {{"p50", us(R.sync_to_feedback_ns.Percentile(0.5))}, {"p99", us(R.sync_to_feedback_ns.Percentile(0.99))}, {"max", us(R.sync_to_feedback_ns.Max())}}}};
+    }
     res.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";
   }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "hil/sim/scenario.h"
+#include "hil/time/realtime.h"
 
 namespace rapr::sim {
 
@@ -17,6 +18,9 @@ struct RunOptions {
   bool progress = true;                 ///< progress bar on a terminal, plain lines otherwise
   bool write_log = true;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by SIGINT) to stop at the next tick
+  /// Pace the ticks to absolute wall-clock deadlines (period_us) instead of running as fast as
+  /// possible; SCHED_FIFO and mlockall when permitted. Timing figures go to RunResult::realtime.
+  bool realtime = false;
 };
 
 struct RunResult {
@@ -34,6 +38,7 @@ struct RunResult {
   double wall_time_s = 0, sim_time_s = 0;
   uint64_t ticks = 0;
   std::string log_path, metrics_path;
+  rt::RtReport realtime;                ///< filled when RunOptions::realtime
 };
 
 /// @return the result; never throws for a bad model or a run-time fault (see `error`).

@@ -104,15 +104,15 @@ SplitResult RunController(const SplitOptions& opt) {
     std::fprintf(stderr, "controller: nine drives in Operation enabled after %u cycles\n", cycle);
 
   // Real time.
-  std::unique_ptr<Pacer> pacer;
+  std::unique_ptr<rt::Pacer> pacer;
   const double T = sc.period_us * 1e-6;
   const uint64_t total = static_cast<uint64_t>(std::llround(sc.duration_s() / T));
   if (opt.realtime) {
-    EnterRealtime(&res.rt);
+    rt::EnterRealtime(&res.rt);
     res.rt.wake_late_ns.Reserve(total + 16);
     res.rt.period_ns.Reserve(total + 16);
     res.rt.sync_to_feedback_ns.Reserve(total + 16);
-    pacer = std::make_unique<Pacer>(int64_t{sc.period_us} * 1000);
+    pacer = std::make_unique<rt::Pacer>(int64_t{sc.period_us} * 1000);
   }
   const int64_t period_ns = int64_t{sc.period_us} * 1000;
   int64_t last_wake = 0, sync_sent_ns = 0;
@@ -145,7 +145,7 @@ SplitResult RunController(const SplitOptions& opt) {
       if (pacer && pending_send) {
         // Deadline: SYNC + RPDOs (built at the end of the previous cycle) go out now.
         const int64_t late = pacer->WaitNext();
-        const int64_t now = MonotonicNs();
+        const int64_t now = rt::MonotonicNs();
         res.rt.wake_late_ns.Add(late < 0 ? 0 : late);
         if (last_wake) res.rt.period_ns.Add(now - last_wake);
         last_wake = now;
@@ -157,10 +157,10 @@ SplitResult RunController(const SplitOptions& opt) {
       if (!lost) {
         uint8_t flags = 0;
         const int64_t timeout =
-            (pacer && tick > 0) ? (sync_sent_ns + period_ns * 9 / 10) - MonotonicNs()
+            (pacer && tick > 0) ? (sync_sent_ns + period_ns * 9 / 10) - rt::MonotonicNs()
                                   : int64_t{opt.peer_timeout_ms} * 1'000'000;
         WaitResult w = bus->WaitCycle(cycle, timeout, &flags, on_frame);
-        if (w == WaitResult::kOk && pacer && tick > 0) res.rt.sync_to_feedback_ns.Add(MonotonicNs() - sync_sent_ns);
+        if (w == WaitResult::kOk && pacer && tick > 0) res.rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns);
         if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
           lost = true;
           why = "the plant aborted";
@@ -263,7 +263,7 @@ SplitResult RunController(const SplitOptions& opt) {
   }
   if (pacer && pending_send) {
     pacer->WaitNext();
-    bus->SendMarkers(cycle, kMarkerStep, MonotonicNs());
+    bus->SendMarkers(cycle, kMarkerStep, rt::MonotonicNs());
   }
   // The plant's last half-cycle, then the end marker.
   uint8_t flags;

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "hil/bus/bus_spec.h"
-#include "hil/split/rt_stats.h"
+#include "hil/time/realtime.h"
 
 namespace rapr::split {
 
@@ -55,7 +55,7 @@ struct SplitResult {
   int64_t loss_detected_tick = -1;  ///< last tick with the peer, when lost
   int safe_stop_cycles = -1;        ///< cycles from the loss to the safe stop (drives / master)
   std::string log_path;
-  RtReport rt;               ///< real time only
+  ::rapr::rt::RtReport rt;               ///< real time only
 };
 
 /// Runs the plant side. Never throws; errors are in the result (exit code 2 bad input, 3 environment).

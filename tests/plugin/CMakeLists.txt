@@ -22,3 +22,8 @@ set_tests_properties(scenario.interrupted_run_leaves_a_valid_log PROPERTIES LABE
 add_test(NAME scenario.bad_file_exits_2
          COMMAND sh -c "$<TARGET_FILE:rapr> run ${CMAKE_CURRENT_SOURCE_DIR}/bad_scenario.yaml; test $? -eq 2")
 set_tests_properties(scenario.bad_file_exits_2 PROPERTIES LABELS "scenario")
+
+# Real-time pacing runs and reports its figures (behaviour only: no wall-clock threshold).
+add_test(NAME scenario.realtime_run_reports_timing
+         COMMAND sh -c "mkdir -p ${PROJECT_BINARY_DIR}/runs && $<TARGET_FILE:rapr> run ${PROJECT_SOURCE_DIR}/tests/split/split_short.yaml --realtime --quiet --out ${PROJECT_BINARY_DIR}/runs/realtime > ${PROJECT_BINARY_DIR}/runs/realtime.txt && grep -q 'deadline misses' ${PROJECT_BINARY_DIR}/runs/realtime.txt && grep -q 'wake-up lateness' ${PROJECT_BINARY_DIR}/runs/realtime.txt && grep -q '\"deadline_misses\"' ${PROJECT_BINARY_DIR}/runs/realtime/metrics.json")
+set_tests_properties(scenario.realtime_run_reports_timing PROPERTIES LABELS "scenario" TIMEOUT 120)

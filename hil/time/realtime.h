@@ -1,4 +1,4 @@
-// Real-time pacing and figures for the split processes and `rapr bench realtime`: absolute 2 kHz
+// Real-time pacing and figures for `rapr run --realtime`, the split processes and `rapr bench realtime`: absolute 2 kHz
 // deadlines (clock_nanosleep CLOCK_MONOTONIC TIMER_ABSTIME), SCHED_FIFO and mlockall when permitted,
 // and preallocated sample sets (period jitter, SYNC -> last feedback latency) with percentiles and
 // a text histogram.
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace rapr::split {
+namespace rapr::rt {
 
 /// Samples in ns; capacity fixed at construction (Add never allocates, drops when full).
 class SampleSet {
@@ -38,6 +38,7 @@ struct RtReport {
   SampleSet wake_late_ns;     ///< actual wake-up - deadline
   SampleSet period_ns;        ///< between successive wake-ups
   SampleSet sync_to_feedback_ns;  ///< SYNC sent -> last TPDO received (controller)
+  std::string latency_name = "SYNC -> last feedback";  ///< what sync_to_feedback_ns measures
   std::string Format() const;
 };
 
@@ -60,4 +61,4 @@ class Pacer {
 
 int64_t MonotonicNs() noexcept;
 
-}  // namespace rapr::split
+}  // namespace rapr::rt

@@ -1,4 +1,4 @@
-#include "hil/split/rt_stats.h"
+#include "hil/time/realtime.h"
 
 #include <errno.h>
 #include <sched.h>
@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <cstring>
 
-namespace rapr::split {
+namespace rapr::rt {
 
 int64_t MonotonicNs() noexcept {
   timespec ts;
@@ -89,7 +89,7 @@ std::string RtReport::Format() const {
                        : 0.0);
   s += b;
   const SampleSet* sets[] = {&wake_late_ns, &period_ns, &sync_to_feedback_ns};
-  const char* names[] = {"wake-up lateness", "period", "SYNC -> last feedback"};
+  const char* names[] = {"wake-up lateness", "period", latency_name.c_str()};
   for (int i = 0; i < 3; ++i) {
     if (!sets[i]->size()) continue;
     s += sets[i]->Summary(names[i]) + "\n" + sets[i]->Histogram();
@@ -128,4 +128,4 @@ int64_t Pacer::WaitNext() noexcept {
   return late;
 }
 
-}  // namespace rapr::split
+}  // namespace rapr::rt
