@@ -1,0 +1,148 @@
+#include "hil/sim/metrics.h"
+
+#include <cmath>
+#include <complex>
+
+namespace rapr::sim {
+
+namespace {
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double AngleBetween(const robot::Matrix3d& A, const robot::Matrix3d& B) {
+  Eigen::AngleAxisd aa(Eigen::Matrix3d(A.transpose() * B));
+  return std::abs(aa.angle());
+}
+}  // namespace
+
+RunMetrics::RunMetrics(const Scenario& scenario, const Pose& home, double period_s)
+    : sc_(scenario), home_(home), T_(period_s) {}
+
+void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
+                            std::vector<double> replay_check_times_s) {
+  phase_ = &phase;
+  p_phase_start_ = p_platform_start;
+  replay_checks_ = std::move(replay_check_times_s);
+  replay_idx_ = 0;
+  S0_set_ = false;
+  W_op_ = 0;
+  if (phase.op.kind == OperatorSpec::Kind::kSinusoid) {
+    fit_F_.clear();
+    fit_v_.clear();
+    fit_a_.clear();
+    fit_t_.clear();
+    fit_freq_ = phase.op.frequency_hz;
+  }
+}
+
+void RunMetrics::Add(const TickSample& s) {
+  const plugin::TickRecord& r = *s.record;
+  const Phase& ph = *phase_;
+  const OperatorSpec& op = ph.op;
+  ++ticks_;
+  const Vector3d p = r.pose_true.p_WP_W;
+  const Vector3d pe = p - r.target.pose.p_WP_W;
+  closure_max_ = std::max(closure_max_, s.closure_violation_m);
+  fk_max_ = std::max(fk_max_, (r.pose_est.p_WP_W - p).norm());
+  for (int j = 0; j < 9; ++j) peak_tau_ = std::max(peak_tau_, std::abs(r.tau_cmd_Nm[j]));
+  sat_ticks_ += (r.controller_flags & control::kFlagSaturated) != 0;
+  fault_ticks_ += (r.controller_flags & control::kFlagFault) != 0;
+  if (ticks_ > 11) {  // skip the first 11 ticks: the start transient of the constraint solver
+    peak_lin_ = std::max(peak_lin_, s.platform_accel_mps2.norm());
+    peak_ang_ = std::max(peak_ang_, s.platform_accel_rad_per_s2.norm());
+  }
+  const Vector3d z = r.pose_true.R_WB.col(2);
+  tilt_max_ = std::max(tilt_max_, std::acos(std::min(1.0, z.z())) * kRadToDeg);
+  const Eigen::Quaterniond qt(r.pose_true.R_WB);
+  torsion_max_ = std::max(torsion_max_, std::abs(2 * std::atan2(qt.z(), qt.w())) * kRadToDeg);
+  const Vector3d off = p - home_.p_WP_W;
+  horiz_max_ = std::max(horiz_max_, off.head<2>().norm());
+  vert_max_ = std::max(vert_max_, std::abs(off.z()));
+  if (ph.mode == control::ControlMode::kTask) {
+    track_max_ = std::max(track_max_, pe.norm());
+    track_sum2_ += pe.squaredNorm();
+    ++track_n_;
+    orient_max_ = std::max(orient_max_, AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg);
+    while (replay_idx_ < replay_checks_.size() && s.time_s >= replay_checks_[replay_idx_]) {
+      replay_max_ = std::max(replay_max_, pe.norm());
+      ++replay_idx_;
+    }
+  } else {
+    // Passivity seen from the operator port: storage = kinetic energy + the controller's spring
+    // energy (gravity is compensated); it may not grow by more than the operator's work.
+    const double S = s.kinetic_energy_J + s.spring_energy_J;
+    if (!S0_set_) {
+      S0_ = S;
+      S0_set_ = true;
+    }
+    W_op_ += (s.op_force_N.dot(s.handle_velocity.tail<3>()) +
+              s.op_torque_Nm.dot(s.handle_velocity.head<3>())) * T_;
+    passivity_excess_ = std::max(passivity_excess_, S - S0_ - W_op_);
+    if (op.kind == OperatorSpec::Kind::kNone)
+      drift_max_ = std::max(drift_max_, (p - p_phase_start_).norm());
+    if (ph.mode == control::ControlMode::kVirtualWall) {
+      const double pen =
+          (p.head<2>() - sc_.controller.wall.centre_xy_m).norm() - sc_.controller.wall.radius_m;
+      if (pen > 0) {
+        pen_max_ = std::max(pen_max_, pen);
+        wall_force_max_ = std::max(wall_force_max_, s.ft_force_N.head<2>().norm());
+      }
+    }
+    const double tp = s.phase_time_s;
+    if (op.kind == OperatorSpec::Kind::kSinusoid && tp >= op.start_s + 1.0 / op.frequency_hz &&
+        tp < op.stop_s) {
+      fit_F_.push_back(s.ft_force_N[op.axis]);
+      fit_v_.push_back(r.twist_true[op.axis]);
+      fit_a_.push_back(s.platform_accel_mps2[op.axis]);
+      fit_t_.push_back(tp);
+    }
+  }
+  final_pos_ = pe.norm();
+  final_ori_ = AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg;
+}
+
+std::map<std::string, double> RunMetrics::Finish() const {
+  std::map<std::string, double> M;
+  M["ticks"] = static_cast<double>(ticks_);
+  M["tracking_error_max_m"] = track_max_;
+  M["tracking_error_rms_m"] = track_n_ ? std::sqrt(track_sum2_ / track_n_) : 0;
+  M["orientation_error_max_deg"] = orient_max_;
+  M["final_position_error_m"] = final_pos_;
+  M["final_orientation_error_deg"] = final_ori_;
+  M["drift_max_m"] = drift_max_;
+  M["wall_penetration_max_m"] = pen_max_;
+  M["wall_force_max_N"] = wall_force_max_;
+  M["peak_torque_Nm"] = peak_tau_;
+  M["saturation_share"] = ticks_ ? static_cast<double>(sat_ticks_) / ticks_ : 0;
+  M["peak_linear_accel_mps2"] = peak_lin_;
+  M["peak_angular_accel_rad_per_s2"] = peak_ang_;
+  M["passivity_excess_J"] = passivity_excess_ > -1e299 ? passivity_excess_ : 0;
+  M["fault_ticks"] = static_cast<double>(fault_ticks_);
+  M["closure_violation_max_m"] = closure_max_;
+  M["fk_error_max_m"] = fk_max_;
+  M["replay_error_max_m"] = replay_max_;
+  M["max_tilt_reached_deg"] = tilt_max_;
+  M["max_torsion_reached_deg"] = torsion_max_;
+  M["max_horizontal_offset_m"] = horiz_max_;
+  M["max_vertical_offset_m"] = vert_max_;
+  if (fit_F_.size() > 100) {
+    // Least squares F = m a + d v, and the phase of F relative to v at the push frequency.
+    Eigen::MatrixXd A(fit_F_.size(), 2);
+    Eigen::VectorXd b(fit_F_.size());
+    std::complex<double> Fc = 0, vc = 0;
+    for (size_t i = 0; i < fit_F_.size(); ++i) {
+      A(i, 0) = fit_a_[i];
+      A(i, 1) = fit_v_[i];
+      b[i] = fit_F_[i];
+      const std::complex<double> w = std::polar(1.0, -2 * M_PI * fit_freq_ * fit_t_[i]);
+      Fc += fit_F_[i] * w;
+      vc += fit_v_[i] * w;
+    }
+    const Eigen::Vector2d x = A.colPivHouseholderQr().solve(b);
+    M["admittance_mass_kg"] = x[0];
+    M["admittance_damping_Ns_per_m"] = x[1];
+    M["force_velocity_phase_deg"] = std::arg(Fc / vc) * kRadToDeg;
+  }
+  return M;
+}
+
+}  // namespace rapr::sim
