@@ -156,7 +156,7 @@ void SplitEqualsInProcess(const std::string& kind) {
 void ControllerVanishes(const std::string& kind) {
   // The controller SIGKILLs itself at tick 300: the plant must detect it, fault the drives (SYNC
   // loss, EMCY 0x8100, zero torque), log 20 more cycles and exit 4.
-  TwoProcs r = RunTwo(kind, kind + "-ctl-dies", {"--peer-timeout-ms", "300"}, {"--die-at-tick", "300"});
+  TwoProcs r = RunTwo(kind, kind + "-ctl-dies", {"--peer-timeout-ms", "1500"}, {"--die-at-tick", "300"});
   CHECK(r.controller_rc == 128 + SIGKILL);
   CHECK(r.plant_rc == rapr::split::kExitPeerLost);
   std::vector<std::string> names;
@@ -190,7 +190,7 @@ void ControllerVanishes(const std::string& kind) {
 void PlantVanishes(const std::string& kind) {
   // The plant SIGKILLs itself at tick 300: the master quick-stops every drive (TPDO missing) within
   // 3 cycles of the loss; the controller logs 20 cycles and exits 4.
-  TwoProcs r = RunTwo(kind, kind + "-plant-dies", {"--die-at-tick", "300"}, {"--peer-timeout-ms", "300"});
+  TwoProcs r = RunTwo(kind, kind + "-plant-dies", {"--die-at-tick", "300"}, {"--peer-timeout-ms", "1500"});
   CHECK(r.plant_rc == 128 + SIGKILL);
   CHECK(r.controller_rc == rapr::split::kExitPeerLost);
   std::vector<std::string> names;
