@@ -11,7 +11,8 @@ set(RAPR_DRIVES_SOURCES
   sgd7s/motor_model.cc sgd7s/sgd7s_node.cc
   master/master.cc
   canopen_drive_system.cc
-  tools/node_harness.cc tools/eds.cc tools/conformance.cc
+  tools/node_harness.cc tools/node_link.cc tools/marker_link.cc tools/node_server.cc
+  tools/eds.cc tools/conformance.cc
 )
 list(TRANSFORM RAPR_DRIVES_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(rapr_drives STATIC ${RAPR_DRIVES_SOURCES})

@@ -37,9 +37,14 @@ class Suite {
     out_->push_back({group, name, pass, std::move(detail)});
   }
 
-  // Fresh node, booted to pre-operational.
+  // A harness on the node under test: a new emulated node here, or the node behind opt_.link.
+  std::unique_ptr<NodeHarness> Make() {
+    if (opt_.link) return std::make_unique<NodeHarness>(*opt_.link, opt_.node_id);
+    return std::make_unique<NodeHarness>(opt_.node_id, opt_.node_config);
+  }
+  // Fresh node, booted to pre-operational (over a link: power-cycled).
   std::unique_ptr<NodeHarness> Fresh() {
-    auto h = std::make_unique<NodeHarness>(opt_.node_id, opt_.node_config);
+    auto h = Make();
     h->Boot();
     return h;
   }
@@ -76,11 +81,16 @@ class Suite {
     Transitions();
     Cst();
     Faults();
+    if (opt_.link) {
+      const NodeLink& l = *opt_.link;
+      Check("link", "every step marker acknowledged (" + l.description() + ")", l.error().empty(),
+            l.error().empty() ? std::to_string(l.steps()) + " steps in lockstep" : l.error());
+    }
   }
 
  private:
   void BootAndIdentity() {
-    auto h = std::make_unique<NodeHarness>(opt_.node_id, opt_.node_config);
+    auto h = Make();
     h->Boot();
     const Frame* b = h->Last(Cob(0x700));
     Check("boot", "boot-up frame 0x700+n, 1 byte 0x00", b && b->len == 1 && b->data[0] == 0,

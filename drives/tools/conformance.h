@@ -1,12 +1,14 @@
 // The conformance suite `rapr conform` runs against one node over the bus interface (the tester
 // only sends and receives frames; it reads the node's state only through SDO, PDO, EMCY and
-// heartbeat).
+// heartbeat). The node is an emulated SGD7S in this process by default, or whatever answers behind a
+// NodeLink (e.g. `rapr node` in another process over SocketCAN, drives/tools/marker_link.h).
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "drives/sgd7s/sgd7s_node.h"
+#include "drives/tools/node_link.h"
 
 namespace rapr::drives {
 
@@ -21,6 +23,11 @@ struct ConformanceOptions {
   uint8_t node_id = 1;
   Sgd7sConfig node_config;  ///< the emulated node under test
   DriveIdentity expected;   ///< the identity the suite expects
+  /// The node under test; nullptr = a fresh emulated node (node_config) in this process per group.
+  /// With a link, each group power-cycles the node through it, the plant state (motor velocity for
+  /// the overspeed check) travels with the link's steps, and a final "link" check fails when the
+  /// link broke.
+  NodeLink* link = nullptr;
 };
 
 /// Runs every check; returns true when all pass. Simulated time, a few seconds of CPU at most.

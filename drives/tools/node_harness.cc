@@ -7,24 +7,42 @@ namespace rapr::drives {
 using namespace rapr::canopen;
 
 NodeHarness::NodeHarness(uint8_t node_id, const Sgd7sConfig& config)
-    : bus_(2, 4096), node_(node_id, config) {
+    : owned_(std::make_unique<LocalNodeLink>(node_id, config)),
+      link_(owned_.get()),
+      node_id_(node_id) {
   sdo_.SetServer(node_id);
   sdo_.timeout_us = 20000;
 }
 
-void NodeHarness::Step(uint32_t us) {
-  Frame f;
-  MemoryBus::Port& np = bus_.port(1);
-  while (np.Receive(&f)) node_.OnFrame(f, np);
-  node_.Process(us, np);
-  node_.SamplePlant(motor_angle_rad, motor_velocity_rad_per_s);
-  node_.SendSyncTpdos(np);
-  MemoryBus::Port& tp = bus_.port(0);
-  while (tp.Receive(&f)) {
+NodeHarness::NodeHarness(NodeLink& link, uint8_t node_id) : link_(&link), node_id_(node_id) {
+  sdo_.SetServer(node_id);
+  sdo_.timeout_us = 20000;
+}
+
+void NodeHarness::Take(uint32_t us, int count) {
+  step_rx_.clear();
+  PlantSample plant{motor_angle_rad, motor_velocity_rad_per_s};
+  link_->Step(us, static_cast<uint16_t>(count), plant, &step_rx_);  // a broken link: no frames
+  for (const Frame& f : step_rx_) {
     rx_.push_back(f);
-    sdo_.OnFrame(f, tp);
+    sdo_.OnFrame(f, tester());
   }
-  sdo_.Process(us, tp);
+  for (int i = 0; i < count; ++i) sdo_.Process(us, tester());
+}
+
+void NodeHarness::Step(uint32_t us) { Take(us, 1); }
+
+void NodeHarness::Steps(int n, uint32_t us) {
+  while (n > 0) {
+    if (sdo_.busy()) {  // the client reacts to each answer: one cycle at a time
+      Take(us, 1);
+      --n;
+    } else {
+      int k = n < 60000 ? n : 60000;
+      Take(us, k);
+      n -= k;
+    }
+  }
 }
 
 void NodeHarness::Nmt(uint8_t cmd, uint8_t node_id) {
@@ -33,7 +51,7 @@ void NodeHarness::Nmt(uint8_t cmd, uint8_t node_id) {
 }
 
 void NodeHarness::Boot() {
-  node_.PowerOn();
+  link_->PowerCycle();
   Step();
 }
 
@@ -46,7 +64,7 @@ void NodeHarness::Cycle(uint16_t cw, int16_t torque, int8_t mode, int32_t pos, i
   PutU16(d + 10, static_cast<uint16_t>(torque));
   PutU16(d + 12, max_torque);
   d[14] = static_cast<uint8_t>(mode);
-  Send(MakeFrame(static_cast<uint16_t>(0x200 + node_.node_id()), d, 15));
+  Send(MakeFrame(static_cast<uint16_t>(0x200 + node_id_), d, 15));
   SendSync();
   Step();
 }
@@ -101,7 +119,7 @@ uint32_t NodeHarness::WaitAbort(int max_steps) {
     Step();
     for (size_t k = start; k < rx_.size(); ++k) {
       const Frame& f = rx_[k];
-      if (f.cob_id() == 0x580 + node_.node_id() && f.len == 8 && f.data[0] == 0x80)
+      if (f.cob_id() == 0x580 + node_id_ && f.len == 8 && f.data[0] == 0x80)
         return GetU32(f.data + 4);
     }
   }
@@ -110,7 +128,7 @@ uint32_t NodeHarness::WaitAbort(int max_steps) {
 
 bool NodeHarness::SawEmcy(uint16_t code) const {
   for (const Frame& f : rx_)
-    if (f.cob_id() == 0x080 + node_.node_id() && f.len == 8 && GetU16(f.data) == code) return true;
+    if (f.cob_id() == 0x080 + node_id_ && f.len == 8 && GetU16(f.data) == code) return true;
   return false;
 }
 

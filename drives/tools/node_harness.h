@@ -1,24 +1,33 @@
-// A test bench for one emulated drive: the node on an in-memory bus with a tester port, simulated
-// time, blocking SDO helpers and a record of every frame the node sent. Used by `rapr conform` and
-// the tests. Not for the tick path (it allocates).
+// A test bench for one drive: the tester's side of a NodeLink (drives/tools/node_link.h) -- by
+// default an emulated node in this process on an in-memory bus, or a node in another process over a
+// real bus (MarkerNodeLink) -- with simulated time, blocking SDO helpers and a record of every frame
+// the node sent. Used by `rapr conform` and the tests. Not for the tick path (it allocates).
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "drives/canopen/memory_bus.h"
 #include "drives/canopen/sdo_client.h"
 #include "drives/sgd7s/sgd7s_node.h"
+#include "drives/tools/node_link.h"
 
 namespace rapr::drives {
 
 class NodeHarness {
  public:
+  /// An emulated node in this process (LocalNodeLink).
   explicit NodeHarness(uint8_t node_id = 1, const Sgd7sConfig& config = {});
+  /// The node behind `link` (not owned; must outlive the harness), e.g. in another process.
+  NodeHarness(NodeLink& link, uint8_t node_id);
 
-  Sgd7sNode& node() noexcept { return node_; }
-  canopen::MemoryBus& bus() noexcept { return bus_; }
-  canopen::FrameSink& tester() noexcept { return bus_.port(0); }
+  /// The node itself: only with the in-process constructor.
+  Sgd7sNode& node() noexcept { return *link_->local_node(); }
+  /// The in-memory bus: only with the in-process constructor.
+  canopen::MemoryBus& bus() noexcept { return owned_->bus(); }
+  canopen::FrameSink& tester() noexcept { return link_->tester(); }
+  NodeLink& link() noexcept { return *link_; }
 
   /// Plant state the node's encoder samples each step (motor side).
   double motor_angle_rad = 0;
@@ -27,14 +36,13 @@ class NodeHarness {
   /// One cycle: frames to the node, Process(us), encoder sample, TPDOs; the node's frames are
   /// appended to rx() and fed to the SDO client.
   void Step(uint32_t us = 500);
-  void Steps(int n, uint32_t us = 500) {
-    for (int i = 0; i < n; ++i) Step(us);
-  }
+  /// n cycles; while no SDO transfer runs they go to the link as one batch (same result).
+  void Steps(int n, uint32_t us = 500);
   /// Sends from the tester.
-  void Send(const canopen::Frame& f) { bus_.port(0).Send(f); }
+  void Send(const canopen::Frame& f) { tester().Send(f); }
   void SendSync() { Send(canopen::MakeFrame(0x080, nullptr, 0)); }
   void Nmt(uint8_t cmd, uint8_t node_id);
-  /// Power-on and run until the boot-up frame (pre-operational).
+  /// Power-on (NodeLink::PowerCycle) and one step: the boot-up frame (pre-operational).
   void Boot();
   /// Sends the default RPDO1 (6040, 607A, 60FF, 6071, 6072, 6060) and SYNC, then Step.
   void Cycle(uint16_t controlword, int16_t torque_per_mille, int8_t mode = 10,
@@ -62,10 +70,13 @@ class NodeHarness {
   const canopen::Frame* Last(uint16_t cob_id) const;
 
  private:
-  canopen::MemoryBus bus_;
-  Sgd7sNode node_;
+  void Take(uint32_t us, int count);
+
+  std::unique_ptr<LocalNodeLink> owned_;
+  NodeLink* link_;
+  uint8_t node_id_;
   canopen::SdoClient sdo_;
-  std::vector<canopen::Frame> rx_;
+  std::vector<canopen::Frame> rx_, step_rx_;
 };
 
 }  // namespace rapr::drives

@@ -10,11 +10,16 @@
 #include <fstream>
 #include <iostream>
 #include <new>
+#include <thread>
 #include <vector>
 
 #include "drives/canopen_drive_system.h"
 #include "drives/tools/conformance.h"
 #include "drives/tools/eds.h"
+#include "drives/tools/marker_link.h"
+#include "drives/tools/node_server.h"
+#include "hil/bus/transport.h"
+#include "hil/cli/bus_frame_io.h"
 #include "hil/cli/command_registry.h"
 
 // Allocation counter for `rapr bench drives`: a weak replacement of the global operator new, so a
@@ -72,6 +77,9 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
     int node = 1;
     std::string vendor, product, revision;
     bool failures_only = false;
+    std::string bus;
+    int timeout_ms = 3000;
+    bool stop_node = false;
   };
   auto o = std::make_shared<Opts>();
   conf->add_option("--node", o->node, "Node-ID of the node under test (1..127)")
@@ -80,6 +88,14 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
   conf->add_option("--expect-product", o->product, "Expected 0x1018:2 (default 0x02200301)");
   conf->add_option("--expect-revision", o->revision, "Expected 0x1018:3");
   conf->add_flag("--failures", o->failures_only, "Print only the failed checks");
+  conf->add_option("--bus", o->bus,
+                   "Test the node behind this bus (socketcan:<if>, dds:<bus>; it must answer step "
+                   "markers, e.g. `rapr node --bus SPEC --node N`); inproc:<name> runs that node in "
+                   "a second thread. Default: an emulated node in this process");
+  conf->add_option("--timeout-ms", o->timeout_ms,
+                   "With --bus: wall time the node has to answer one step (default 3000)")
+      ->check(CLI::Range(10, 600000));
+  conf->add_flag("--stop-node", o->stop_node, "With --bus: ask the node process to exit at the end");
   conf->callback([=]() {
     rapr::drives::ConformanceOptions opt;
     opt.node_id = static_cast<uint8_t>(o->node);
@@ -87,8 +103,51 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
     if (!o->product.empty()) opt.expected.product_code = ParseHex(o->product, "--expect-product");
     if (!o->revision.empty()) opt.expected.revision = ParseHex(o->revision, "--expect-revision");
     std::vector<rapr::drives::ConformanceCheck> checks;
+    if (o->bus.empty()) {
+      bool ok = rapr::drives::RunConformance(opt, &checks);
+      std::cout << rapr::drives::FormatConformanceTable(checks, o->failures_only);
+      std::cout << (ok ? "conformance: PASS\n" : "conformance: FAIL\n");
+      *exit_code = ok ? kExitOk : kExitFailed;
+      return;
+    }
+    // Over a bus: the tester here, the node behind the transport (lockstep step markers).
+    rapr::bus::InProcessHub hub;
+    std::unique_ptr<BusEndpoint> tester, node_ep;
+    try {
+      rapr::bus::ParseBusSpec(o->bus);
+    } catch (const rapr::bus::BusError& e) {
+      throw Exit{kExitBadInput, std::string("conform: --bus: ") + e.what()};
+    }
+    try {
+      tester = std::make_unique<BusEndpoint>(o->bus, "conform", &hub);
+      if (tester->spec().kind == rapr::bus::BusSpec::Kind::kInProcess)
+        node_ep = std::make_unique<BusEndpoint>(o->bus, "node", &hub);
+    } catch (const rapr::bus::BusError& e) {
+      throw Exit{kExitInternal, std::string("conform: ") + e.what()};
+    }
+    std::atomic<bool> stop{false};
+    std::thread node_thread;
+    if (node_ep) {
+      node_thread = std::thread([&] {
+        rapr::drives::NodeServer server(opt.node_id, rapr::drives::Sgd7sConfig{}, node_ep->io());
+        while (!stop.load() && server.WaitAndPoll(20'000'000)) {
+        }
+      });
+    }
+    rapr::drives::MarkerNodeLink::Options lo;
+    lo.reply_timeout_ms = o->timeout_ms;
+    rapr::drives::MarkerNodeLink link(tester->io(), opt.node_id, lo);
+    opt.link = &link;
     bool ok = rapr::drives::RunConformance(opt, &checks);
+    if (o->stop_node && link.error().empty()) link.StopNode();
+    stop = true;
+    if (node_thread.joinable()) node_thread.join();
     std::cout << rapr::drives::FormatConformanceTable(checks, o->failures_only);
+    const auto& st = tester->transport().stats();
+    std::cout << "bus: " << link.description() << ", node " << int(opt.node_id)
+              << (node_ep ? " (in a second thread)" : " (another process)") << ", lockstep: "
+              << link.steps() << " steps, " << link.frames_received() << " frames from the node ("
+              << link.fd_frames_received() << " CAN FD), " << st.tx_frames << " frames sent\n";
     std::cout << (ok ? "conformance: PASS\n" : "conformance: FAIL\n");
     *exit_code = ok ? kExitOk : kExitFailed;
   });

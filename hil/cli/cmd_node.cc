@@ -1,0 +1,107 @@
+// `rapr node --bus SPEC --node N`: one emulated SGD7S drive (drives/sgd7s) on a real transport, for
+// `rapr conform --bus` in another process (or any CANopen master). Clocks:
+//   lockstep (default): time advances only by the step markers of a tester (drives/tools/
+//     step_marker.h, COB-ID 0x7E8): deterministic, also under QEMU TCG; the marker also carries the
+//     simulated plant (motor angle/velocity) and the bench's power switch -- test-only, not CANopen.
+//   wall: Process(cycle_us) every cycle_us on absolute CLOCK_MONOTONIC deadlines; plant at rest.
+// Ends on SIGINT/SIGTERM or a marker with the exit flag (exit 0), or a bus error (exit 3).
+#include <signal.h>
+#include <time.h>
+
+#include <atomic>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "drives/tools/node_server.h"
+#include "hil/bus/transport.h"
+#include "hil/cli/bus_frame_io.h"
+#include "hil/cli/command_registry.h"
+
+namespace rapr::cli {
+namespace {
+
+volatile sig_atomic_t g_node_stop = 0;
+void OnNodeSignal(int) { g_node_stop = 1; }
+
+int RunNode(const std::string& spec, int node_id, int cycle_us, const std::string& clock) {
+  bus::BusSpec parsed;
+  try {
+    parsed = bus::ParseBusSpec(spec);
+  } catch (const bus::BusError& e) {
+    throw Exit{kExitBadInput, std::string("node: --bus: ") + e.what()};
+  }
+  if (parsed.kind == bus::BusSpec::Kind::kInProcess)
+    throw Exit{kExitBadInput, "node: --bus '" + spec +
+                                  "': an in-process bus exists only inside one process; use "
+                                  "socketcan:<if> or dds:<bus> (or `rapr conform --bus inproc:x`, "
+                                  "which runs the node in a thread)"};
+  std::unique_ptr<BusEndpoint> ep;
+  try {
+    ep = std::make_unique<BusEndpoint>(spec, "node" + std::to_string(node_id), nullptr);
+  } catch (const bus::BusError& e) {
+    throw Exit{kExitInternal, std::string("node: ") + e.what()};
+  }
+  const std::string desc = bus::ToString(ep->spec());
+  drives::NodeServer server(static_cast<uint8_t>(node_id), drives::Sgd7sConfig{}, ep->io());
+  struct sigaction sa = {};
+  sa.sa_handler = OnNodeSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::fprintf(stderr, "rapr node: SGD7S node %d on %s, %s clock%s, ready\n", node_id, desc.c_str(),
+               clock.c_str(),
+               clock == "lockstep" ? " (steps from tester markers, COB-ID 0x7E8)" : "");
+  bool ok = true;
+  if (clock == "lockstep") {
+    while (!g_node_stop && (ok = server.WaitAndPoll(100'000'000))) {
+    }
+  } else {
+    timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    while (!g_node_stop) {
+      next.tv_nsec += static_cast<long>(cycle_us) * 1000;
+      while (next.tv_nsec >= 1'000'000'000) {
+        next.tv_nsec -= 1'000'000'000;
+        ++next.tv_sec;
+      }
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+      if (!(ok = server.RunCycle(static_cast<uint32_t>(cycle_us)))) break;
+    }
+  }
+  const bool failed = *server.error() != '\0';
+  std::fprintf(stderr,
+               "rapr node: node %d stopped: %llu frames received, %llu markers, %llu cycles, %llu "
+               "power cycles%s%s\n",
+               node_id, static_cast<unsigned long long>(server.frames_received()),
+               static_cast<unsigned long long>(server.markers()),
+               static_cast<unsigned long long>(server.steps()),
+               static_cast<unsigned long long>(server.power_cycles()), failed ? "; error: " : "",
+               failed ? server.error() : "");
+  if (failed) throw Exit{kExitInternal, std::string("node: ") + desc + ": " + server.error()};
+  return kExitOk;
+}
+
+CommandRegistrar reg_node(71, [](CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand(
+      "node", "Run one emulated SGD7S CANopen node on a bus (for `rapr conform --bus`)");
+  struct Opts {
+    std::string bus;
+    int node = 1;
+    int cycle_us = 500;
+    std::string clock = "lockstep";
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--bus", o->bus, "Bus: socketcan:<if> or dds:<bus>[?domain=..]")->required();
+  cmd->add_option("--node", o->node, "Node-ID (1..127)")->check(CLI::Range(1, 127));
+  cmd->add_option("--cycle-us", o->cycle_us, "Cycle of the wall clock, us (10..100000)")
+      ->check(CLI::Range(10, 100000));
+  cmd->add_option("--clock", o->clock,
+                  "lockstep: time from the tester's step markers (default); wall: cycle-us by "
+                  "the monotonic clock")
+      ->check(CLI::IsMember({"lockstep", "wall"}));
+  cmd->callback([=]() { *exit_code = RunNode(o->bus, o->node, o->cycle_us, o->clock); });
+});
+
+}  // namespace
+}  // namespace rapr::cli

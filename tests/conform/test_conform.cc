@@ -1,0 +1,182 @@
+// The conformance suite with the tester and the node on two endpoints of a bus (hil/bus's
+// in-process transport, the node served by a NodeServer in a second thread), against the same suite
+// in-process; the step markers; a missing node.
+#define CATCH_CONFIG_MAIN
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "drives/tools/conformance.h"
+#include "drives/tools/marker_link.h"
+#include "drives/tools/node_harness.h"
+#include "drives/tools/node_server.h"
+#include "drives/tools/step_marker.h"
+#include "hil/cli/bus_frame_io.h"
+
+using namespace rapr;
+using namespace rapr::drives;
+
+namespace {
+
+// A node (NodeServer) on `bus` in a second thread, until destroyed.
+struct NodeThread {
+  NodeThread(bus::InProcessHub& hub, const std::string& bus, uint8_t node_id)
+      : ep(bus, "node", &hub), server(node_id, Sgd7sConfig{}, ep.io()) {
+    thread = std::thread([this] {
+      while (!stop.load() && server.WaitAndPoll(5'000'000)) {
+      }
+    });
+  }
+  ~NodeThread() {
+    stop = true;
+    thread.join();
+  }
+  cli::BusEndpoint ep;
+  NodeServer server;
+  std::atomic<bool> stop{false};
+  std::thread thread;
+};
+
+}  // namespace
+
+TEST_CASE("step marker: encode/decode round trip, malformed markers rejected", "[marker]") {
+  StepMarker m;
+  m.node_id = 5;
+  m.flags = kStepPowerCycle;
+  m.count = 60000;
+  m.step_us = 500;
+  m.sequence = 0xDEADBEEF;
+  m.motor_velocity_rad_per_s = -63.5;
+  m.motor_angle_rad = 1e-9;
+  canopen::Frame f = EncodeStepMarker(m);
+  CHECK(f.cob_id() == kStepMarkerCob);
+  CHECK(f.len == 32);
+  CHECK(f.is_fd());
+  StepMarker d;
+  REQUIRE(DecodeStepMarker(f, &d));
+  CHECK(d.node_id == 5);
+  CHECK(d.flags == kStepPowerCycle);
+  CHECK(d.count == 60000);
+  CHECK(d.step_us == 500);
+  CHECK(d.sequence == 0xDEADBEEF);
+  CHECK(d.motor_velocity_rad_per_s == -63.5);
+  CHECK(d.motor_angle_rad == 1e-9);
+  canopen::Frame shortf = f;
+  shortf.len = 24;
+  CHECK_FALSE(DecodeStepMarker(shortf, &d));
+  canopen::Frame classic = f;
+  classic.flags = 0;
+  CHECK_FALSE(DecodeStepMarker(classic, &d));
+  canopen::Frame ext = f;
+  ext.can_id |= bus::kCanEffFlag;
+  CHECK_FALSE(DecodeStepMarker(ext, &d));
+  canopen::Frame ack = EncodeStepAck(m);
+  CHECK(IsStepAck(ack, 5, 0xDEADBEEF));
+  CHECK_FALSE(IsStepAck(ack, 6, 0xDEADBEEF));
+  CHECK_FALSE(IsStepAck(ack, 5, 1));
+}
+
+TEST_CASE("node server over the in-process transport: SDO, steps, plant, power cycle", "[link]") {
+  bus::InProcessHub hub;
+  NodeThread node(hub, "inproc:t1", 9);
+  cli::BusEndpoint tester("inproc:t1", "tester", &hub);
+  MarkerNodeLink link(tester.io(), 9);
+  NodeHarness h(link, 9);
+  h.Boot();
+  const canopen::Frame* b = h.Last(0x700 + 9);
+  REQUIRE(b);
+  CHECK(b->data[0] == 0);
+  uint32_t v = 0;
+  CHECK(h.UploadU32(0x1018, 4, &v) == 0);
+  CHECK(v == 0x52000000u + 9);
+  // The plant's velocity carried by the marker reaches the encoder: 0x606C over SDO.
+  h.motor_velocity_rad_per_s = 2.0;
+  h.Step();
+  CHECK(h.UploadU32(0x606C, 0, &v) == 0);
+  CHECK(static_cast<int32_t>(v) == std::lround(2.0 * (1 << 20) / (2 * M_PI)));
+  // A batch of 10000 steps with heartbeats every 10 ms: 500 heartbeats, none lost.
+  CHECK(h.DownloadU32(0x1017, 0, 10, 2) == 0);
+  h.ClearRx();
+  h.Steps(10000);
+  CHECK(h.Count(0x700 + 9) == 500);
+  CHECK(link.error().empty());
+  // Power cycle: a new node (0x1017 back to its default 0), boot-up frame.
+  h.ClearRx();
+  h.Boot();
+  CHECK(h.Count(0x700 + 9) == 1);
+  CHECK(h.UploadU32(0x1017, 0, &v) == 0);
+  CHECK(v == 0);
+  CHECK(node.server.power_cycles() == 2);
+  CHECK(link.steps() > 10000);
+}
+
+TEST_CASE("no node on the bus: the link says so, the suite fails fast, no hang", "[link]") {
+  bus::InProcessHub hub;
+  cli::BusEndpoint tester("inproc:empty", "tester", &hub);
+  MarkerNodeLink::Options o;
+  o.handshake_timeout_ms = 200;
+  o.reply_timeout_ms = 100;
+  MarkerNodeLink link(tester.io(), 5, o);
+  ConformanceOptions opt;
+  opt.node_id = 5;
+  opt.link = &link;
+  std::vector<ConformanceCheck> checks;
+  auto t0 = std::chrono::steady_clock::now();
+  CHECK_FALSE(RunConformance(opt, &checks));
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
+  REQUIRE(!checks.empty());
+  CHECK(checks.back().group == "link");
+  CHECK_FALSE(checks.back().pass);
+  CHECK(checks.back().detail.find("did not answer a step marker") != std::string::npos);
+  CHECK(checks.back().detail.find("rapr node --bus inproc:empty --node 5") != std::string::npos);
+}
+
+TEST_CASE("a node that stops answering: the step that was not acknowledged is named", "[link]") {
+  bus::InProcessHub hub;
+  auto node = std::make_unique<NodeThread>(hub, "inproc:t2", 3);
+  cli::BusEndpoint tester("inproc:t2", "tester", &hub);
+  MarkerNodeLink::Options o;
+  o.reply_timeout_ms = 100;
+  MarkerNodeLink link(tester.io(), 3, o);
+  NodeHarness h(link, 3);
+  h.Boot();
+  h.Steps(10);
+  CHECK(link.error().empty());
+  node.reset();  // the node vanishes
+  h.Step();
+  CHECK(link.error().find("did not acknowledge step marker") != std::string::npos);
+  CHECK(link.error().find("after 11 steps") != std::string::npos);
+}
+
+TEST_CASE("conformance suite over the in-process transport, node in a second thread: all pass, "
+          "same table as in-process",
+          "[conformance]") {
+  bus::InProcessHub hub;
+  NodeThread node(hub, "inproc:leg0", 5);
+  cli::BusEndpoint tester("inproc:leg0", "tester", &hub);
+  MarkerNodeLink link(tester.io(), 5);
+  ConformanceOptions remote;
+  remote.node_id = 5;
+  remote.link = &link;
+  std::vector<ConformanceCheck> over_bus, local;
+  const bool ok = RunConformance(remote, &over_bus);
+  INFO(FormatConformanceTable(over_bus, true));
+  CHECK(ok);
+  ConformanceOptions here;
+  here.node_id = 5;
+  CHECK(RunConformance(here, &local));
+  // Same checks with the same figures, plus the link's own check.
+  REQUIRE(over_bus.size() == local.size() + 1);
+  for (size_t i = 0; i < local.size(); ++i) {
+    INFO(local[i].group + " / " + local[i].name);
+    CHECK(over_bus[i].name == local[i].name);
+    CHECK(over_bus[i].pass == local[i].pass);
+    CHECK(over_bus[i].detail == local[i].detail);
+  }
+  CHECK(over_bus.back().group == "link");
+  CHECK(over_bus.back().pass);
+  CHECK(link.fd_frames_received() > 0);
+  CHECK(node.server.power_cycles() >= 7);
+}
