@@ -5,10 +5,11 @@ add_library(rapr_bus STATIC
   inproc_transport.cc
   socketcan_transport.cc
   bus_spec.cc
-  transport_port.cc)
+  transport_port.cc
+  bus_config.cc)
 add_library(rapr::bus ALIAS rapr_bus)
 target_include_directories(rapr_bus PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rapr_bus PUBLIC rapr::drives_api Threads::Threads PRIVATE rapr::warnings)
+target_link_libraries(rapr_bus PUBLIC rapr::drives_api Threads::Threads PRIVATE yaml-cpp rapr::warnings)
 
 # The Cyclone DDS config the DDS tests and benchmarks use: the shared one next to the clone, else the copy
 # committed here.

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hil/bus/bus_spec.h"
+#include "hil/bus/bus_config.h"
 #include "hil/bus/can_timing.h"
 #include "hil/bus/inproc_transport.h"
 #include "hil/bus/socketcan_transport.h"
@@ -53,6 +54,7 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
       "timing", "Worst-case wire time and bus load per cycle (Linux can/length.h bit counts)");
   struct Opts {
     std::string topology = "default";
+    std::string config;
     int buses = 0, drives_per_bus = 0;
     double nominal_bps = 1e6, data_bps = 8e6, period_us = 500;
     std::string rpdo = "full";
@@ -65,6 +67,9 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
                    "default (one CAN FD bus per leg, 3 drives each), single (9 drives on one bus), "
                    "or custom (--buses, --drives-per-bus)")
       ->check(CLI::IsMember({"default", "single", "custom"}));
+  timing->add_option("--config", o->config,
+                     "Bus configuration file (scenes/buses/*.yaml): buses, rates, FD/classic and "
+                     "nodes from the file (the rate and kind options are then ignored)");
   timing->add_option("--buses", o->buses, "custom: number of buses")->check(CLI::Range(1, 16));
   timing->add_option("--drives-per-bus", o->drives_per_bus, "custom: drives on each bus")
       ->check(CLI::Range(1, 127));
@@ -87,7 +92,13 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0, 1));
   timing->callback([o, exit_code]() {
     std::vector<BusTopology> buses;
-    if (o->topology == "default") {
+    if (!o->config.empty()) {
+      try {
+        for (const auto& e : LoadBusConfig(o->config).buses) buses.push_back(e.topology);
+      } catch (const BusConfigError& e) {
+        throw Exit{kExitBadInput, e.what()};
+      }
+    } else if (o->topology == "default") {
       buses = DefaultTopology();
     } else if (o->topology == "single") {
       buses = SingleBusTopology();
@@ -103,11 +114,12 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
         buses.push_back(b);
       }
     }
-    for (auto& b : buses) {
-      b.rates = BitRates{static_cast<uint32_t>(o->nominal_bps), static_cast<uint32_t>(o->data_bps)};
-      b.fd = !o->classic;
-      b.brs = !o->classic && !o->no_brs;
-    }
+    if (o->config.empty())
+      for (auto& b : buses) {
+        b.rates = BitRates{static_cast<uint32_t>(o->nominal_bps), static_cast<uint32_t>(o->data_bps)};
+        b.fd = !o->classic;
+        b.brs = !o->classic && !o->no_brs;
+      }
     CycleTraffic t;
     t.rpdo_len = o->rpdo == "full" ? kRpdoFullLen : kRpdoCompactLen;
     t.tpdo_len = kTpdoCompactLen;
@@ -119,10 +131,18 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     } catch (const BusError& e) {
       throw Exit{kExitBadInput, std::string("bus timing: ") + e.what()};
     }
-    std::printf(
-        "# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
-        o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"),
-        o->nominal_bps, o->data_bps);
+    if (o->config.empty()) {
+      std::printf(
+          "# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
+          o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"),
+          o->nominal_bps, o->data_bps);
+    } else {
+      std::printf("# worst-case bit stuffing (Linux can/length.h), buses from %s:\n", o->config.c_str());
+      for (const BusTopology& b : buses)
+        std::printf("#   %s: %s, nominal %u bit/s, data %u bit/s, %zu drives\n", b.name.c_str(),
+                    b.fd ? (b.brs ? "CAN FD with BRS" : "CAN FD without BRS") : "classic CAN",
+                    b.rates.nominal_bps, b.rates.data_bps, b.nodes.size());
+    }
     std::printf(
         "# per cycle and bus: 1 SYNC (%u B, %s) + per drive 1 RPDO (%s, %u B) + 1 TPDO "
         "(6041h,6064h,606Ch,6077h, %u B)\n",

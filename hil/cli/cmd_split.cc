@@ -8,6 +8,7 @@
 #include <memory>
 #include <thread>
 
+#include "hil/bus/bus_config.h"
 #include "hil/cli/command_registry.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
@@ -19,6 +20,7 @@ namespace {
 
 struct SplitArgs {
   std::vector<std::string> buses;
+  std::string bus_config;
   std::string scenario, out;
   int peer_timeout_ms = 1000, start_timeout_ms = 30000, loss_cycles = 20;
   long long die_at_tick = -1;
@@ -33,6 +35,9 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
       ->expected(1)
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  sub->add_option("--buses", a->bus_config,
+                  "Bus configuration file (scenes/buses/*.yaml) instead of --bus specs; its nodes "
+                  "must be 1..9 split evenly in order over the buses");
   sub->add_option("--out", a->out, "Output folder (default runs/split-<scenario name>)");
   sub->add_option("--peer-timeout-ms", a->peer_timeout_ms,
                   "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")->capture_default_str();
@@ -50,6 +55,23 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
 split::SplitOptions ToOptions(const SplitArgs& a) {
   split::SplitOptions o;
   o.buses = a.buses.empty() ? std::vector<std::string>{"dds:leg0", "dds:leg1", "dds:leg2"} : a.buses;
+  if (!a.bus_config.empty()) {
+    if (!a.buses.empty()) throw Exit{kExitBadInput, "give --bus specs or --buses FILE, not both"};
+    bus::BusConfig c;
+    try {
+      c = bus::LoadBusConfig(a.bus_config);
+    } catch (const bus::BusConfigError& e) {
+      throw Exit{kExitBadInput, e.what()};
+    }
+    size_t total = 0;
+    for (const auto& b : c.buses) total += b.topology.nodes.size();
+    if (total != 9 || !c.EvenlySplitInOrder())
+      throw Exit{kExitBadInput, a.bus_config +
+                                    ": the split processes need nodes 1..9 split evenly in order "
+                                    "over 1, 3 or 9 buses"};
+    o.buses.clear();
+    for (const auto& b : c.buses) o.buses.push_back(b.Spec());
+  }
   o.scenario_file = a.scenario;
   o.source_dir = SourceDir();
   o.out_dir = a.out.empty() ? "runs/split" : a.out;

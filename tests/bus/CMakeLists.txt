@@ -1,11 +1,12 @@
 # tests/bus: one Catch2 binary for rapr::bus. Labels: unit (host), dds (Cyclone DDS on loopback),
 # vcan (SocketCAN over vcan inside the QEMU guest; skipped with the reason when the guest cannot boot).
 set(_src test_main.cc alloc_counter.cc transport_checks.cc test_can_timing.cc test_inproc.cc
-         test_socketcan.cc test_alloc.cc test_split.cc)
+         test_socketcan.cc test_alloc.cc test_split.cc test_bus_config.cc)
 if(RAPR_WITH_DDS)
   list(APPEND _src test_dds.cc)
 endif()
 add_executable(test_bus ${_src})
+target_compile_definitions(test_bus PRIVATE RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_bus PRIVATE rapr::bus Catch2::Catch2 rapr::warnings)
 
 catch_discover_tests(test_bus TEST_SPEC "~[dds]~[vcan]~[guest]" TEST_PREFIX "bus." PROPERTIES LABELS "unit")
@@ -32,3 +33,13 @@ if(TARGET rapr)
   set_tests_properties(bus.cli.timing_classic_rejected PROPERTIES LABELS "unit"
     PASS_REGULAR_EXPRESSION "bus 'leg0' is classic CAN: RPDO of 15 bytes does not fit in 8 bytes")
 endif()
+
+# `rapr bus timing --config`: the committed topologies fit / do not fit; a bad file is exit 2.
+add_test(NAME bus.cli.timing_config_default_fits
+         COMMAND $<TARGET_FILE:rapr> bus timing --config ${PROJECT_SOURCE_DIR}/scenes/buses/default.yaml --rpdo full)
+add_test(NAME bus.cli.timing_config_single_does_not_fit
+         COMMAND sh -c "$<TARGET_FILE:rapr> bus timing --config ${PROJECT_SOURCE_DIR}/scenes/buses/single.yaml --rpdo full; test $? -eq 1")
+add_test(NAME bus.cli.split_bad_bus_config_exits_2
+         COMMAND sh -c "printf 'buses: 3\\n' > ${CMAKE_CURRENT_BINARY_DIR}/bad_buses.yaml; $<TARGET_FILE:rapr> plant --buses ${CMAKE_CURRENT_BINARY_DIR}/bad_buses.yaml ${PROJECT_SOURCE_DIR}/tests/split/split_short.yaml; test $? -eq 2")
+set_tests_properties(bus.cli.timing_config_default_fits bus.cli.timing_config_single_does_not_fit
+                     bus.cli.split_bad_bus_config_exits_2 PROPERTIES LABELS "unit")
