@@ -5,12 +5,10 @@
 //   buses:
 //     - name: leg0
 //       transport: socketcan        # socketcan | dds | inproc
-//       interface: vcan0            # socketcan: the netdev; dds/inproc: the bus name (default: name)
-//       nominal_bitrate_bps: 1000000
-//       data_bitrate_bps: 8000000   # CAN FD data phase (ignored for classic)
-//       fd: true                    # CAN FD (false: classic CAN, PDOs of at most 8 bytes)
-//       brs: true                   # bit-rate switch in the data phase
-//       nodes: [1, 2, 3]
+//       interface: vcan0            # socketcan: the netdev; dds/inproc: the bus name (default:
+//       name) nominal_bitrate_bps: 1000000 data_bitrate_bps: 8000000   # CAN FD data phase (ignored
+//       for classic) fd: true                    # CAN FD (false: classic CAN, PDOs of at most 8
+//       bytes) brs: true                   # bit-rate switch in the data phase nodes: [1, 2, 3]
 #pragma once
 
 #include <stdexcept>
@@ -42,7 +40,8 @@ class BusConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// @throws BusConfigError on a missing file, malformed YAML, an unknown or missing key, a wrong type,
+/// @throws BusConfigError on a missing file, malformed YAML, an unknown or missing key, a wrong
+/// type,
 ///         a non-positive bit rate, an unknown transport, a node id outside 1..127 or on two buses.
 BusConfig LoadBusConfig(const std::string& path);
 

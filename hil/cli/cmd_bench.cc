@@ -7,12 +7,14 @@ namespace rapr::cli {
 namespace {
 
 CommandRegistrar reg(100, [](CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("bench", "Run benchmarks (all when no name is given) and print figures");
+  auto* sub =
+      app.add_subcommand("bench", "Run benchmarks (all when no name is given) and print figures");
   auto names = std::make_shared<std::vector<std::string>>();
   auto scale = std::make_shared<int>(1);
   auto list = std::make_shared<bool>(false);
   sub->add_option("names", *names, "Benchmarks to run");
-  sub->add_option("--scale", *scale, "Multiply repetitions by this factor")->check(CLI::PositiveNumber);
+  sub->add_option("--scale", *scale, "Multiply repetitions by this factor")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--list", *list, "List the benchmarks");
   sub->callback([=]() {
     auto& benches = Benches();
@@ -24,11 +26,13 @@ CommandRegistrar reg(100, [](CLI::App& app, int* exit_code) {
     for (auto& n : *names) {
       bool found = false;
       for (auto& b : benches) found |= (b.name == n);
-      if (!found) throw Exit{kExitBadInput, "bench: no benchmark named '" + n + "' (see rapr bench --list)"};
+      if (!found)
+        throw Exit{kExitBadInput, "bench: no benchmark named '" + n + "' (see rapr bench --list)"};
     }
     int worst = kExitOk;
     for (auto& b : benches) {
-      if (!names->empty() && std::find(names->begin(), names->end(), b.name) == names->end()) continue;
+      if (!names->empty() && std::find(names->begin(), names->end(), b.name) == names->end())
+        continue;
       std::cout << "== bench " << b.name << ": " << b.help << "\n";
       int rc = b.fn(*scale);
       worst = std::max(worst, rc);

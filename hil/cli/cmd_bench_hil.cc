@@ -1,6 +1,7 @@
 // `rapr bench hil`: the scene's bare mj_step cost against the full HIL tick (encoders, controller,
 // ideal drives, mj_step), measured in the same run in interleaved batches; the ratio, the real-time
-// factor and MuJoCo heap allocations per tick (the C++ side is proven allocation-free in test_plugin).
+// factor and MuJoCo heap allocations per tick (the C++ side is proven allocation-free in
+// test_plugin).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -76,14 +77,15 @@ int BenchHil(int scale) {
   double bare = Median(bare_us), hil = Median(hil_us);
   double period_us = cfg->period_us;
   std::cout << std::fixed << std::setprecision(2);
-  std::cout << "  scene " << scene << ", dt = " << m->opt.timestep * 1e3 << " ms, " << m->nv << " dofs, "
-            << batches << " x " << batch << " steps, interleaved\n";
+  std::cout << "  scene " << scene << ", dt = " << m->opt.timestep * 1e3 << " ms, " << m->nv
+            << " dofs, " << batches << " x " << batch << " steps, interleaved\n";
   std::cout << "  bare mj_step (baseline)      " << std::setw(8) << bare << " us\n";
   std::cout << "  HIL tick (plugin + mj_step)  " << std::setw(8) << hil << " us\n";
-  std::cout << "  ratio HIL / bare             " << std::setw(8) << hil / bare << "   (target <= 1.15)\n";
+  std::cout << "  ratio HIL / bare             " << std::setw(8) << hil / bare
+            << "   (target <= 1.15)\n";
   std::cout << "  plugin share of the tick     " << std::setw(8) << (hil - bare) << " us\n";
-  std::cout << "  real-time factor             " << std::setw(8) << period_us / (hil * cfg->substeps)
-            << "   (2 kHz period " << period_us << " us)\n";
+  std::cout << "  real-time factor             " << std::setw(8)
+            << period_us / (hil * cfg->substeps) << "   (2 kHz period " << period_us << " us)\n";
   std::cout << "  MuJoCo heap allocations/tick " << std::setw(8)
             << static_cast<double>(hil_allocs) / (batches * batch) << "\n";
   rapr_plugin_destroy(p);
@@ -93,7 +95,8 @@ int BenchHil(int scale) {
   return kExitOk;
 }
 
-BenchRegistrar reg("hil", "bare mj_step vs the full HIL tick, ratio and real-time factor", BenchHil);
+BenchRegistrar reg("hil", "bare mj_step vs the full HIL tick, ratio and real-time factor",
+                   BenchHil);
 
 }  // namespace
 }  // namespace rapr::cli

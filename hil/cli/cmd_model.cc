@@ -9,8 +9,8 @@
 #include "hil/cli/command_registry.h"
 #include "hil/cli/json_eigen.h"
 #include "hil/cli/robot_analysis.h"
-#include "plugin/control/controller.h"
 #include "plugin/control/acceleration_capability.h"
+#include "plugin/control/controller.h"
 #include "plugin/robot/workspace.h"
 #include "plugin/robot/workspace_scan.h"
 
@@ -24,8 +24,10 @@ using rapr::control::ControllerConfig;
 using rapr::control::ControllerOutput;
 using rapr::control::Target;
 
-void RejectUnknownKeys(const json& j, const std::string& path, std::initializer_list<const char*> keys) {
-  if (!j.is_object()) throw JsonInputError{path.empty() ? "(top level)" : path, "expected an object"};
+void RejectUnknownKeys(const json& j, const std::string& path,
+                       std::initializer_list<const char*> keys) {
+  if (!j.is_object())
+    throw JsonInputError{path.empty() ? "(top level)" : path, "expected an object"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : keys) ok |= it.key() == k;
@@ -47,7 +49,8 @@ json RunModel(const RobotDescription& desc, const json& in) {
   RejectUnknownKeys(in, "", {"pose", "twist", "target", "gains", "W", "tau0", "options"});
   if (!in.contains("pose")) throw JsonInputError{"pose", "missing"};
   Pose pose = PoseFromJson(in["pose"], "pose");
-  Vector6d twist = in.contains("twist") ? VectorFromJson<6>(in["twist"], "twist") : Vector6d::Zero();
+  Vector6d twist =
+      in.contains("twist") ? VectorFromJson<6>(in["twist"], "twist") : Vector6d::Zero();
   Target target;
   target.pose = pose;
   if (in.contains("target")) {
@@ -91,12 +94,14 @@ json RunModel(const RobotDescription& desc, const json& in) {
   Vector9d q;
   IkStatus ik = kin.InverseKinematics(pose, &q);
   if (ik == IkStatus::kUnreachable || ik == IkStatus::kNotFinite)
-    return json{{"ok", false}, {"error", std::string("pose has no inverse-kinematics solution: ") + ToString(ik)}};
+    return json{{"ok", false},
+                {"error", std::string("pose has no inverse-kinematics solution: ") + ToString(ik)}};
   ControllerOutput out;
   ctl->StepFromPose(pose, twist, q, target, &out);
   const KinematicState& st = ctl->kinematic_state();
   if (out.flags & control::kFlagFault)
-    return json{{"ok", false}, {"error", "the controller faulted at this pose (singular K_l or J)"}};
+    return json{{"ok", false},
+                {"error", "the controller faulted at this pose (singular K_l or J)"}};
 
   WorkspaceAnalyzer wa(kin);
   WorkspaceReport wr = wa.Check(st, ik);
@@ -163,7 +168,8 @@ std::string ReadAll(std::istream& in) {
 }
 
 CommandRegistrar reg_model(10, [](CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("model", "Evaluate the robot model and controller at one state (JSON in, JSON out)");
+  auto* sub = app.add_subcommand(
+      "model", "Evaluate the robot model and controller at one state (JSON in, JSON out)");
   auto robot = std::make_shared<std::string>(DefaultRobotPath());
   auto file = std::make_shared<std::string>();
   sub->add_option("--robot", *robot, "Robot file (rapr9.yaml format)");
@@ -213,13 +219,16 @@ json SummaryJson(const WorkspaceSummary& s) {
 }
 
 CommandRegistrar reg_workspace(11, [](CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("workspace", "Scan tilt, torsion and translation reach around the home pose");
+  auto* sub = app.add_subcommand("workspace",
+                                 "Scan tilt, torsion and translation reach around the home pose");
   auto robot = std::make_shared<std::string>(DefaultRobotPath());
   auto json_out = std::make_shared<std::string>();
   auto az_step = std::make_shared<double>(15.0);
   sub->add_option("--robot", *robot, "Robot file");
-  sub->add_option("--json", *json_out, "Also write the summary as JSON to this file ('-' for stdout)");
-  sub->add_option("--azimuth-step-deg", *az_step, "Azimuth step of the tilt scan")->check(CLI::Range(1.0, 180.0));
+  sub->add_option("--json", *json_out,
+                  "Also write the summary as JSON to this file ('-' for stdout)");
+  sub->add_option("--azimuth-step-deg", *az_step, "Azimuth step of the tilt scan")
+      ->check(CLI::Range(1.0, 180.0));
   sub->callback([=]() {
     RobotDescription desc = LoadRobotOrExit(*robot);
     RobotKinematics kin(desc);
@@ -234,8 +243,8 @@ CommandRegistrar reg_workspace(11, [](CLI::App& app, int* exit_code) {
     os << "  azimuth_deg  max_tilt_deg  horiz_reach_mm  tilt limited by\n";
     for (size_t k = 0; k < s.azimuth_deg.size(); ++k)
       os << "  " << std::setw(11) << s.azimuth_deg[k] << "  " << std::setw(12) << s.max_tilt_deg[k]
-         << "  " << std::setw(14) << s.horizontal_reach_m[k] * 1000 << "  " << s.tilt_limit_reason[k]
-         << "\n";
+         << "  " << std::setw(14) << s.horizontal_reach_m[k] * 1000 << "  "
+         << s.tilt_limit_reason[k] << "\n";
     os << "  largest tilt reachable in every direction: " << s.min_max_tilt_deg << " deg\n";
     os << "  torsion range: [" << s.torsion_min_deg << ", " << s.torsion_max_deg << "] deg ("
        << s.torsion_max_reason << ")\n";
@@ -255,7 +264,8 @@ CommandRegistrar reg_workspace(11, [](CLI::App& app, int* exit_code) {
 });
 
 CommandRegistrar reg_accel(12, [](CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("accel", "Worst-direction acceleration under the per-joint torque limit");
+  auto* sub =
+      app.add_subcommand("accel", "Worst-direction acceleration under the per-joint torque limit");
   auto robot = std::make_shared<std::string>(DefaultRobotPath());
   auto state = std::make_shared<std::string>();
   auto samples = std::make_shared<int>(4000);
@@ -293,7 +303,9 @@ CommandRegistrar reg_accel(12, [](CLI::App& app, int* exit_code) {
       throw Exit{kExitFailed, e.what()};
     }
     const double g0 = 9.80665;
-    json j = {{"pose", {{"position_m", ToJson(pose.p_WP_W)}, {"quaternion_wxyz", ToJson(pose.quaternion_wxyz())}}},
+    json j = {{"pose",
+               {{"position_m", ToJson(pose.p_WP_W)},
+                {"quaternion_wxyz", ToJson(pose.quaternion_wxyz())}}},
               {"torque_limit_Nm", desc.actuation.joint_torque_limit_Nm},
               {"holds_gravity", a.holds_gravity},
               {"worst_linear_mps2", a.worst_linear_mps2},

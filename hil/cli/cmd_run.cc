@@ -1,5 +1,6 @@
 // `rapr run SCENARIO.yaml [--out DIR]`: one scenario headless, in lockstep, as fast as possible.
-// Exit code: 0 the assertions held, 1 some failed (or the run faulted), 2 bad input, 130 interrupted.
+// Exit code: 0 the assertions held, 1 some failed (or the run faulted), 2 bad input, 130
+// interrupted.
 #include <csignal>
 #include <iomanip>
 #include <iostream>
@@ -14,7 +15,8 @@ std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
 CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("run", "Run a HIL scenario headless (lockstep) and check its assertions");
+  auto* sub =
+      app.add_subcommand("run", "Run a HIL scenario headless (lockstep) and check its assertions");
   auto file = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
@@ -33,7 +35,8 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
       *exit_code = kExitOk;
       return;
     }
-    if (file->empty()) throw Exit{kExitBadInput, "run: a scenario file is required (see rapr run --help)"};
+    if (file->empty())
+      throw Exit{kExitBadInput, "run: a scenario file is required (see rapr run --help)"};
     sim::Scenario sc;
     try {
       sc = sim::LoadScenario(*file, SourceDir());
@@ -56,15 +59,17 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
               << " s (real-time factor " << std::setprecision(1)
               << (r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0) << ")\n";
     std::cout << std::defaultfloat << std::setprecision(5);
-    for (const auto& [k, v] : r.metrics) std::cout << "  " << std::left << std::setw(34) << k << v << "\n";
+    for (const auto& [k, v] : r.metrics)
+      std::cout << "  " << std::left << std::setw(34) << k << v << "\n";
     for (const auto& c : r.checks)
       std::cout << "  assert " << std::left << std::setw(34) << c.metric << c.value << " in ["
                 << c.min << ", " << c.max << "]  " << (c.pass ? "ok" : "FAILED") << "\n";
     if (*realtime) std::cout << r.realtime.Format();
-    if (!r.log_path.empty()) std::cout << "log: " << r.log_path << "\nmetrics: " << r.metrics_path << "\n";
+    if (!r.log_path.empty())
+      std::cout << "log: " << r.log_path << "\nmetrics: " << r.metrics_path << "\n";
     if (r.interrupted) {
-      std::cerr << "rapr: interrupted at t = " << r.sim_time_s << " s; the log is complete up to tick "
-                << r.ticks << ": " << r.log_path << "\n";
+      std::cerr << "rapr: interrupted at t = " << r.sim_time_s
+                << " s; the log is complete up to tick " << r.ticks << ": " << r.log_path << "\n";
       *exit_code = 130;
       return;
     }

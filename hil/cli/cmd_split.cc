@@ -12,8 +12,8 @@
 #include "hil/cli/command_registry.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
-#include "hil/time/realtime.h"
 #include "hil/split/split_run.h"
+#include "hil/time/realtime.h"
 
 namespace rapr::cli {
 namespace {
@@ -29,9 +29,10 @@ struct SplitArgs {
 
 void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
   sub->add_option("scenario", a->scenario, "Scenario file (scenes/scenarios/*.yaml)")->required();
-  sub->add_option("--bus", a->buses,
-                  "Bus spec, repeatable: one per bus, nodes split evenly (default: dds:leg0 dds:leg1 "
-                  "dds:leg2); socketcan:vcan0, dds:leg0?domain=3&partition=X, inproc:leg0")
+  sub->add_option(
+         "--bus", a->buses,
+         "Bus spec, repeatable: one per bus, nodes split evenly (default: dds:leg0 dds:leg1 "
+         "dds:leg2); socketcan:vcan0, dds:leg0?domain=3&partition=X, inproc:leg0")
       ->expected(1)
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -40,11 +41,14 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
                   "must be 1..9 split evenly in order over the buses");
   sub->add_option("--out", a->out, "Output folder (default runs/split-<scenario name>)");
   sub->add_option("--peer-timeout-ms", a->peer_timeout_ms,
-                  "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")->capture_default_str();
-  sub->add_option("--start-timeout-ms", a->start_timeout_ms, "Wait for the peer to appear")->capture_default_str();
+                  "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")
+      ->capture_default_str();
+  sub->add_option("--start-timeout-ms", a->start_timeout_ms, "Wait for the peer to appear")
+      ->capture_default_str();
   sub->add_option("--loss-cycles", a->loss_cycles,
                   "Cycles run (and logged) after a peer loss; real time: cycles without feedback "
-                  "that make a loss")->capture_default_str();
+                  "that make a loss")
+      ->capture_default_str();
   sub->add_option("--die-at-tick", a->die_at_tick, "Test hook: SIGKILL this process at that tick");
   sub->add_flag("--realtime", a->realtime,
                 "2 kHz absolute deadlines (controller paces, plant follows SYNC), SCHED_FIFO and "
@@ -54,7 +58,8 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
 
 split::SplitOptions ToOptions(const SplitArgs& a) {
   split::SplitOptions o;
-  o.buses = a.buses.empty() ? std::vector<std::string>{"dds:leg0", "dds:leg1", "dds:leg2"} : a.buses;
+  o.buses =
+      a.buses.empty() ? std::vector<std::string>{"dds:leg0", "dds:leg1", "dds:leg2"} : a.buses;
   if (!a.bus_config.empty()) {
     if (!a.buses.empty()) throw Exit{kExitBadInput, "give --bus specs or --buses FILE, not both"};
     bus::BusConfig c;
@@ -100,14 +105,16 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
 
   auto ca = std::make_shared<SplitArgs>();
   auto* ctl = app.add_subcommand(
-      "controller", "Split HIL: CANopen master + controller on the buses; boots the drives, runs the scenario");
+      "controller",
+      "Split HIL: CANopen master + controller on the buses; boots the drives, runs the scenario");
   AddSplitOptions(ctl, ca.get());
   ctl->callback([=]() { *exit_code = Report(split::RunController(ToOptions(*ca))); });
 
   auto* sp = app.add_subcommand("split", "Split-HIL helpers");
   sp->require_subcommand(1);
   auto ia = std::make_shared<SplitArgs>();
-  auto* pair = sp->add_subcommand("pair", "Plant and controller as two threads over in-process buses");
+  auto* pair =
+      sp->add_subcommand("pair", "Plant and controller as two threads over in-process buses");
   AddSplitOptions(pair, ia.get());
   pair->callback([=]() {
     SplitArgs a = *ia;
@@ -116,9 +123,10 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
   });
   auto rs = std::make_shared<std::string>();
   auto ro = std::make_shared<std::string>("runs/split-reference");
-  auto* refc = sp->add_subcommand("reference",
-                                  "The in-process run (HilPlugin + CanopenDriveSystem) logged at full "
-                                  "precision with the split logs' columns");
+  auto* refc =
+      sp->add_subcommand("reference",
+                         "The in-process run (HilPlugin + CanopenDriveSystem) logged at full "
+                         "precision with the split logs' columns");
   refc->add_option("scenario", *rs, "Scenario file")->required();
   refc->add_option("--out", *ro, "Output folder")->capture_default_str();
   refc->callback([=]() {
@@ -132,21 +140,25 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
   auto tol = std::make_shared<double>(1e-9);
   auto runner = std::make_shared<bool>(false);
   auto prefix = std::make_shared<bool>(false);
-  auto* cmp = sp->add_subcommand("compare", "Compare split logs with an in-process log, column by column");
-  cmp->add_option("reference", *ref, "Reference CSV (rapr run's log.csv, or a split log)")->required();
+  auto* cmp =
+      sp->add_subcommand("compare", "Compare split logs with an in-process log, column by column");
+  cmp->add_option("reference", *ref, "Reference CSV (rapr run's log.csv, or a split log)")
+      ->required();
   cmp->add_option("candidates", *cand, "plant.csv / controller.csv")->required();
   cmp->add_option("--tolerance", *tol, "Largest |difference| accepted")->capture_default_str();
-  cmp->add_flag("--runner-format", *runner,
-                "The reference is rapr run's log.csv (rounded): compare after printing the candidate "
-                "with the runner's formats");
+  cmp->add_flag(
+      "--runner-format", *runner,
+      "The reference is rapr run's log.csv (rounded): compare after printing the candidate "
+      "with the runner's formats");
   cmp->add_flag("--prefix", *prefix, "The candidate may stop early (a vanished peer)");
   cmp->callback([=]() {
     int rc = kExitOk;
     for (const auto& c : *cand) {
       split::LogComparison r = split::CompareLogs(*ref, c, *tol, *runner, !*prefix);
-      std::printf("%s: %zu rows x %zu shared columns, max |diff| %.3g, text mismatches %zu%s%s  %s\n",
-                  c.c_str(), r.rows, r.columns, r.max_abs_diff, r.text_mismatches,
-                  r.worst.empty() ? "" : "; worst ", r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
+      std::printf(
+          "%s: %zu rows x %zu shared columns, max |diff| %.3g, text mismatches %zu%s%s  %s\n",
+          c.c_str(), r.rows, r.columns, r.max_abs_diff, r.text_mismatches,
+          r.worst.empty() ? "" : "; worst ", r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
       if (!r.error.empty()) std::fprintf(stderr, "compare: %s\n", r.error.c_str());
       if (!r.ok) rc = r.error.empty() ? kExitFailed : kExitBadInput;
     }
@@ -156,42 +168,43 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
 
 // `rapr bench realtime`: the pacing loop alone (baseline), then the split pair in real time over
 // in-process buses (the plant in a second thread, SYNC-driven).
-BenchRegistrar bench("realtime",
-                     "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
-                     [](int scale) {
-  const int cycles = 4000 * (scale > 0 ? scale : 1);
-  rt::RtReport base;
-  rt::EnterRealtime(&base);
-  base.wake_late_ns.Reserve(cycles);
-  base.period_ns.Reserve(cycles);
-  rt::Pacer p(500'000);
-  int64_t last = 0;
-  for (int i = 0; i < cycles; ++i) {
-    int64_t late = p.WaitNext();
-    int64_t now = rt::MonotonicNs();
-    base.wake_late_ns.Add(late < 0 ? 0 : late);
-    if (last) base.period_ns.Add(now - last);
-    if (late > 500'000) ++base.deadline_misses;
-    last = now;
-    ++base.cycles;
-  }
-  std::cout << "== baseline: empty 2 kHz loop, " << cycles << " cycles ==\n" << base.Format();
-  split::SplitOptions o;
-  o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
-  o.source_dir = SourceDir();
-  o.out_dir = "runs/bench-realtime";
-  o.realtime = true;
-  o.quiet = true;
-  split::SplitResult r = split::RunInProcessPair(o);
-  std::cout << "\n== split pair over in-process buses (plant thread SYNC-driven), " << o.scenario_file
-            << " ==\n"
-            << r.rt.Format() << r.message << "\n";
-  const double b99 = static_cast<double>(base.wake_late_ns.Percentile(0.99));
-  if (b99 > 0)
-    std::printf("wake-up lateness p99, HIL loop / empty loop: %.2fx\n",
-                static_cast<double>(r.rt.wake_late_ns.Percentile(0.99)) / b99);
-  return r.exit_code == 0 ? 0 : 1;
-});
+BenchRegistrar bench(
+    "realtime",
+    "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
+    [](int scale) {
+      const int cycles = 4000 * (scale > 0 ? scale : 1);
+      rt::RtReport base;
+      rt::EnterRealtime(&base);
+      base.wake_late_ns.Reserve(cycles);
+      base.period_ns.Reserve(cycles);
+      rt::Pacer p(500'000);
+      int64_t last = 0;
+      for (int i = 0; i < cycles; ++i) {
+        int64_t late = p.WaitNext();
+        int64_t now = rt::MonotonicNs();
+        base.wake_late_ns.Add(late < 0 ? 0 : late);
+        if (last) base.period_ns.Add(now - last);
+        if (late > 500'000) ++base.deadline_misses;
+        last = now;
+        ++base.cycles;
+      }
+      std::cout << "== baseline: empty 2 kHz loop, " << cycles << " cycles ==\n" << base.Format();
+      split::SplitOptions o;
+      o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
+      o.source_dir = SourceDir();
+      o.out_dir = "runs/bench-realtime";
+      o.realtime = true;
+      o.quiet = true;
+      split::SplitResult r = split::RunInProcessPair(o);
+      std::cout << "\n== split pair over in-process buses (plant thread SYNC-driven), "
+                << o.scenario_file << " ==\n"
+                << r.rt.Format() << r.message << "\n";
+      const double b99 = static_cast<double>(base.wake_late_ns.Percentile(0.99));
+      if (b99 > 0)
+        std::printf("wake-up lateness p99, HIL loop / empty loop: %.2fx\n",
+                    static_cast<double>(r.rt.wake_late_ns.Percentile(0.99)) / b99);
+      return r.exit_code == 0 ? 0 : 1;
+    });
 
 }  // namespace
 }  // namespace rapr::cli

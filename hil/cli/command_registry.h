@@ -1,5 +1,5 @@
-// Subcommands of the `rapr` executable register themselves here, one file (cmd_*.cc) per family, so that
-// the families (model, drives, transports, scenarios, ...) can grow without touching main.cc.
+// Subcommands of the `rapr` executable register themselves here, one file (cmd_*.cc) per family, so
+// that the families (model, drives, transports, scenarios, ...) can grow without touching main.cc.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -22,7 +22,8 @@ nlohmann::json ToJson(const Eigen::MatrixBase<Derived>& m) {
   return j;
 }
 
-/// A JSON input that is not what the command expects; `path` is the JSON key path (e.g. `target.twist`).
+/// A JSON input that is not what the command expects; `path` is the JSON key path (e.g.
+/// `target.twist`).
 struct JsonInputError {
   std::string path, what;
 };
@@ -34,7 +35,8 @@ Eigen::Matrix<double, N, 1> VectorFromJson(const nlohmann::json& j, const std::s
     throw JsonInputError{path, "expected a list of " + std::to_string(N) + " numbers"};
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) {
-    if (!j[i].is_number()) throw JsonInputError{path + "[" + std::to_string(i) + "]", "not a number"};
+    if (!j[i].is_number())
+      throw JsonInputError{path + "[" + std::to_string(i) + "]", "not a number"};
     v[i] = j[i].get<double>();
   }
   return v;

@@ -34,8 +34,11 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
     mjtNum v6[6];  // [angular; linear], world frame
     mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, v6, 0);
     switch (op.kind) {
-      case OperatorSpec::Kind::kNone: break;
-      case OperatorSpec::Kind::kConstant: F = op.force_N; break;
+      case OperatorSpec::Kind::kNone:
+        break;
+      case OperatorSpec::Kind::kConstant:
+        F = op.force_N;
+        break;
       case OperatorSpec::Kind::kSinusoid:
         F[op.axis] = op.amplitude_N * std::sin(2 * M_PI * op.frequency_hz * (tp - op.start_s) +
                                                op.phase_deg * M_PI / 180);
@@ -99,7 +102,8 @@ std::unique_ptr<HilSession> HilSession::Create(const Scenario& sc, std::string* 
   plugin::HilPlugin& P = s->plugin();
   if (sc.drives == "canopen") {
     // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
-    auto ds = std::make_unique<drives::CanopenDriveSystem>(CanopenConfigFor(P.robot(), sc.period_us));
+    auto ds =
+        std::make_unique<drives::CanopenDriveSystem>(CanopenConfigFor(P.robot(), sc.period_us));
     if (!ds->booted()) {
       *error = "the CANopen master did not bring the nine drives to Operation enabled";
       return nullptr;
@@ -107,7 +111,8 @@ std::unique_ptr<HilSession> HilSession::Create(const Scenario& sc, std::string* 
     P.SetDriveSystem(std::move(ds));
     P.Reset(s->m_, s->d_);
   }
-  mj_kinematics(s->m_, s->d_);  // body poses at qpos0 (mj_forward would run a tick via mjcb_control)
+  mj_kinematics(s->m_,
+                s->d_);  // body poses at qpos0 (mj_forward would run a tick via mjcb_control)
   return s;
 }
 

@@ -1,6 +1,6 @@
-// Pieces the lockstep runner (`rapr run`), the split processes (`rapr plant` / `rapr controller`) and
-// the split reference run share, so that they cannot drift apart: the scenario's simulated operator,
-// the CANopen drive configuration from the robot file, and the in-process HIL set-up.
+// Pieces the lockstep runner (`rapr run`), the split processes (`rapr plant` / `rapr controller`)
+// and the split reference run share, so that they cannot drift apart: the scenario's simulated
+// operator, the CANopen drive configuration from the robot file, and the in-process HIL set-up.
 #pragma once
 
 #include <memory>
@@ -26,7 +26,8 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
                          Vector3d* force_N, Vector3d* torque_Nm);
 
 /// The emulated drives' configuration from the robot file (belt ratio, SGMCS motor figures).
-drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription& robot, int period_us);
+drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription& robot,
+                                                  int period_us);
 
 /// MuJoCo model + data + the installed rapr plugin for a scenario, with the scenario's drives.
 class HilSession {

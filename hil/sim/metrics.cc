@@ -61,7 +61,8 @@ void RunMetrics::Add(const TickSample& s) {
     track_max_ = std::max(track_max_, pe.norm());
     track_sum2_ += pe.squaredNorm();
     ++track_n_;
-    orient_max_ = std::max(orient_max_, AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg);
+    orient_max_ =
+        std::max(orient_max_, AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg);
     while (replay_idx_ < replay_checks_.size() && s.time_s >= replay_checks_[replay_idx_]) {
       replay_max_ = std::max(replay_max_, pe.norm());
       ++replay_idx_;
@@ -75,7 +76,8 @@ void RunMetrics::Add(const TickSample& s) {
       S0_set_ = true;
     }
     W_op_ += (s.op_force_N.dot(s.handle_velocity.tail<3>()) +
-              s.op_torque_Nm.dot(s.handle_velocity.head<3>())) * T_;
+              s.op_torque_Nm.dot(s.handle_velocity.head<3>())) *
+             T_;
     passivity_excess_ = std::max(passivity_excess_, S - S0_ - W_op_);
     if (op.kind == OperatorSpec::Kind::kNone)
       drift_max_ = std::max(drift_max_, (p - p_phase_start_).norm());

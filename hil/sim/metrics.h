@@ -14,15 +14,16 @@ namespace rapr::sim {
 /// One tick as the metrics see it. Forces and velocities in the world frame.
 struct TickSample {
   const plugin::TickRecord* record = nullptr;
-  double phase_time_s = 0;              ///< time since the phase began (before the tick's step)
-  double time_s = 0;                    ///< bench time after the tick's step
-  Vector3d ft_force_N = Vector3d::Zero();   ///< handle F/T: the force the operator puts through it
-  Vector3d op_force_N = Vector3d::Zero(), op_torque_Nm = Vector3d::Zero();  ///< operator wrench applied
+  double phase_time_s = 0;                 ///< time since the phase began (before the tick's step)
+  double time_s = 0;                       ///< bench time after the tick's step
+  Vector3d ft_force_N = Vector3d::Zero();  ///< handle F/T: the force the operator puts through it
+  Vector3d op_force_N = Vector3d::Zero(),
+           op_torque_Nm = Vector3d::Zero();     ///< operator wrench applied
   Vector6d handle_velocity = Vector6d::Zero();  ///< [angular; linear] (mj_objectVelocity order)
   Vector3d platform_accel_mps2 = Vector3d::Zero(), platform_accel_rad_per_s2 = Vector3d::Zero();
-  double closure_violation_m = 0;       ///< largest connect-equality violation
-  double kinetic_energy_J = 0;          ///< MuJoCo's
-  double spring_energy_J = 0;           ///< 1/2 zeta^T K zeta when a task-mode spring acts, else 0
+  double closure_violation_m = 0;  ///< largest connect-equality violation
+  double kinetic_energy_J = 0;     ///< MuJoCo's
+  double spring_energy_J = 0;      ///< 1/2 zeta^T K zeta when a task-mode spring acts, else 0
 };
 
 class RunMetrics {

@@ -106,12 +106,20 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     fs::create_directories(opt.out_dir, ec);
     res.log_path = (fs::path(opt.out_dir) / "log.csv").string();
     if (!log.Open(res.log_path, &res.error)) return res;
-    json side = {{"scenario", sc.name}, {"scenario_file", sc.file}, {"description", sc.description},
-                 {"robot_file", sc.robot_file}, {"robot_file_fnv1a64", FileHash(sc.robot_file)},
-                 {"scene_file", sc.scene_file}, {"scene_file_fnv1a64", FileHash(sc.scene_file)},
-                 {"rapr_bench_version", RAPR_VERSION_STR}, {"mujoco_version", mj_version()},
-                 {"seed", sc.seed}, {"period_us", sc.period_us}, {"substeps", sc.substeps},
-                 {"drives", sc.drives}, {"columns_units", "in the CSV header names"}};
+    json side = {{"scenario", sc.name},
+                 {"scenario_file", sc.file},
+                 {"description", sc.description},
+                 {"robot_file", sc.robot_file},
+                 {"robot_file_fnv1a64", FileHash(sc.robot_file)},
+                 {"scene_file", sc.scene_file},
+                 {"scene_file_fnv1a64", FileHash(sc.scene_file)},
+                 {"rapr_bench_version", RAPR_VERSION_STR},
+                 {"mujoco_version", mj_version()},
+                 {"seed", sc.seed},
+                 {"period_us", sc.period_us},
+                 {"substeps", sc.substeps},
+                 {"drives", sc.drives},
+                 {"columns_units", "in the CSV header names"}};
     std::ofstream(fs::path(opt.out_dir) / "log.json") << side.dump(2) << "\n";
   }
 
@@ -141,7 +149,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   for (size_t pi = 0; pi < sc.phases.size() && !stopped; ++pi) {
     const Phase& ph = sc.phases[pi];
     const double t0 = d->time;
-    // After a collaborative phase the trajectory starts where the robot is (as the controller sees it).
+    // After a collaborative phase the trajectory starts where the robot is (as the controller sees
+    // it).
     if (pi > 0 && prev_mode != control::ControlMode::kTask) start_pose = P->last_tick().pose_est;
     Trajectory traj(ph.trajectory, start_pose, t0, taught);
     P->controller().SetMode(ph.mode);
@@ -149,7 +158,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     metrics.BeginPhase(ph, Eigen::Map<const Vector3d>(d->xpos + 3 * platform_body),
                        ReplayCheckTimes(ph, t0, taught.size(), T));
     const Vector3d handle_start =
-        handle_body >= 0 ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body)) : Vector3d::Zero();
+        handle_body >= 0 ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body))
+                         : Vector3d::Zero();
     const Eigen::Matrix3d R_grip =
         handle_body >= 0 ? Eigen::Matrix3d(Eigen::Map<const RowMajor3>(d->xmat + 9 * handle_body))
                          : Eigen::Matrix3d::Identity();
@@ -189,7 +199,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
       s.record = &r;
       s.time_s = d->time;
       // Teach: record the pose the controller sees.
-      for (; rec_idx < ph.record_at_s.size() && s.phase_time_s + 1e-12 >= ph.record_at_s[rec_idx]; ++rec_idx)
+      for (; rec_idx < ph.record_at_s.size() && s.phase_time_s + 1e-12 >= ph.record_at_s[rec_idx];
+           ++rec_idx)
         taught.push_back(r.pose_est);
       // F/T in the world frame, signed as the force the operator puts through the handle.
       Vector3d ft_t = Vector3d::Zero();
@@ -210,7 +221,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
         const Vector6d& zeta = P->controller().impedance().zeta;
         s.spring_energy_J = 0.5 * zeta.dot(sc.controller.task_gains.K * zeta);
       }
-      if (handle_body >= 0) mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, s.handle_velocity.data(), 0);
+      if (handle_body >= 0)
+        mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, s.handle_velocity.data(), 0);
       metrics.Add(s);
       log.Row(pi, r, s.ft_force_N, ft_t, s.op_force_N, s.closure_violation_m);
       progress.Update(tick + 1, d->time);
@@ -219,7 +231,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     start_pose = traj.final_pose();
   }
   log.Close();
-  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_t0).count();
+  res.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_t0).count();
   res.sim_time_s = d->time;
   res.ticks = tick;
   res.metrics = metrics.Finish();
@@ -241,9 +254,11 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     for (auto& [k, v] : M) mj["metrics"][k] = v;
     json checks = json::array();
     for (auto& c : res.checks)
-      checks.push_back({{"metric", c.metric}, {"value", c.value},
+      checks.push_back({{"metric", c.metric},
+                        {"value", c.value},
                         {"min", std::isfinite(c.min) ? json(c.min) : json(nullptr)},
-                        {"max", std::isfinite(c.max) ? json(c.max) : json(nullptr)}, {"pass", c.pass}});
+                        {"max", std::isfinite(c.max) ? json(c.max) : json(nullptr)},
+                        {"pass", c.pass}});
     mj["assertions"] = checks;
     mj["assertions_hold"] = res.assertions_hold;
     mj["completed"] = res.completed;
@@ -256,12 +271,23 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     if (opt.realtime) {
       const rt::RtReport& R = res.realtime;
       auto us = [](int64_t ns) { return ns * 1e-3; };
-      mj["realtime"] = {
-          {"sched_fifo", R.sched_fifo}, {"mlockall", R.mlocked}, {"notes", R.notes},
-          {"cycles", R.cycles}, {"deadline_misses", R.deadline_misses},
-          {"wake_late_us", {{"p50", us(R.wake_late_ns.Percentile(0.5))}, {"p99", us(R.wake_late_ns.Percentile(0.99))}, {"max", us(R.wake_late_ns.Max())}}},
-          {"period_us", {{"p50", us(R.period_ns.Percentile(0.5))}, {"p99", us(R.period_ns.Percentile(0.99))}, {"max", us(R.period_ns.Max())}}},
-          {"tick_us", {{"p50", us(R.sync_to_feedback_ns.Percentile(0.5))}, {"p99", us(R.sync_to_feedback_ns.Percentile(0.99))}, {"max", us(R.sync_to_feedback_ns.Max())}}}};
+      mj["realtime"] = {{"sched_fifo", R.sched_fifo},
+                        {"mlockall", R.mlocked},
+                        {"notes", R.notes},
+                        {"cycles", R.cycles},
+                        {"deadline_misses", R.deadline_misses},
+                        {"wake_late_us",
+                         {{"p50", us(R.wake_late_ns.Percentile(0.5))},
+                          {"p99", us(R.wake_late_ns.Percentile(0.99))},
+                          {"max", us(R.wake_late_ns.Max())}}},
+                        {"period_us",
+                         {{"p50", us(R.period_ns.Percentile(0.5))},
+                          {"p99", us(R.period_ns.Percentile(0.99))},
+                          {"max", us(R.period_ns.Max())}}},
+                        {"tick_us",
+                         {{"p50", us(R.sync_to_feedback_ns.Percentile(0.5))},
+                          {"p99", us(R.sync_to_feedback_ns.Percentile(0.99))},
+                          {"max", us(R.sync_to_feedback_ns.Max())}}}};
     }
     res.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";

@@ -15,7 +15,7 @@ namespace rapr::sim {
 
 struct RunOptions {
   std::string out_dir = "runs/last";
-  bool progress = true;                 ///< progress bar on a terminal, plain lines otherwise
+  bool progress = true;  ///< progress bar on a terminal, plain lines otherwise
   bool write_log = true;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by SIGINT) to stop at the next tick
   /// Pace the ticks to absolute wall-clock deadlines (period_us) instead of running as fast as
@@ -24,9 +24,9 @@ struct RunOptions {
 };
 
 struct RunResult {
-  bool completed = false;               ///< false: interrupted or failed
+  bool completed = false;  ///< false: interrupted or failed
   bool interrupted = false;
-  std::string error;                    ///< set when the run could not start or faulted
+  std::string error;  ///< set when the run could not start or faulted
   std::map<std::string, double> metrics;
   struct Check {
     std::string metric;
@@ -38,7 +38,7 @@ struct RunResult {
   double wall_time_s = 0, sim_time_s = 0;
   uint64_t ticks = 0;
   std::string log_path, metrics_path;
-  rt::RtReport realtime;                ///< filled when RunOptions::realtime
+  rt::RtReport realtime;  ///< filled when RunOptions::realtime
 };
 
 /// @return the result; never throws for a bad model or a run-time fault (see `error`).

@@ -17,15 +17,31 @@ ScenarioError::ScenarioError(const std::string& file, const std::string& key, in
                          (key.empty() ? std::string() : ": key '" + key + "'") + ": " + what) {}
 
 const std::vector<std::string>& KnownMetrics() {
-  static const std::vector<std::string> names = {
-      "tracking_error_max_m", "tracking_error_rms_m", "orientation_error_max_deg",
-      "final_position_error_m", "final_orientation_error_deg", "drift_max_m",
-      "wall_penetration_max_m", "wall_force_max_N", "peak_torque_Nm", "saturation_share",
-      "peak_linear_accel_mps2", "peak_angular_accel_rad_per_s2", "passivity_excess_J",
-      "fault_ticks", "closure_violation_max_m", "fk_error_max_m", "replay_error_max_m",
-      "force_velocity_phase_deg", "admittance_mass_kg", "admittance_damping_Ns_per_m",
-      "max_tilt_reached_deg", "max_torsion_reached_deg", "max_horizontal_offset_m",
-      "max_vertical_offset_m", "ticks"};
+  static const std::vector<std::string> names = {"tracking_error_max_m",
+                                                 "tracking_error_rms_m",
+                                                 "orientation_error_max_deg",
+                                                 "final_position_error_m",
+                                                 "final_orientation_error_deg",
+                                                 "drift_max_m",
+                                                 "wall_penetration_max_m",
+                                                 "wall_force_max_N",
+                                                 "peak_torque_Nm",
+                                                 "saturation_share",
+                                                 "peak_linear_accel_mps2",
+                                                 "peak_angular_accel_rad_per_s2",
+                                                 "passivity_excess_J",
+                                                 "fault_ticks",
+                                                 "closure_violation_max_m",
+                                                 "fk_error_max_m",
+                                                 "replay_error_max_m",
+                                                 "force_velocity_phase_deg",
+                                                 "admittance_mass_kg",
+                                                 "admittance_damping_Ns_per_m",
+                                                 "max_tilt_reached_deg",
+                                                 "max_torsion_reached_deg",
+                                                 "max_horizontal_offset_m",
+                                                 "max_vertical_offset_m",
+                                                 "ticks"};
   return names;
 }
 
@@ -41,7 +57,9 @@ class Node {
     std::string key = sub.empty() ? path_ : (path_.empty() ? sub : path_ + "." + sub);
     throw ScenarioError(file_, key, n_.IsDefined() ? n_.Mark().line + 1 : 0, what);
   }
-  bool Has(const std::string& k) const { return n_.IsMap() && n_[k].IsDefined() && !n_[k].IsNull(); }
+  bool Has(const std::string& k) const {
+    return n_.IsMap() && n_[k].IsDefined() && !n_[k].IsNull();
+  }
   Node operator[](const std::string& k) const {
     if (!n_.IsMap()) Fail("expected a mapping");
     YAML::Node c = n_[k];
@@ -85,7 +103,8 @@ class Node {
   }
   template <int N>
   Eigen::Matrix<double, N, 1> Vec() const {
-    if (!n_.IsSequence() || n_.size() != N) Fail("expected a list of " + std::to_string(N) + " numbers");
+    if (!n_.IsSequence() || n_.size() != N)
+      Fail("expected a list of " + std::to_string(N) + " numbers");
     Eigen::Matrix<double, N, 1> v;
     for (int i = 0; i < N; ++i) v[i] = At(i).Num();
     return v;
@@ -130,7 +149,8 @@ Pose ReadPose(const Node& n, const Pose& home) {
   if (n.Has("position_m")) p.p_WP_W = n["position_m"].Vec<3>();
   if (n.Has("offset_m")) p.p_WP_W = home.p_WP_W + n["offset_m"].Vec<3>();
   robot::Matrix3d R = home.R_WB;
-  if (n.Has("torsion_deg")) R = robot::AxisAngle(Vector3d::UnitZ(), n["torsion_deg"].Num() * kDeg) * R;
+  if (n.Has("torsion_deg"))
+    R = robot::AxisAngle(Vector3d::UnitZ(), n["torsion_deg"].Num() * kDeg) * R;
   if (n.Has("tilt")) {
     Node t = n["tilt"];
     t.Only({"azimuth_deg", "angle_deg"});
@@ -152,11 +172,13 @@ OperatorSpec ReadOperator(const Node& n) {
   if (type == "none") {
     n.Only({"type"});
   } else if (type == "constant") {
-    n.Only({"type", "force_N", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
+    n.Only({"type", "force_N", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad",
+            "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kConstant;
     o.force_N = n["force_N"].Vec<3>();
   } else if (type == "sinusoid") {
-    n.Only({"type", "axis", "amplitude_N", "frequency_hz", "phase_deg", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
+    n.Only({"type", "axis", "amplitude_N", "frequency_hz", "phase_deg", "start_s", "stop_s",
+            "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kSinusoid;
     int a = Axis6(n["axis"]);
     if (a > 2) n["axis"].Fail("the operator pushes along x, y or z");
@@ -165,7 +187,8 @@ OperatorSpec ReadOperator(const Node& n) {
     o.frequency_hz = n["frequency_hz"].Positive();
     if (n.Has("phase_deg")) o.phase_deg = n["phase_deg"].Num();
   } else if (type == "hand") {
-    n.Only({"type", "stiffness_N_per_m", "damping_Ns_per_m", "path", "start_s", "stop_s", "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
+    n.Only({"type", "stiffness_N_per_m", "damping_Ns_per_m", "path", "start_s", "stop_s",
+            "wrist_stiffness_Nm_per_rad", "wrist_damping_Nms_per_rad"});
     o.kind = OperatorSpec::Kind::kHand;
     o.stiffness_N_per_m = n["stiffness_N_per_m"].Positive();
     o.damping_Ns_per_m = n["damping_Ns_per_m"].NonNeg();
@@ -179,8 +202,10 @@ OperatorSpec ReadOperator(const Node& n) {
   } else {
     n["type"].Fail("expected none, constant, sinusoid or hand");
   }
-  if (n.Has("wrist_stiffness_Nm_per_rad")) o.wrist_stiffness_Nm_per_rad = n["wrist_stiffness_Nm_per_rad"].NonNeg();
-  if (n.Has("wrist_damping_Nms_per_rad")) o.wrist_damping_Nms_per_rad = n["wrist_damping_Nms_per_rad"].NonNeg();
+  if (n.Has("wrist_stiffness_Nm_per_rad"))
+    o.wrist_stiffness_Nm_per_rad = n["wrist_stiffness_Nm_per_rad"].NonNeg();
+  if (n.Has("wrist_damping_Nms_per_rad"))
+    o.wrist_damping_Nms_per_rad = n["wrist_damping_Nms_per_rad"].NonNeg();
   if (n.Has("start_s")) o.start_s = n["start_s"].NonNeg();
   if (n.Has("stop_s")) o.stop_s = n["stop_s"].NonNeg();
   return o;
@@ -225,7 +250,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   if (top.Has("seed")) s.seed = static_cast<uint64_t>(top["seed"].NonNeg());
   if (top.Has("drives")) {
     s.drives = top["drives"].Str();
-    if (s.drives != "ideal" && s.drives != "canopen") top["drives"].Fail("expected ideal or canopen");
+    if (s.drives != "ideal" && s.drives != "canopen")
+      top["drives"].Fail("expected ideal or canopen");
   }
 
   robot::RobotDescription robot;
@@ -237,15 +263,20 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   s.controller = control::ControllerConfig::FromDescription(robot);
   if (top.Has("controller")) {
     Node c = top["controller"];
-    c.Only({"include_link_gravity", "include_link_inertia", "saturation", "velocity_filter_hz", "collaborative_damping",
-            "gains", "wall", "tau0_Nm"});
-    if (c.Has("include_link_gravity")) s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
-    if (c.Has("include_link_inertia")) s.controller.dynamics.include_link_inertia = c["include_link_inertia"].Bool();
+    c.Only({"include_link_gravity", "include_link_inertia", "saturation", "velocity_filter_hz",
+            "collaborative_damping", "gains", "wall", "tau0_Nm"});
+    if (c.Has("include_link_gravity"))
+      s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
+    if (c.Has("include_link_inertia"))
+      s.controller.dynamics.include_link_inertia = c["include_link_inertia"].Bool();
     if (c.Has("saturation")) {
       std::string v = c["saturation"].Str();
-      if (v == "scale") s.controller.saturation = control::SaturationPolicy::kScaleUniform;
-      else if (v == "clip") s.controller.saturation = control::SaturationPolicy::kClipPerJoint;
-      else c["saturation"].Fail("expected scale or clip");
+      if (v == "scale")
+        s.controller.saturation = control::SaturationPolicy::kScaleUniform;
+      else if (v == "clip")
+        s.controller.saturation = control::SaturationPolicy::kClipPerJoint;
+      else
+        c["saturation"].Fail("expected scale or clip");
     }
     if (c.Has("velocity_filter_hz")) s.velocity_filter_hz = c["velocity_filter_hz"].NonNeg();
     if (c.Has("collaborative_damping")) {
@@ -258,13 +289,16 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
       g.Only({"K_translational_N_per_m", "K_rotational_Nm", "D_translational_Ns_per_m",
               "D_rotational_Nms_per_rad"});
       auto& G = robot.gains;
-      if (g.Has("K_translational_N_per_m")) G.K_translational_N_per_m = g["K_translational_N_per_m"].NonNeg();
+      if (g.Has("K_translational_N_per_m"))
+        G.K_translational_N_per_m = g["K_translational_N_per_m"].NonNeg();
       if (g.Has("K_rotational_Nm")) G.K_rotational_Nm = g["K_rotational_Nm"].NonNeg();
-      if (g.Has("D_translational_Ns_per_m")) G.D_translational_Ns_per_m = g["D_translational_Ns_per_m"].NonNeg();
-      if (g.Has("D_rotational_Nms_per_rad")) G.D_rotational_Nms_per_rad = g["D_rotational_Nms_per_rad"].NonNeg();
-      s.controller.task_gains = control::ImpedanceGains::Diagonal(
-          G.K_translational_N_per_m, G.K_rotational_Nm, G.D_translational_Ns_per_m,
-          G.D_rotational_Nms_per_rad);
+      if (g.Has("D_translational_Ns_per_m"))
+        G.D_translational_Ns_per_m = g["D_translational_Ns_per_m"].NonNeg();
+      if (g.Has("D_rotational_Nms_per_rad"))
+        G.D_rotational_Nms_per_rad = g["D_rotational_Nms_per_rad"].NonNeg();
+      s.controller.task_gains =
+          control::ImpedanceGains::Diagonal(G.K_translational_N_per_m, G.K_rotational_Nm,
+                                            G.D_translational_Ns_per_m, G.D_rotational_Nms_per_rad);
     }
     if (c.Has("wall")) {
       Node w = c["wall"];
@@ -289,7 +323,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     ph.mode = Mode(pn["mode"]);
     ph.duration_s = pn["duration_s"].Positive();
     if (pn.Has("trajectory")) {
-      if (ph.mode != control::ControlMode::kTask) pn["trajectory"].Fail("only task-mode phases follow a trajectory");
+      if (ph.mode != control::ControlMode::kTask)
+        pn["trajectory"].Fail("only task-mode phases follow a trajectory");
       Node tr = pn["trajectory"];
       if (!tr.IsSeq()) tr.Fail("expected a list of segments");
       double total = 0;
@@ -320,8 +355,10 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
           seg.frequency_hz = m["frequency_hz"].Positive();
           seg.duration_s = m["cycles"].Positive() / seg.frequency_hz;
           Pose peak = last;
-          if (seg.axis < 3) peak.p_WP_W[seg.axis] += seg.amplitude;
-          else peak.R_WB = robot::AxisAngle(Vector3d::Unit(seg.axis - 3), seg.amplitude) * last.R_WB;
+          if (seg.axis < 3)
+            peak.p_WP_W[seg.axis] += seg.amplitude;
+          else
+            peak.R_WB = robot::AxisAngle(Vector3d::Unit(seg.axis - 3), seg.amplitude) * last.R_WB;
           CheckReachable(wa, peak, m);
         } else if (sn.Has("replay")) {
           sn.Only({"replay"});

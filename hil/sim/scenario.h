@@ -1,7 +1,7 @@
-// Scenario files (scenes/scenarios/*.yaml): a sequence of phases, each with a control mode, a target
-// trajectory (task mode), a simulated operator and what to record; plus the metrics' assertions.
-// Validated like the robot file: unknown keys, wrong types and unreachable targets are errors that
-// name the file, the key path and the line.
+// Scenario files (scenes/scenarios/*.yaml): a sequence of phases, each with a control mode, a
+// target trajectory (task mode), a simulated operator and what to record; plus the metrics'
+// assertions. Validated like the robot file: unknown keys, wrong types and unreachable targets are
+// errors that name the file, the key path and the line.
 #pragma once
 
 #include <limits>
@@ -26,11 +26,11 @@ class ScenarioError : public std::runtime_error {
 struct Segment {
   enum class Kind { kMove, kHold, kSinusoid, kReplay };
   Kind kind = Kind::kHold;
-  std::string key;           ///< e.g. phases[1].trajectory[0] (for messages)
+  std::string key;  ///< e.g. phases[1].trajectory[0] (for messages)
   double duration_s = 0;
-  Pose to;                   ///< kMove: target pose (absolute)
-  int axis = 0;              ///< kSinusoid: 0..5 = x y z rx ry rz (base frame)
-  double amplitude = 0;      ///< kSinusoid: m or rad; offset = A (1 - cos(2 pi f t)) / 2
+  Pose to;               ///< kMove: target pose (absolute)
+  int axis = 0;          ///< kSinusoid: 0..5 = x y z rx ry rz (base frame)
+  double amplitude = 0;  ///< kSinusoid: m or rad; offset = A (1 - cos(2 pi f t)) / 2
   double frequency_hz = 0;
   double replay_segment_s = 1.0, replay_hold_s = 0.5;  ///< kReplay
 };
@@ -38,11 +38,11 @@ struct Segment {
 struct OperatorSpec {
   enum class Kind { kNone, kConstant, kSinusoid, kHand };
   Kind kind = Kind::kNone;
-  Vector3d force_N = Vector3d::Zero();   ///< kConstant (world frame, at the handle)
+  Vector3d force_N = Vector3d::Zero();  ///< kConstant (world frame, at the handle)
   double start_s = 0, stop_s = std::numeric_limits<double>::infinity();  ///< phase time
-  int axis = 0;                          ///< kSinusoid: 0..2
+  int axis = 0;                                                          ///< kSinusoid: 0..2
   double amplitude_N = 0, frequency_hz = 0, phase_deg = 0;  ///< kSinusoid: A sin(2 pi f t + phase)
-  double stiffness_N_per_m = 0, damping_Ns_per_m = 0;  ///< kHand
+  double stiffness_N_per_m = 0, damping_Ns_per_m = 0;       ///< kHand
   std::vector<std::pair<Vector3d, double>> hand_path;  ///< kHand: (offset_m from start, duration_s)
   /// The operator's grip on the handle holds its orientation (any kind but kNone): a torque
   /// k (rotation vector of R_start R^T) - c w about the handle, as a wrist would.
@@ -55,7 +55,7 @@ struct Phase {
   double duration_s = 0;
   std::vector<Segment> trajectory;
   OperatorSpec op;
-  std::vector<double> record_at_s;       ///< teach: record the estimated pose at these phase times
+  std::vector<double> record_at_s;  ///< teach: record the estimated pose at these phase times
 };
 
 struct Assertion {
@@ -66,8 +66,8 @@ struct Assertion {
 
 struct Scenario {
   std::string file, name, description;
-  std::string robot_file;   ///< resolved
-  std::string scene_file;   ///< resolved
+  std::string robot_file;  ///< resolved
+  std::string scene_file;  ///< resolved
   int period_us = 500;
   int substeps = 1;
   uint64_t seed = 1;
@@ -89,6 +89,5 @@ const std::vector<std::string>& KnownMetrics();
 /// Loads and validates a scenario; `source_dir` is the repository root (for default robot/scene).
 /// @throws ScenarioError
 Scenario LoadScenario(const std::string& path, const std::string& source_dir);
-
 
 }  // namespace rapr::sim

@@ -21,8 +21,12 @@ Trajectory::Trajectory(const std::vector<Segment>& segments, const Pose& start, 
     : end_(start), t_(t0_s) {
   for (const Segment& s : segments) {
     switch (s.kind) {
-      case Segment::Kind::kMove: AddMove(s.to, s.duration_s); break;
-      case Segment::Kind::kHold: AddHold(s.duration_s); break;
+      case Segment::Kind::kMove:
+        AddMove(s.to, s.duration_s);
+        break;
+      case Segment::Kind::kHold:
+        AddHold(s.duration_s);
+        break;
       case Segment::Kind::kSinusoid: {
         Piece p{Segment::Kind::kSinusoid, t_, t_ + s.duration_s, end_, end_};
         p.axis = s.axis;

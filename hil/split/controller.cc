@@ -6,10 +6,10 @@
 #include <filesystem>
 #include <memory>
 
+#include "hil/sim/hil_session.h"
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
 #include "hil/split/lockstep_bus.h"
-#include "hil/sim/hil_session.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
 #include "plugin/mujoco/controller_side.h"
@@ -83,15 +83,19 @@ SplitResult RunController(const SplitOptions& opt) {
       bus->SendMarkers(cycle, kMarkerBootDone, 0);
       break;
     }
-    if (master.state() == drives::MasterState::kFailed || static_cast<int>(cycle) >= dc.boot_max_cycles) {
+    if (master.state() == drives::MasterState::kFailed ||
+        static_cast<int>(cycle) >= dc.boot_max_cycles) {
       bus->SendMarkers(cycle, kMarkerAbort, 0);
       std::fclose(log);
-      return fail(1, std::string("controller: the master did not bring the nine drives to Operation "
-                                 "enabled: ") + master.error());
+      return fail(1,
+                  std::string("controller: the master did not bring the nine drives to Operation "
+                              "enabled: ") +
+                      master.error());
     }
     bus->SendMarkers(cycle, kMarkerBooting, 0);
     uint8_t flags;
-    WaitResult w = bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000 * 10, &flags, on_frame);
+    WaitResult w =
+        bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000 * 10, &flags, on_frame);
     if (w != WaitResult::kOk) {
       std::fclose(log);
       return fail(kExitPeerLost, "controller: the plant vanished during the boot (cycle " +
@@ -120,7 +124,7 @@ SplitResult RunController(const SplitOptions& opt) {
   int consecutive_missing = 0;
 
   const double dt = sc.period_us * 1e-6 / sc.substeps;  // MuJoCo's m->opt.timestep
-  double t_sim = 0;                                      // d->time of the in-process run
+  double t_sim = 0;                                     // d->time of the in-process run
   uint64_t tick = 0;
   bool lost = false;
   int lost_cycles = 0;
@@ -156,11 +160,12 @@ SplitResult RunController(const SplitOptions& opt) {
       pending_send = false;
       if (!lost) {
         uint8_t flags = 0;
-        const int64_t timeout =
-            (pacer && tick > 0) ? (sync_sent_ns + period_ns * 9 / 10) - rt::MonotonicNs()
-                                  : int64_t{opt.peer_timeout_ms} * 1'000'000;
+        const int64_t timeout = (pacer && tick > 0)
+                                    ? (sync_sent_ns + period_ns * 9 / 10) - rt::MonotonicNs()
+                                    : int64_t{opt.peer_timeout_ms} * 1'000'000;
         WaitResult w = bus->WaitCycle(cycle, timeout, &flags, on_frame);
-        if (w == WaitResult::kOk && pacer && tick > 0) res.rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns);
+        if (w == WaitResult::kOk && pacer && tick > 0)
+          res.rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns);
         if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
           lost = true;
           why = "the plant aborted";
@@ -186,8 +191,10 @@ SplitResult RunController(const SplitOptions& opt) {
           res.peer_lost = true;
           res.loss_detected_tick = static_cast<int64_t>(tick);
           if (!opt.quiet)
-            std::fprintf(stderr, "controller: plant lost after tick %llu (%s): master cycles on without feedback\n",
-                         static_cast<unsigned long long>(tick), why.c_str());
+            std::fprintf(
+                stderr,
+                "controller: plant lost after tick %llu (%s): master cycles on without feedback\n",
+                static_cast<unsigned long long>(tick), why.c_str());
         }
       } else {
         bus->Drain(on_frame);
@@ -199,7 +206,8 @@ SplitResult RunController(const SplitOptions& opt) {
       for (int j = 0; j < 9; ++j) {
         const drives::MasterNodeFeedback& nf = master.feedback(j);
         fb.motor_position_counts[j] = nf.position_counts;
-        fb.torque_actual_Nm[j] = nf.torque_actual_per_mille * 1e-3 * master.rated_torque_Nm(j) * dc.belt_ratio;
+        fb.torque_actual_Nm[j] =
+            nf.torque_actual_per_mille * 1e-3 * master.rated_torque_Nm(j) * dc.belt_ratio;
         fb.statusword[j] = nf.statusword;
         if (nf.fault || !nf.fresh) fb.fault_mask |= 1u << j;
         fb.all_fresh &= nf.fresh;
@@ -219,9 +227,9 @@ SplitResult RunController(const SplitOptions& opt) {
       const control::ControllerOutput& out = side->output();
       ++tick;
       // Log row (runner.cc column names).
-      std::fprintf(log, "%.17g,%llu,%zu,%d,%u,%u,%.17g", t_sim, static_cast<unsigned long long>(tick), pi,
-                   static_cast<int>(out.active_mode), lost ? 0u : out.flags, fb.fault_mask,
-                   out.saturation_scale);
+      std::fprintf(log, "%.17g,%llu,%zu,%d,%u,%u,%.17g", t_sim,
+                   static_cast<unsigned long long>(tick), pi, static_cast<int>(out.active_mode),
+                   lost ? 0u : out.flags, fb.fault_mask, out.saturation_scale);
       for (double v : side->q_meas_rad()) std::fprintf(log, ",%.17g", v);
       for (double v : side->qdot_est_rad_per_s()) std::fprintf(log, ",%.17g", v);
       for (double v : cmd.torque_Nm) std::fprintf(log, ",%.17g", v);
@@ -252,11 +260,12 @@ SplitResult RunController(const SplitOptions& opt) {
   if (lost) {
     std::fclose(log);
     char buf[320];
-    std::snprintf(buf, sizeof buf,
-                  "controller: plant lost after tick %lld (%s); safe stop: master %s (%s) %d cycle(s) "
-                  "after the loss, quick stop sent to every drive",
-                  static_cast<long long>(res.loss_detected_tick), why.c_str(),
-                  drives::MasterStateName(master.state()), master.error(), res.safe_stop_cycles);
+    std::snprintf(
+        buf, sizeof buf,
+        "controller: plant lost after tick %lld (%s); safe stop: master %s (%s) %d cycle(s) "
+        "after the loss, quick stop sent to every drive",
+        static_cast<long long>(res.loss_detected_tick), why.c_str(),
+        drives::MasterStateName(master.state()), master.error(), res.safe_stop_cycles);
     res.message = buf;
     res.exit_code = kExitPeerLost;
     return res;
@@ -271,8 +280,9 @@ SplitResult RunController(const SplitOptions& opt) {
                                 [](int, const canopen::Frame&) {});
   bus->SendMarkers(cycle + 1, kMarkerEnd, 0);
   std::fclose(log);
-  res.message = "controller: " + std::to_string(tick) + " ticks, boot " + std::to_string(res.boot_cycles) +
-                " cycles, master " + drives::MasterStateName(master.state()) +
+  res.message = "controller: " + std::to_string(tick) + " ticks, boot " +
+                std::to_string(res.boot_cycles) + " cycles, master " +
+                drives::MasterStateName(master.state()) +
                 (w == WaitResult::kOk ? "" : " (the plant's last cycle did not arrive)");
   return res;
 }

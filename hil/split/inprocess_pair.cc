@@ -21,7 +21,8 @@ SplitResult RunInProcessPair(const SplitOptions& options) {
     if (spec.kind != bus::BusSpec::Kind::kInProcess) {
       SplitResult r;
       r.exit_code = 2;
-      r.message = "split: '" + s + "': both sides in one process need in-process buses (inproc:NAME)";
+      r.message =
+          "split: '" + s + "': both sides in one process need in-process buses (inproc:NAME)";
       return r;
     }
     hub.Get(spec.bus);  // create before the threads (the hub is not thread-safe)

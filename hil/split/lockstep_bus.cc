@@ -48,7 +48,9 @@ class LockstepBus::Router final : public canopen::FrameSink {
 
 LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub)
     : role_(role), specs_(specs) {
-  if (specs.empty()) throw bus::BusError("split: no --bus given (e.g. --bus dds:leg0 --bus dds:leg1 --bus dds:leg2)");
+  if (specs.empty())
+    throw bus::BusError(
+        "split: no --bus given (e.g. --bus dds:leg0 --bus dds:leg1 --bus dds:leg2)");
   if (drives::kNumJoints % static_cast<int>(specs.size()) != 0)
     throw bus::BusError("split: " + std::to_string(specs.size()) +
                         " buses: the nine drives must split evenly (use 1, 3 or 9 --bus options)");
@@ -66,8 +68,8 @@ LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::
       }
       rx.filters.push_back({kMarkerFromController, 0x7FF});
     }
-    transports_.push_back(bus::MakeTransport(
-        s, role == Role::kController ? "controller" : "plant", rx, hub));
+    transports_.push_back(
+        bus::MakeTransport(s, role == Role::kController ? "controller" : "plant", rx, hub));
     transports_.back()->Open();
     ports_.push_back(std::make_unique<bus::TransportPort>(*transports_.back(), 512, 512));
   }

@@ -26,11 +26,11 @@ inline constexpr uint16_t kMarkerFromController = 0x7F0;
 inline constexpr uint16_t kMarkerFromPlant = 0x7F1;
 
 enum MarkerFlag : uint8_t {
-  kMarkerBooting = 0x01,  ///< controller: boot cycle (plant: physics frozen)
-  kMarkerStep = 0x02,     ///< controller: a HIL tick (plant: step the physics once)
-  kMarkerEnd = 0x04,      ///< the run is over (clean end)
-  kMarkerAbort = 0x08,    ///< the sender stops after a fault (peer lost, divergence)
-  kMarkerBootDone = 0x10, ///< controller: last boot cycle (plant: sample the real initial state)
+  kMarkerBooting = 0x01,   ///< controller: boot cycle (plant: physics frozen)
+  kMarkerStep = 0x02,      ///< controller: a HIL tick (plant: step the physics once)
+  kMarkerEnd = 0x04,       ///< the run is over (clean end)
+  kMarkerAbort = 0x08,     ///< the sender stops after a fault (peer lost, divergence)
+  kMarkerBootDone = 0x10,  ///< controller: last boot cycle (plant: sample the real initial state)
 };
 
 enum class Role { kController, kPlant };
@@ -56,8 +56,8 @@ class LockstepBus {
 
   /// DDS: waits for discovery (every bus matched); others: no-op. Not on the cycle path.
   bool WaitForPeers(int timeout_ms);
-  /// Start-up handshake: the controller repeats its cycle-0 marker until the plant answered on every
-  /// bus; the plant answers the first marker of each bus. False on timeout.
+  /// Start-up handshake: the controller repeats its cycle-0 marker until the plant answered on
+  /// every bus; the plant answers the first marker of each bus. False on timeout.
   bool Handshake(int timeout_ms);
 
   /// Queues this side's marker for `cycle` on every bus and flushes. Returns false when a transport

@@ -56,7 +56,8 @@ bool Read(const std::string& path, Csv* csv, std::string* error) {
 const char* RunnerFormat(const std::string& c) {
   auto starts = [&](const char* p) { return c.rfind(p, 0) == 0; };
   if (c == "time_s") return "%.6f";
-  if (c == "tick" || c == "phase" || c == "mode" || c == "controller_flags" || c == "drive_fault_mask")
+  if (c == "tick" || c == "phase" || c == "mode" || c == "controller_flags" ||
+      c == "drive_fault_mask")
     return "%.0f";
   if (c == "saturation_scale") return "%.6g";
   if (starts("q_meas") || starts("q_true") || starts("p_")) return "%.9g";
@@ -88,7 +89,8 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
   // Rows by tick.
   std::map<long, size_t> row_of;
   const size_t ta = ia["tick"];
-  for (size_t i = 0; i < a.rows.size(); ++i) row_of[std::strtol(a.rows[i][ta].c_str(), nullptr, 10)] = i;
+  for (size_t i = 0; i < a.rows.size(); ++i)
+    row_of[std::strtol(a.rows[i][ta].c_str(), nullptr, 10)] = i;
   size_t tb = b.names.size();
   for (size_t j = 0; j < b.names.size(); ++j)
     if (b.names[j] == "tick") tb = j;
@@ -112,7 +114,8 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
       const double diff = std::isnan(va) && std::isnan(vb) ? 0 : std::abs(va - vb);
       if (!(diff <= r.max_abs_diff)) {
         r.max_abs_diff = diff;
-        r.worst = b.names[cb] + " at tick " + std::to_string(tick) + ": " + ra[ca] + " vs " + row[cb];
+        r.worst =
+            b.names[cb] + " at tick " + std::to_string(tick) + ": " + ra[ca] + " vs " + row[cb];
       }
       if (runner_format) {
         if (const char* fmt = RunnerFormat(b.names[cb])) {
@@ -120,8 +123,8 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
           std::snprintf(buf, sizeof buf, fmt, vb);
           if (ra[ca] != buf) {
             if (r.text_mismatches == 0 && r.worst.find("(text)") == std::string::npos)
-              r.worst += "; first text mismatch " + b.names[cb] + " at tick " + std::to_string(tick) +
-                         ": " + ra[ca] + " vs " + buf + " (text)";
+              r.worst += "; first text mismatch " + b.names[cb] + " at tick " +
+                         std::to_string(tick) + ": " + ra[ca] + " vs " + buf + " (text)";
             ++r.text_mismatches;
           }
         }

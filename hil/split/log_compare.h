@@ -8,11 +8,11 @@
 namespace rapr::split {
 
 struct LogComparison {
-  bool ok = false;            ///< files read, same ticks, max_abs_diff <= tolerance
-  std::string error;          ///< unreadable file, missing tick column, different row counts
+  bool ok = false;    ///< files read, same ticks, max_abs_diff <= tolerance
+  std::string error;  ///< unreadable file, missing tick column, different row counts
   size_t rows = 0, columns = 0;
-  double max_abs_diff = 0;    ///< over every shared numeric column and row
-  std::string worst;          ///< "tau_cmd_q11_Nm at tick 123: a vs b"
+  double max_abs_diff = 0;  ///< over every shared numeric column and row
+  std::string worst;        ///< "tau_cmd_q11_Nm at tick 123: a vs b"
   /// With `runner_format`: values of `candidate` printed with runner.cc's printf format per column
   /// that differ from the reference's text (0 = identical to the printed precision).
   size_t text_mismatches = 0;

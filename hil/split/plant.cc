@@ -8,10 +8,10 @@
 
 #include <mujoco/mujoco.h>
 
+#include "hil/sim/hil_session.h"
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
 #include "hil/split/lockstep_bus.h"
-#include "hil/sim/hil_session.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
 #include "plugin/mujoco/plugin_config.h"
@@ -146,7 +146,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
   auto deliver = [&] {
     for (int k = 0; k < 9; ++k) {
       const int b = drive_bus[k];
-      for (const canopen::Frame& f : inbox[static_cast<size_t>(b)]) drv[k]->OnFrame(f, bus->port(b));
+      for (const canopen::Frame& f : inbox[static_cast<size_t>(b)])
+        drv[k]->OnFrame(f, bus->port(b));
     }
     for (auto& v : inbox) v.clear();
   };
@@ -180,18 +181,20 @@ SplitResult RunPlant(const SplitOptions& opt) {
     }
     return mask;
   };
-  const int64_t timeout_ns =
-      opt.realtime ? int64_t{opt.loss_cycles} * sc.period_us * 1000 : int64_t{opt.peer_timeout_ms} * 1'000'000;
+  const int64_t timeout_ns = opt.realtime ? int64_t{opt.loss_cycles} * sc.period_us * 1000
+                                          : int64_t{opt.peer_timeout_ms} * 1'000'000;
 
   // Boot: drives answer the master over the bus, physics frozen.
   uint32_t cycle = 1;
   for (;; ++cycle) {
     uint8_t flags = 0;
-    WaitResult w = bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000 * 10, &flags, on_frame);
+    WaitResult w =
+        bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000 * 10, &flags, on_frame);
     if (w != WaitResult::kOk || (flags & (kMarkerAbort | kMarkerEnd))) {
       std::fclose(log);
       return fail(w == WaitResult::kOk ? 1 : kExitPeerLost,
-                  "plant: the controller " + std::string(w == WaitResult::kOk ? "aborted" : "vanished") +
+                  "plant: the controller " +
+                      std::string(w == WaitResult::kOk ? "aborted" : "vanished") +
                       " during the boot (cycle " + std::to_string(cycle) + ")");
     }
     deliver();
@@ -216,10 +219,13 @@ SplitResult RunPlant(const SplitOptions& opt) {
     const sim::Phase& ph = sc.phases[pi];
     const double t0 = d->time;
     const uint64_t n = static_cast<uint64_t>(std::llround(ph.duration_s / T));
-    Vector3d handle_start = handle_body >= 0 ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body)) : Vector3d::Zero();
+    Vector3d handle_start = handle_body >= 0
+                                ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body))
+                                : Vector3d::Zero();
     Eigen::Matrix3d R_grip = Eigen::Matrix3d::Identity();
     if (handle_body >= 0)
-      R_grip = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * handle_body);
+      R_grip =
+          Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * handle_body);
     for (uint64_t k = 0; k < n; ++k) {
       if (lost && ++lost_cycles > opt.loss_cycles) break;
       if (!lost) {
@@ -237,18 +243,22 @@ SplitResult RunPlant(const SplitOptions& opt) {
           lost_cycles = 1;
           res.peer_lost = true;
           res.loss_detected_tick = static_cast<int64_t>(tick);
-          why = w == WaitResult::kTimeout ? "no SYNC/marker within the timeout"
-                : w == WaitResult::kSequence ? "cycle sequence broken" : "controller aborted";
+          why = w == WaitResult::kTimeout    ? "no SYNC/marker within the timeout"
+                : w == WaitResult::kSequence ? "cycle sequence broken"
+                                             : "controller aborted";
           if (!opt.quiet)
-            std::fprintf(stderr, "plant: controller lost after tick %llu (%s): drives run on without SYNC\n",
-                         static_cast<unsigned long long>(tick), why.c_str());
+            std::fprintf(
+                stderr, "plant: controller lost after tick %llu (%s): drives run on without SYNC\n",
+                static_cast<unsigned long long>(tick), why.c_str());
         }
         deliver();
       }
       process();
-      if (lost && res.safe_stop_cycles < 0 && fault_mask() == 0x1FF) res.safe_stop_cycles = lost_cycles;
+      if (lost && res.safe_stop_cycles < 0 && fault_mask() == 0x1FF)
+        res.safe_stop_cycles = lost_cycles;
       Vector3d F, Tq;
-      sim::ApplyOperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, d->time - t0, &F, &Tq);
+      sim::ApplyOperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, d->time - t0, &F,
+                               &Tq);
       // ctrl before mj_step = ctrl set in mjcb_control (read only in mj_fwdActuation).
       for (int j = 0; j < 9; ++j) d->ctrl[act[j]] = applied.torque_Nm[j];
       // What HilPlugin::Compute records inside the first mj_step: the F/T sensors of the previous
@@ -261,19 +271,22 @@ SplitResult RunPlant(const SplitOptions& opt) {
       mj_step(m, d);
       robot::Pose pose_true;
       pose_true.p_WP_W = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * platform_body);
-      pose_true.R_WB = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * platform_body);
+      pose_true.R_WB = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+          d->xmat + 9 * platform_body);
       for (int s = 1; s < sc.substeps; ++s) mj_step(m, d);
       ++tick;
       bool diverged = !std::isfinite(d->qpos[0]) || !std::isfinite(d->qvel[0]);
       Vector3d ft_f = Vector3d::Zero(), ft_t = Vector3d::Zero();
       if (ft_site >= 0) {
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rs(d->site_xmat + 9 * ft_site);
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rs(d->site_xmat +
+                                                                          9 * ft_site);
         ft_f = -(Rs * ft_wrench.head<3>());
         ft_t = -(Rs * ft_wrench.tail<3>());
       }
       double closure = 0;
       for (int i = 0; i < d->nefc; ++i)
-        if (d->efc_type[i] == mjCNSTR_EQUALITY) closure = std::max(closure, std::abs(d->efc_pos[i]));
+        if (d->efc_type[i] == mjCNSTR_EQUALITY)
+          closure = std::max(closure, std::abs(d->efc_pos[i]));
       std::fprintf(log, "%.17g,%llu,%zu", time_s, static_cast<unsigned long long>(tick), pi);
       for (double v : sampled.position_rad) std::fprintf(log, ",%.17g", v);
       for (double v : applied.torque_Nm) std::fprintf(log, ",%.17g", v);
@@ -301,12 +314,14 @@ SplitResult RunPlant(const SplitOptions& opt) {
   if (lost) {
     const uint32_t mask = fault_mask();
     char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "plant: controller lost after tick %lld (%s); safe stop: drives in fault mask 0x%03X, "
-                  "EMCY 0x%04X (node 1), applied torque %.3g N·m; all drives in fault %d cycle(s) after the loss (%d logged)",
-                  static_cast<long long>(res.loss_detected_tick), why.c_str(), mask,
-                  drv[0]->error_code(), applied.torque_Nm[0], res.safe_stop_cycles,
-                  lost_cycles > opt.loss_cycles ? opt.loss_cycles : lost_cycles);
+    std::snprintf(
+        buf, sizeof buf,
+        "plant: controller lost after tick %lld (%s); safe stop: drives in fault mask 0x%03X, "
+        "EMCY 0x%04X (node 1), applied torque %.3g N·m; all drives in fault %d cycle(s) after the "
+        "loss (%d logged)",
+        static_cast<long long>(res.loss_detected_tick), why.c_str(), mask, drv[0]->error_code(),
+        applied.torque_Nm[0], res.safe_stop_cycles,
+        lost_cycles > opt.loss_cycles ? opt.loss_cycles : lost_cycles);
     res.message = buf;
     res.exit_code = kExitPeerLost;
     return res;
@@ -317,7 +332,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
     ++cycle;
     bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000, &flags, on_frame);
   }
-  res.message = "plant: " + std::to_string(tick) + " ticks, boot " + std::to_string(res.boot_cycles) + " cycles";
+  res.message = "plant: " + std::to_string(tick) + " ticks, boot " +
+                std::to_string(res.boot_cycles) + " cycles";
   return res;
 }
 

@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "hil/sim/trajectory.h"
 #include "hil/sim/hil_session.h"
+#include "hil/sim/trajectory.h"
 #include "hil/split/split_common.h"
 #include "plugin/mujoco/rapr_plugin.h"
 
@@ -42,7 +42,9 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
   detail::Names9(pl, "q_true", "rad");
   detail::Names9(pl, "tau_applied", "Nm");
   detail::PoseNames(pl, "p_true");
-  std::fprintf(pl, ",ft_fx_N,ft_fy_N,ft_fz_N,ft_tx_Nm,ft_ty_Nm,ft_tz_Nm,op_fx_N,op_fy_N,op_fz_N,closure_violation_m\n");
+  std::fprintf(pl,
+               ",ft_fx_N,ft_fy_N,ft_fz_N,ft_tx_Nm,ft_ty_Nm,ft_tz_Nm,op_fx_N,op_fy_N,op_fz_N,"
+               "closure_violation_m\n");
   std::fprintf(cl, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
   detail::Names9(cl, "q_meas", "rad");
   detail::Names9(cl, "qdot_est", "rad_per_s");
@@ -64,10 +66,13 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
     P->controller().SetMode(ph.mode);
     P->SetTargetSource(&traj);
     const uint64_t n = static_cast<uint64_t>(std::llround(ph.duration_s / T));
-    sim::Vector3d handle_start = handle_body >= 0 ? sim::Vector3d(Eigen::Map<const sim::Vector3d>(d->xpos + 3 * handle_body)) : sim::Vector3d::Zero();
+    sim::Vector3d handle_start =
+        handle_body >= 0 ? sim::Vector3d(Eigen::Map<const sim::Vector3d>(d->xpos + 3 * handle_body))
+                         : sim::Vector3d::Zero();
     Eigen::Matrix3d R_grip = Eigen::Matrix3d::Identity();
     if (handle_body >= 0)
-      R_grip = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * handle_body);
+      R_grip =
+          Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * handle_body);
     size_t rec_idx = 0;
     for (uint64_t k = 0; k < n; ++k) {
       const double tp = d->time - t0;
@@ -85,21 +90,24 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
       }
       sim::Vector3d ft_f = sim::Vector3d::Zero(), ft_t = sim::Vector3d::Zero();
       if (ft_site >= 0) {
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rs(d->site_xmat + 9 * ft_site);
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rs(d->site_xmat +
+                                                                          9 * ft_site);
         ft_f = -(Rs * r.ft_wrench.head<3>());
         ft_t = -(Rs * r.ft_wrench.tail<3>());
       }
       double closure = 0;
       for (int i = 0; i < d->nefc; ++i)
-        if (d->efc_type[i] == mjCNSTR_EQUALITY) closure = std::max(closure, std::abs(d->efc_pos[i]));
+        if (d->efc_type[i] == mjCNSTR_EQUALITY)
+          closure = std::max(closure, std::abs(d->efc_pos[i]));
       std::fprintf(pl, "%.17g,%llu,%zu", r.time_s, static_cast<unsigned long long>(r.tick), pi);
       for (double v : r.q_true_rad) std::fprintf(pl, ",%.17g", v);
       for (double v : r.tau_applied_Nm) std::fprintf(pl, ",%.17g", v);
       detail::WritePose(pl, r.pose_true);
-      std::fprintf(pl, ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", ft_f.x(), ft_f.y(),
-                   ft_f.z(), ft_t.x(), ft_t.y(), ft_t.z(), F.x(), F.y(), F.z(), closure);
-      std::fprintf(cl, "%.17g,%llu,%zu,%d,%u,%u,%.17g", r.time_s, static_cast<unsigned long long>(r.tick), pi,
-                   static_cast<int>(r.mode), r.controller_flags, r.drive_fault_mask, r.saturation_scale);
+      std::fprintf(pl, ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", ft_f.x(),
+                   ft_f.y(), ft_f.z(), ft_t.x(), ft_t.y(), ft_t.z(), F.x(), F.y(), F.z(), closure);
+      std::fprintf(cl, "%.17g,%llu,%zu,%d,%u,%u,%.17g", r.time_s,
+                   static_cast<unsigned long long>(r.tick), pi, static_cast<int>(r.mode),
+                   r.controller_flags, r.drive_fault_mask, r.saturation_scale);
       for (double v : r.q_meas_rad) std::fprintf(cl, ",%.17g", v);
       for (double v : r.qdot_est_rad_per_s) std::fprintf(cl, ",%.17g", v);
       for (double v : r.tau_cmd_Nm) std::fprintf(cl, ",%.17g", v);

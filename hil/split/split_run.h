@@ -14,10 +14,10 @@
 //
 // Peer loss (lockstep: no marker within peer_timeout_ms wall clock; real time: 20 cycles without
 // the peer's frames): the plant keeps running its drives and physics without SYNC for
-// `loss_cycles` cycles -- every drive detects SYNC loss (> 1.5 x 0x1006 = 2 cycles), faults with EMCY
-// 0x8100 and applies zero torque -- logs them and exits kExitPeerLost; the controller runs master
-// cycles without TPDOs -- the master quick-stops every drive (kSafeStop, "TPDO missing") after
-// max_missed_tpdo_cycles + 1 = 3 cycles -- logs them and exits kExitPeerLost.
+// `loss_cycles` cycles -- every drive detects SYNC loss (> 1.5 x 0x1006 = 2 cycles), faults with
+// EMCY 0x8100 and applies zero torque -- logs them and exits kExitPeerLost; the controller runs
+// master cycles without TPDOs -- the master quick-stops every drive (kSafeStop, "TPDO missing")
+// after max_missed_tpdo_cycles + 1 = 3 cycles -- logs them and exits kExitPeerLost.
 #pragma once
 
 #include <cstdint>
@@ -35,30 +35,31 @@ inline constexpr int kExitPeerLost = 4;
 struct SplitOptions {
   std::vector<std::string> buses;  ///< --bus specs (default three DDS buses leg0..leg2)
   std::string scenario_file;
-  std::string source_dir;          ///< repository root (default robot and scene)
+  std::string source_dir;  ///< repository root (default robot and scene)
   std::string out_dir = "runs/split";
-  int peer_timeout_ms = 1000;      ///< lockstep: wall-clock wait for the peer's cycle
-  int start_timeout_ms = 30000;    ///< waiting for the peer to appear
-  int loss_cycles = 20;            ///< cycles run after a peer loss (safe stop), logged
-  int64_t die_at_tick = -1;        ///< test hook: SIGKILL ourselves at this tick (a vanished peer)
-  bool realtime = false;           ///< 2 kHz absolute deadlines (controller), SYNC-driven plant
+  int peer_timeout_ms = 1000;    ///< lockstep: wall-clock wait for the peer's cycle
+  int start_timeout_ms = 30000;  ///< waiting for the peer to appear
+  int loss_cycles = 20;          ///< cycles run after a peer loss (safe stop), logged
+  int64_t die_at_tick = -1;      ///< test hook: SIGKILL ourselves at this tick (a vanished peer)
+  bool realtime = false;         ///< 2 kHz absolute deadlines (controller), SYNC-driven plant
   bool quiet = false;
   bus::InProcessHub* hub = nullptr;  ///< inproc buses (both sides in one process)
 };
 
 struct SplitResult {
   int exit_code = 0;
-  std::string message;       ///< one-line summary or the error
-  uint64_t ticks = 0;        ///< HIL ticks run (logged rows, safe-stop rows included)
+  std::string message;  ///< one-line summary or the error
+  uint64_t ticks = 0;   ///< HIL ticks run (logged rows, safe-stop rows included)
   uint64_t boot_cycles = 0;
   bool peer_lost = false;
   int64_t loss_detected_tick = -1;  ///< last tick with the peer, when lost
   int safe_stop_cycles = -1;        ///< cycles from the loss to the safe stop (drives / master)
   std::string log_path;
-  ::rapr::rt::RtReport rt;               ///< real time only
+  ::rapr::rt::RtReport rt;  ///< real time only
 };
 
-/// Runs the plant side. Never throws; errors are in the result (exit code 2 bad input, 3 environment).
+/// Runs the plant side. Never throws; errors are in the result (exit code 2 bad input, 3
+/// environment).
 SplitResult RunPlant(const SplitOptions& options);
 /// Runs the controller side. Never throws.
 SplitResult RunController(const SplitOptions& options);

@@ -25,9 +25,7 @@ int64_t SampleSet::Percentile(double p) const {
   return s[std::min(i, s.size() - 1)];
 }
 
-int64_t SampleSet::Max() const {
-  return v_.empty() ? 0 : *std::max_element(v_.begin(), v_.end());
-}
+int64_t SampleSet::Max() const { return v_.empty() ? 0 : *std::max_element(v_.begin(), v_.end()); }
 
 std::string SampleSet::Summary(const char* name) const {
   char b[256];
@@ -82,11 +80,10 @@ std::string RtReport::Format() const {
   if (!notes.empty()) s += "note: " + notes + "\n";
   s += "note: figures from this shared 2-core machine (other jobs run alongside), not a real-time "
        "kernel\n";
-  std::snprintf(b, sizeof b, "cycles %llu, deadline misses %llu (%.3f %%)\n",
-                static_cast<unsigned long long>(cycles),
-                static_cast<unsigned long long>(deadline_misses),
-                cycles ? 100.0 * static_cast<double>(deadline_misses) / static_cast<double>(cycles)
-                       : 0.0);
+  std::snprintf(
+      b, sizeof b, "cycles %llu, deadline misses %llu (%.3f %%)\n",
+      static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(deadline_misses),
+      cycles ? 100.0 * static_cast<double>(deadline_misses) / static_cast<double>(cycles) : 0.0);
   s += b;
   const SampleSet* sets[] = {&wake_late_ns, &period_ns, &sync_to_feedback_ns};
   const char* names[] = {"wake-up lateness", "period", latency_name.c_str()};

@@ -1,7 +1,7 @@
-// Real-time pacing and figures for `rapr run --realtime`, the split processes and `rapr bench realtime`: absolute 2 kHz
-// deadlines (clock_nanosleep CLOCK_MONOTONIC TIMER_ABSTIME), SCHED_FIFO and mlockall when permitted,
-// and preallocated sample sets (period jitter, SYNC -> last feedback latency) with percentiles and
-// a text histogram.
+// Real-time pacing and figures for `rapr run --realtime`, the split processes and `rapr bench
+// realtime`: absolute 2 kHz deadlines (clock_nanosleep CLOCK_MONOTONIC TIMER_ABSTIME), SCHED_FIFO
+// and mlockall when permitted, and preallocated sample sets (period jitter, SYNC -> last feedback
+// latency) with percentiles and a text histogram.
 #pragma once
 
 #include <cstdint>
@@ -33,10 +33,10 @@ class SampleSet {
 struct RtReport {
   bool used = false;
   bool sched_fifo = false, mlocked = false;
-  std::string notes;          ///< what was not permitted
+  std::string notes;  ///< what was not permitted
   uint64_t cycles = 0, deadline_misses = 0;
-  SampleSet wake_late_ns;     ///< actual wake-up - deadline
-  SampleSet period_ns;        ///< between successive wake-ups
+  SampleSet wake_late_ns;         ///< actual wake-up - deadline
+  SampleSet period_ns;            ///< between successive wake-ups
   SampleSet sync_to_feedback_ns;  ///< SYNC sent -> last TPDO received (controller)
   std::string latency_name = "SYNC -> last feedback";  ///< what sync_to_feedback_ns measures
   std::string Format() const;

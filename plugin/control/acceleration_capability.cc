@@ -24,7 +24,8 @@ AccelerationCapability ComputeAccelerationCapability(const robot::RobotDescripti
   Vector9d q;
   robot::IkStatus ik = kin.InverseKinematics(pose, &q);
   if (ik == robot::IkStatus::kUnreachable || ik == robot::IkStatus::kNotFinite)
-    throw std::runtime_error(std::string("accel: the pose has no IK solution (") + ToString(ik) + ")");
+    throw std::runtime_error(std::string("accel: the pose has no IK solution (") + ToString(ik) +
+                             ")");
   robot::KinematicState st;
   kin.Evaluate(pose, q, &st);
   if (!st.valid) throw std::runtime_error("accel: K_l is singular at this pose");

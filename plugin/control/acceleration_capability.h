@@ -9,13 +9,13 @@
 namespace rapr::control {
 
 struct AccelerationCapability {
-  double worst_linear_mps2 = 0;            ///< min over directions of the reachable |a_lin|
+  double worst_linear_mps2 = 0;  ///< min over directions of the reachable |a_lin|
   Vector3d worst_linear_direction = Vector3d::Zero();
   double worst_angular_rad_per_s2 = 0;
   Vector3d worst_angular_direction = Vector3d::Zero();
   /// Along +x, -x, +y, -y, +z, -z.
   std::array<double, 6> linear_axis_mps2{}, angular_axis_rad_per_s2{};
-  bool holds_gravity = false;              ///< the static torque T g is within the limit
+  bool holds_gravity = false;  ///< the static torque T g is within the limit
 };
 
 /// @param samples directions on the sphere searched for the worst case (plus the six axes).
@@ -24,6 +24,7 @@ AccelerationCapability ComputeAccelerationCapability(const robot::RobotDescripti
                                                      const robot::Pose& pose, int samples = 4000);
 
 /// Largest alpha >= 0 with |b + alpha c| <= limit componentwise (0 when b itself is outside).
-double MaxScale(const Vector9d& b, const Vector9d& c, const std::array<double, 9>& limit_Nm) noexcept;
+double MaxScale(const Vector9d& b, const Vector9d& c,
+                const std::array<double, 9>& limit_Nm) noexcept;
 
 }  // namespace rapr::control

@@ -8,18 +8,21 @@ namespace rapr::control {
 
 const char* ToString(ControlMode m) noexcept {
   switch (m) {
-    case ControlMode::kCollaborative: return "collaborative";
-    case ControlMode::kTask: return "task";
-    case ControlMode::kVirtualWall: return "virtual_wall";
+    case ControlMode::kCollaborative:
+      return "collaborative";
+    case ControlMode::kTask:
+      return "task";
+    case ControlMode::kVirtualWall:
+      return "virtual_wall";
   }
   return "?";
 }
 
 ControllerConfig ControllerConfig::FromDescription(const robot::RobotDescription& d) {
   ControllerConfig c;
-  c.task_gains = ImpedanceGains::Diagonal(d.gains.K_translational_N_per_m, d.gains.K_rotational_Nm,
-                                          d.gains.D_translational_Ns_per_m,
-                                          d.gains.D_rotational_Nms_per_rad);
+  c.task_gains =
+      ImpedanceGains::Diagonal(d.gains.K_translational_N_per_m, d.gains.K_rotational_Nm,
+                               d.gains.D_translational_Ns_per_m, d.gains.D_rotational_Nms_per_rad);
   c.torque_limit_Nm.fill(d.actuation.joint_torque_limit_Nm);
   return c;
 }
@@ -131,8 +134,8 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
       out->tau_Nm /= over;
     } else {
       for (int k = 0; k < 9; ++k)
-        out->tau_Nm[k] = std::clamp(out->tau_Nm[k], -config_.torque_limit_Nm[k],
-                                    config_.torque_limit_Nm[k]);
+        out->tau_Nm[k] =
+            std::clamp(out->tau_Nm[k], -config_.torque_limit_Nm[k], config_.torque_limit_Nm[k]);
     }
   }
 }

@@ -1,8 +1,8 @@
 // The controller tick: joint measurements in, joint torques out (kinematics + dynamics + impedance
 // law (17) + torque distribution (18) + saturation). This is what runs at 2 kHz on the real robot.
 //
-// Contract of Step*(): noexcept, no heap allocation, no exceptions. A NaN/Inf input, a failed FK or a
-// failed factorisation gives zero torque with kFlagFault (and the cause's flag) set.
+// Contract of Step*(): noexcept, no heap allocation, no exceptions. A NaN/Inf input, a failed FK or
+// a failed factorisation gives zero torque with kFlagFault (and the cause's flag) set.
 #pragma once
 
 #include <array>
@@ -43,22 +43,22 @@ struct VirtualWall {
 
 enum ControllerFlag : uint32_t {
   kFlagNone = 0,
-  kFlagSaturated = 1u << 0,     ///< the torque limit bit this tick
-  kFlagFault = 1u << 1,         ///< zero torque was output (see the other bits for the cause)
-  kFlagNotFinite = 1u << 2,     ///< an input was NaN/Inf
-  kFlagFkFailed = 1u << 3,      ///< forward kinematics had no solution
-  kFlagSolveFailed = 1u << 4,   ///< J^T W^-1 J could not be factorised, or K_l is singular
-  kFlagOutsideWall = 1u << 5,   ///< virtual wall mode: the platform is outside the cylinder
+  kFlagSaturated = 1u << 0,    ///< the torque limit bit this tick
+  kFlagFault = 1u << 1,        ///< zero torque was output (see the other bits for the cause)
+  kFlagNotFinite = 1u << 2,    ///< an input was NaN/Inf
+  kFlagFkFailed = 1u << 3,     ///< forward kinematics had no solution
+  kFlagSolveFailed = 1u << 4,  ///< J^T W^-1 J could not be factorised, or K_l is singular
+  kFlagOutsideWall = 1u << 5,  ///< virtual wall mode: the platform is outside the cylinder
 };
 
 struct ControllerConfig {
   ControlMode mode = ControlMode::kTask;
-  ImpedanceGains task_gains;                   ///< eq. (23) by default (from the robot file)
-  Matrix6d collaborative_D = Matrix6d::Zero(); ///< damping in collaborative mode
+  ImpedanceGains task_gains;                    ///< eq. (23) by default (from the robot file)
+  Matrix6d collaborative_D = Matrix6d::Zero();  ///< damping in collaborative mode
   VirtualWall wall;
-  Matrix9d W = Matrix9d::Identity();           ///< distribution weight, SPD
-  Vector9d tau0_Nm = Vector9d::Zero();         ///< prestress, projected into the null space of J^T
-  std::array<double, 9> torque_limit_Nm{};     ///< per joint (robot file: joint_torque_limit_Nm)
+  Matrix9d W = Matrix9d::Identity();        ///< distribution weight, SPD
+  Vector9d tau0_Nm = Vector9d::Zero();      ///< prestress, projected into the null space of J^T
+  std::array<double, 9> torque_limit_Nm{};  ///< per joint (robot file: joint_torque_limit_Nm)
   SaturationPolicy saturation = SaturationPolicy::kScaleUniform;
   robot::DynamicsOptions dynamics;
 
@@ -76,7 +76,7 @@ struct ControllerOutput {
   Vector6d u = Vector6d::Zero();
   Vector6d zeta = Vector6d::Zero();
   double eta = 1;
-  ControlMode active_mode = ControlMode::kTask;    ///< wall mode: which law acted this tick
+  ControlMode active_mode = ControlMode::kTask;  ///< wall mode: which law acted this tick
   uint32_t flags = kFlagNone;
 };
 

@@ -39,14 +39,15 @@ struct ImpedanceGains {
 };
 
 struct ImpedanceOutput {
-  Vector6d u = Vector6d::Zero();       ///< task-space wrench command [N; N m]
-  Vector6d zeta = Vector6d::Zero();    ///< configuration error [m; unitless]
-  double eta = 1;                      ///< scalar part of the error quaternion
+  Vector6d u = Vector6d::Zero();     ///< task-space wrench command [N; N m]
+  Vector6d zeta = Vector6d::Zero();  ///< configuration error [m; unitless]
+  double eta = 1;                    ///< scalar part of the error quaternion
   Matrix6d Ktilde = Matrix6d::Zero();
 };
 
 /// Error quaternion (eta, mu) of R^T R*, sign chosen so that eta >= 0.
-void OrientationError(const Matrix3d& R, const Matrix3d& R_target, double* eta, Vector3d* mu) noexcept;
+void OrientationError(const Matrix3d& R, const Matrix3d& R_target, double* eta,
+                      Vector3d* mu) noexcept;
 
 /// K~ of eq. (21).
 Matrix6d KTilde(const Matrix3d& R, double eta, const Vector3d& mu, const Matrix6d& K) noexcept;

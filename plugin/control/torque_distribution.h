@@ -26,7 +26,8 @@ class TorqueDistribution {
   const Matrix9d& weight_inverse() const noexcept { return W_inv_; }
 
   /// tau from u and tau0 at Jacobian J. `N_J` (optional) receives I - (J^T)^+ J^T.
-  /// @return false when J^T W^-1 J or J^T J cannot be factorised, or the result is not finite; tau is
+  /// @return false when J^T W^-1 J or J^T J cannot be factorised, or the result is not finite; tau
+  /// is
   ///         then zero.
   bool Distribute(const Matrix96d& J, const Vector6d& u, const Vector9d& tau0, Vector9d* tau,
                   Matrix9d* N_J = nullptr) const noexcept;

@@ -37,7 +37,10 @@ class VelocityEstimator {
     period_s_ = period_s;
     alpha_ = cutoff_hz > 0 ? 1.0 - std::exp(-2.0 * M_PI * cutoff_hz * period_s) : 1.0;
   }
-  void Reset() noexcept { primed_ = false; v_.fill(0.0); }
+  void Reset() noexcept {
+    primed_ = false;
+    v_.fill(0.0);
+  }
   /// Feeds one sample; returns the filtered velocity estimate.
   const std::array<double, N>& Update(const std::array<double, N>& q) noexcept {
     if (!primed_) {

@@ -8,7 +8,8 @@ namespace {
 const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22", "q23", "q31", "q32", "q33"};
 }
 
-std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d, const PluginConfig& config,
+std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
+                                             const PluginConfig& config,
                                              const control::ControllerConfig* controller_config,
                                              std::string* error) {
   std::unique_ptr<HilPlugin> p(new HilPlugin());
@@ -22,7 +23,8 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d, const 
   for (int k = 0; k < 9; ++k) {
     int j = mj_name2id(m, mjOBJ_JOINT, kJointNames[k]);
     if (j < 0 || m->jnt_type[j] != mjJNT_HINGE) {
-      *error = std::string("rapr plugin: the model has no hinge joint named '") + kJointNames[k] + "'";
+      *error =
+          std::string("rapr plugin: the model has no hinge joint named '") + kJointNames[k] + "'";
       return nullptr;
     }
     p->qpos_adr_[k] = m->jnt_qposadr[j];
@@ -118,8 +120,8 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   r.pose_est = out_.pose;
   r.twist_est = out_.twist;
   r.pose_true.p_WP_W = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * platform_body_);
-  r.pose_true.R_WB = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
-      d->xmat + 9 * platform_body_);
+  r.pose_true.R_WB =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * platform_body_);
   if (platform_qvel_adr_ >= 0) {
     // Free joint: linear velocity in the world frame, angular velocity in the body frame.
     r.twist_true.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_);

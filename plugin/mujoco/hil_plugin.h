@@ -1,8 +1,8 @@
 // The rapr HIL plugin: owns the 2 kHz tick and hosts the controller and the drives inside MuJoCo.
 //
 // Shaped as MuJoCo >= 2.3 plugins are (Config::FromModel, Create returning null on bad config,
-// Compute, Reset, per-instance state); plugin/README.md maps it onto mjpPlugin. On MuJoCo 2.2 it runs
-// from the global mjcb_control callback (see rapr_plugin.h), so one instance per process.
+// Compute, Reset, per-instance state); plugin/README.md maps it onto mjpPlugin. On MuJoCo 2.2 it
+// runs from the global mjcb_control callback (see rapr_plugin.h), so one instance per process.
 //
 // One tick, every `substeps` mj_step calls, with one cycle of latency as on the real robot:
 //   encoders sampled from the plant state (after the previous step) -> feedback -> controller
@@ -37,13 +37,13 @@ class TargetSource {
 struct TickRecord {
   uint64_t tick = 0;
   double time_s = 0;
-  std::array<double, 9> q_meas_rad{};        ///< from the encoders
+  std::array<double, 9> q_meas_rad{};  ///< from the encoders
   std::array<double, 9> qdot_est_rad_per_s{};
-  std::array<double, 9> q_true_rad{};        ///< MuJoCo (validation only)
-  std::array<double, 9> tau_cmd_Nm{};        ///< what the controller commanded
-  std::array<double, 9> tau_applied_Nm{};    ///< what the drives apply during this step
-  robot::Pose pose_est;                      ///< FK of the encoder angles
-  robot::Pose pose_true;                     ///< MuJoCo's platform body (validation only)
+  std::array<double, 9> q_true_rad{};      ///< MuJoCo (validation only)
+  std::array<double, 9> tau_cmd_Nm{};      ///< what the controller commanded
+  std::array<double, 9> tau_applied_Nm{};  ///< what the drives apply during this step
+  robot::Pose pose_est;                    ///< FK of the encoder angles
+  robot::Pose pose_true;                   ///< MuJoCo's platform body (validation only)
   robot::Vector6d twist_est = robot::Vector6d::Zero();
   robot::Vector6d twist_true = robot::Vector6d::Zero();
   control::Target target;
@@ -62,7 +62,8 @@ class HilPlugin {
                                            const control::ControllerConfig* controller_config,
                                            std::string* error);
 
-  /// Called on every mj_step (mjcb_control). Runs a tick every `substeps` calls, holds ctrl between.
+  /// Called on every mj_step (mjcb_control). Runs a tick every `substeps` calls, holds ctrl
+  /// between.
   void Compute(const mjModel* m, mjData* d) noexcept;
   /// Back to the power-on state (drives, filters, tick counter).
   void Reset(const mjModel* m, mjData* d) noexcept;

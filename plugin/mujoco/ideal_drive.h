@@ -1,7 +1,7 @@
-// The ideal drive: the joint-side torque the controller asked for, clamped at the joint peak torque,
-// applied after a fixed number of cycles of latency (default 1, as the real robot's SYNC cycle), with
-// encoders sampled exactly (quantised by the controller side's EncoderModel). The emulated CANopen
-// drives (drives/) replace it behind the same DriveSystem interface.
+// The ideal drive: the joint-side torque the controller asked for, clamped at the joint peak
+// torque, applied after a fixed number of cycles of latency (default 1, as the real robot's SYNC
+// cycle), with encoders sampled exactly (quantised by the controller side's EncoderModel). The
+// emulated CANopen drives (drives/) replace it behind the same DriveSystem interface.
 #pragma once
 
 #include <array>
@@ -16,7 +16,7 @@ class IdealDriveSystem final : public drives::DriveSystem {
   struct Config {
     double peak_torque_Nm = 31.76;  ///< joint side
     EncoderModel encoder;
-    int latency_cycles = 1;         ///< 0 or 1
+    int latency_cycles = 1;  ///< 0 or 1
   };
   explicit IdealDriveSystem(const Config& config) : config_(config) {}
 
@@ -28,7 +28,8 @@ class IdealDriveSystem final : public drives::DriveSystem {
     if (config_.latency_cycles == 0 && has_pending_) Latch();
     for (int k = 0; k < drives::kNumJoints; ++k) {
       double t = active_.enable ? active_.torque_Nm[k] : 0.0;
-      applied->torque_Nm[k] = std::max(-config_.peak_torque_Nm, std::min(config_.peak_torque_Nm, t));
+      applied->torque_Nm[k] =
+          std::max(-config_.peak_torque_Nm, std::min(config_.peak_torque_Nm, t));
     }
     last_applied_ = *applied;
     if (config_.latency_cycles != 0 && has_pending_) Latch();

@@ -31,7 +31,8 @@ std::unique_ptr<PluginConfig> Bad(std::string* error, const std::string& why) {
 
 }  // namespace
 
-std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m, const std::string& model_dir,
+std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m,
+                                                      const std::string& model_dir,
                                                       const char* override_yaml_path,
                                                       std::string* error) {
   auto c = std::make_unique<PluginConfig>();
@@ -39,7 +40,8 @@ std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m, const st
   if (Numeric(m, "rapr_period_us", 1, &v)) c->period_us = static_cast<int>(std::lround(v));
   if (Numeric(m, "rapr_substeps", 1, &v)) c->substeps = static_cast<int>(std::lround(v));
   if (Numeric(m, "rapr_velocity_filter_hz", 1, &v)) c->velocity_filter_hz = v;
-  if (Numeric(m, "rapr_latency_cycles", 1, &v)) c->latency_cycles = static_cast<int>(std::lround(v));
+  if (Numeric(m, "rapr_latency_cycles", 1, &v))
+    c->latency_cycles = static_cast<int>(std::lround(v));
   Numeric(m, "rapr_qpos_offset_rad", 9, c->qpos_offset_rad.data());
   Text(m, "rapr_robot_file", &c->robot_file);
   if (override_yaml_path && *override_yaml_path) {
@@ -47,12 +49,18 @@ std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m, const st
       YAML::Node y = YAML::LoadFile(override_yaml_path);
       for (const auto& kv : y) {
         std::string k = kv.first.as<std::string>();
-        if (k == "period_us") c->period_us = kv.second.as<int>();
-        else if (k == "substeps") c->substeps = kv.second.as<int>();
-        else if (k == "velocity_filter_hz") c->velocity_filter_hz = kv.second.as<double>();
-        else if (k == "latency_cycles") c->latency_cycles = kv.second.as<int>();
-        else if (k == "robot_file") c->robot_file = kv.second.as<std::string>();
-        else return Bad(error, std::string(override_yaml_path) + ": unknown key '" + k + "'");
+        if (k == "period_us")
+          c->period_us = kv.second.as<int>();
+        else if (k == "substeps")
+          c->substeps = kv.second.as<int>();
+        else if (k == "velocity_filter_hz")
+          c->velocity_filter_hz = kv.second.as<double>();
+        else if (k == "latency_cycles")
+          c->latency_cycles = kv.second.as<int>();
+        else if (k == "robot_file")
+          c->robot_file = kv.second.as<std::string>();
+        else
+          return Bad(error, std::string(override_yaml_path) + ": unknown key '" + k + "'");
       }
     } catch (const YAML::Exception& e) {
       return Bad(error, std::string(override_yaml_path) + ":" + std::to_string(e.mark.line + 1) +
@@ -61,12 +69,13 @@ std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m, const st
   }
   if (c->period_us <= 0) return Bad(error, "period_us must be > 0");
   if (c->substeps < 1) return Bad(error, "substeps must be >= 1");
-  if (c->latency_cycles < 0 || c->latency_cycles > 1) return Bad(error, "latency_cycles must be 0 or 1");
+  if (c->latency_cycles < 0 || c->latency_cycles > 1)
+    return Bad(error, "latency_cycles must be 0 or 1");
   if (!(c->velocity_filter_hz >= 0)) return Bad(error, "velocity_filter_hz must be >= 0");
   double expected_dt = c->period_s() / c->substeps;
   if (std::abs(m->opt.timestep - expected_dt) > 1e-12)
-    return Bad(error, "model timestep " + std::to_string(m->opt.timestep) + " s != period_us/substeps = " +
-                          std::to_string(expected_dt) + " s");
+    return Bad(error, "model timestep " + std::to_string(m->opt.timestep) +
+                          " s != period_us/substeps = " + std::to_string(expected_dt) + " s");
   if (c->robot_file.empty()) return Bad(error, "no robot file (custom text rapr_robot_file)");
   std::filesystem::path p(c->robot_file);
   if (p.is_relative() && !model_dir.empty()) p = std::filesystem::path(model_dir) / p;

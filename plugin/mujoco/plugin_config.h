@@ -3,11 +3,12 @@
 //
 // <custom> entries read (all optional):
 //   numeric rapr_period_us          controller/bus period, us (default 500 = 2 kHz)
-//   numeric rapr_substeps           mj_step calls per tick (default 1); timestep must be period/substeps
-//   numeric rapr_velocity_filter_hz cutoff of the encoder-velocity low-pass (default 400; 0 = none)
-//   numeric rapr_latency_cycles     ideal drive: cycles between command and torque (default 1)
-//   numeric rapr_qpos_offset_rad    9 values: robot joint angle q = qpos + offset (default 0)
-//   text    rapr_robot_file         robot YAML, relative to the MJCF's folder or absolute
+//   numeric rapr_substeps           mj_step calls per tick (default 1); timestep must be
+//   period/substeps numeric rapr_velocity_filter_hz cutoff of the encoder-velocity low-pass
+//   (default 400; 0 = none) numeric rapr_latency_cycles     ideal drive: cycles between command and
+//   torque (default 1) numeric rapr_qpos_offset_rad    9 values: robot joint angle q = qpos +
+//   offset (default 0) text    rapr_robot_file         robot YAML, relative to the MJCF's folder or
+//   absolute
 // YAML override file keys: period_us, substeps, velocity_filter_hz, latency_cycles, robot_file.
 #pragma once
 
@@ -34,7 +35,8 @@ struct PluginConfig {
   /// @return null, with the reason in *error (and an mju_warning), on a bad or inconsistent
   ///         configuration (e.g. timestep != period / substeps, a missing robot file).
   static std::unique_ptr<PluginConfig> FromModel(const mjModel* m, const std::string& model_dir,
-                                                 const char* override_yaml_path, std::string* error);
+                                                 const char* override_yaml_path,
+                                                 std::string* error);
 };
 
 }  // namespace rapr::plugin

@@ -27,7 +27,8 @@ namespace rapr::plugin {
 HilPlugin* Instance(rapr_plugin* p) { return p ? p->impl.get() : nullptr; }
 
 rapr_plugin* CreateInstalled(const mjModel* m, mjData* d, const PluginConfig& config,
-                             const control::ControllerConfig* controller_config, std::string* error) {
+                             const control::ControllerConfig* controller_config,
+                             std::string* error) {
   if (g_installed.load()) {
     *error =
         "rapr plugin: another instance is installed in this process (MuJoCo 2.2's mjcb_control is "
@@ -59,7 +60,8 @@ rapr_plugin* rapr_plugin_create(const mjModel* m, mjData* d, const char* model_d
                                 const char* config_yaml, char* error, int error_size) {
   std::string err;
   try {
-    auto cfg = rapr::plugin::PluginConfig::FromModel(m, model_dir ? model_dir : "", config_yaml, &err);
+    auto cfg =
+        rapr::plugin::PluginConfig::FromModel(m, model_dir ? model_dir : "", config_yaml, &err);
     if (!cfg) {
       CopyError(err, error, error_size);
       return nullptr;

@@ -21,7 +21,8 @@ typedef struct rapr_plugin rapr_plugin;
 /** Creates the plugin for model m / data d and installs it as mjcb_control.
  *  @param model_dir   folder that relative paths in the model's <custom> entries refer to
  *  @param config_yaml optional YAML override file (NULL for none)
- *  @return NULL with a message in error[0..error_size) on bad configuration or a second instance. */
+ *  @return NULL with a message in error[0..error_size) on bad configuration or a second instance.
+ */
 rapr_plugin* rapr_plugin_create(const mjModel* m, mjData* d, const char* model_dir,
                                 const char* config_yaml, char* error, int error_size);
 
@@ -55,7 +56,8 @@ namespace rapr::plugin {
 HilPlugin* Instance(rapr_plugin* p);
 /** Creates and installs with an explicit controller configuration (C++ hosts). */
 rapr_plugin* CreateInstalled(const mjModel* m, mjData* d, const PluginConfig& config,
-                             const control::ControllerConfig* controller_config, std::string* error);
+                             const control::ControllerConfig* controller_config,
+                             std::string* error);
 }  // namespace rapr::plugin
 #endif
 

@@ -22,10 +22,10 @@ struct DynamicsOptions {
 };
 
 struct DynamicsTerms {
-  Matrix6d M = Matrix6d::Identity();   ///< task-space inertia, [kg, kg m^2] blocks
-  Matrix6d C = Matrix6d::Zero();       ///< Coriolis/centrifugal matrix
-  Vector6d g = Vector6d::Zero();       ///< gravity wrench [N; N m about P], base frame
-  Vector6d g_links = Vector6d::Zero(); ///< the links' part of g (zero when switched off)
+  Matrix6d M = Matrix6d::Identity();    ///< task-space inertia, [kg, kg m^2] blocks
+  Matrix6d C = Matrix6d::Zero();        ///< Coriolis/centrifugal matrix
+  Vector6d g = Vector6d::Zero();        ///< gravity wrench [N; N m about P], base frame
+  Vector6d g_links = Vector6d::Zero();  ///< the links' part of g (zero when switched off)
 };
 
 class RobotDynamics {
@@ -40,7 +40,8 @@ class RobotDynamics {
   Matrix6d LinkInertia(const KinematicState& state) const noexcept;
 
   /// Potential energy of the platform (and, when included, the links), J; zero at z = 0.
-  double PotentialEnergy(const KinematicState& state, const DynamicsOptions& options) const noexcept;
+  double PotentialEnergy(const KinematicState& state,
+                         const DynamicsOptions& options) const noexcept;
 
   /// Kinetic energy 1/2 t^T M t of the model (platform + reflected joint inertia), J.
   static double KineticEnergy(const DynamicsTerms& terms, const Vector6d& twist) noexcept {
@@ -49,7 +50,8 @@ class RobotDynamics {
 
  private:
   // dV/dq (9) and dV/ds (9) of the links' potential energy at `state`.
-  void LinkPotentialGradient(const KinematicState& state, Vector9d* dV_dq, Vector9d* dV_ds) const noexcept;
+  void LinkPotentialGradient(const KinematicState& state, Vector9d* dV_dq,
+                             Vector9d* dV_ds) const noexcept;
 
   RobotDescription d_;
 };

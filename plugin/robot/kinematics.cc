@@ -7,10 +7,14 @@ namespace rapr::robot {
 
 const char* ToString(IkStatus s) noexcept {
   switch (s) {
-    case IkStatus::kOk: return "ok";
-    case IkStatus::kUnreachable: return "unreachable";
-    case IkStatus::kOutsideLimits: return "outside joint limits";
-    case IkStatus::kNotFinite: return "not finite";
+    case IkStatus::kOk:
+      return "ok";
+    case IkStatus::kUnreachable:
+      return "unreachable";
+    case IkStatus::kOutsideLimits:
+      return "outside joint limits";
+    case IkStatus::kNotFinite:
+      return "not finite";
   }
   return "?";
 }
@@ -123,8 +127,9 @@ bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
   for (int i = 0; i < kNumLegs; ++i)
     if (!LegForward(i, q.segment<3>(3 * i), &s[i])) return false;
   // Eqs. (2)-(3): the platform frame from the triangle S_1 S_2 S_3: origin at the centroid's image,
-  // x towards S_1, z normal to the triangle (S_i counter-clockwise), y = z x x; the same frame built
-  // from the u_i gives R = F_s F_u^T. Exact when the S_i are consistent (closed form, no SVD).
+  // x towards S_1, z normal to the triangle (S_i counter-clockwise), y = z x x; the same frame
+  // built from the u_i gives R = F_s F_u^T. Exact when the S_i are consistent (closed form, no
+  // SVD).
   Vector3d u_bar = Vector3d::Zero(), s_bar = Vector3d::Zero();
   for (int i = 0; i < 3; ++i) {
     u_bar += d_.platform.u_B_m[i] / 3.0;
@@ -197,8 +202,7 @@ void RobotKinematics::Evaluate(const Pose& pose, const Vector9d& q,
       continue;
     }
     // K is lower triangular: forward substitution.
-    st->J.middleRows<3>(3 * i) =
-        K.triangularView<Eigen::Lower>().solve(st->legs[i].Jl * Jp);
+    st->J.middleRows<3>(3 * i) = K.triangularView<Eigen::Lower>().solve(st->legs[i].Jl * Jp);
   }
   st->valid = st->valid && st->J.allFinite();
 }

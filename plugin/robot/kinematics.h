@@ -1,6 +1,8 @@
-// Closed-form leg and platform kinematics and the Jacobians of eqs. (1)-(8) (scenes/robot/README.md).
+// Closed-form leg and platform kinematics and the Jacobians of eqs. (1)-(8)
+// (scenes/robot/README.md).
 //
-// All methods are noexcept and allocate nothing (fixed-size Eigen): they are on the 2 kHz tick path.
+// All methods are noexcept and allocate nothing (fixed-size Eigen): they are on the 2 kHz tick
+// path.
 #pragma once
 
 #include <array>
@@ -14,22 +16,22 @@ namespace rapr::robot {
 /// Outcome of an inverse-kinematics solve.
 enum class IkStatus : uint8_t {
   kOk = 0,
-  kUnreachable,      ///< |c| > hypot(alpha, beta) for some crank: no real solution
-  kOutsideLimits,    ///< a solution exists but lies outside the joint's limits_rad
-  kNotFinite,        ///< NaN/Inf input
+  kUnreachable,    ///< |c| > hypot(alpha, beta) for some crank: no real solution
+  kOutsideLimits,  ///< a solution exists but lies outside the joint's limits_rad
+  kNotFinite,      ///< NaN/Inf input
 };
 const char* ToString(IkStatus s) noexcept;
 
 /// Everything about one leg at one configuration (base frame unless noted).
 struct LegState {
-  Vector3d s_W_m = Vector3d::Zero();                  ///< S_i, spherical-joint centre
-  std::array<Vector3d, 3> tip_W_m{};                  ///< P_k(q_k): B (k = 0), C_2, C_3
-  std::array<Vector3d, 3> tip_rate_W_m{};             ///< t_k = dP_k/dq_k = a_k x (P_k - A_k)
-  Vector3d d_W = Vector3d::UnitZ();                   ///< unit distal-link direction (S - B)/l_d
-  std::array<Vector3d, 2> e_W_m{};                    ///< E_j, rod spherical joints on the distal link
-  std::array<Vector3d, 2> rod_dir_W{};                ///< u_j = (E_j - C_j)/rho_j
-  Matrix3d Jl = Matrix3d::Zero();                     ///< J_li of eq. (6): J_li s_dot = K_li q_dot
-  Matrix3d Kl = Matrix3d::Zero();                     ///< K_li of eq. (6)
+  Vector3d s_W_m = Vector3d::Zero();       ///< S_i, spherical-joint centre
+  std::array<Vector3d, 3> tip_W_m{};       ///< P_k(q_k): B (k = 0), C_2, C_3
+  std::array<Vector3d, 3> tip_rate_W_m{};  ///< t_k = dP_k/dq_k = a_k x (P_k - A_k)
+  Vector3d d_W = Vector3d::UnitZ();        ///< unit distal-link direction (S - B)/l_d
+  std::array<Vector3d, 2> e_W_m{};         ///< E_j, rod spherical joints on the distal link
+  std::array<Vector3d, 2> rod_dir_W{};     ///< u_j = (E_j - C_j)/rho_j
+  Matrix3d Jl = Matrix3d::Zero();          ///< J_li of eq. (6): J_li s_dot = K_li q_dot
+  Matrix3d Kl = Matrix3d::Zero();          ///< K_li of eq. (6)
 };
 
 /// The robot's kinematic state at one configuration.
@@ -37,9 +39,9 @@ struct KinematicState {
   Pose pose;
   Vector9d q_rad = Vector9d::Zero();
   std::array<LegState, 3> legs;
-  Matrix96d Jp = Matrix96d::Zero();   ///< eq. (5): s_dot = Jp t, block i = [I3, -[R u_i]x]
-  Matrix96d J = Matrix96d::Zero();    ///< q_dot = J t, J = K_l^-1 J_l J_p
-  bool valid = false;                 ///< false when some K_li could not be inverted (NaN, singular)
+  Matrix96d Jp = Matrix96d::Zero();  ///< eq. (5): s_dot = Jp t, block i = [I3, -[R u_i]x]
+  Matrix96d J = Matrix96d::Zero();   ///< q_dot = J t, J = K_l^-1 J_l J_p
+  bool valid = false;                ///< false when some K_li could not be inverted (NaN, singular)
 };
 
 /// Leg and platform kinematics of one robot description. Immutable after construction.
@@ -64,8 +66,8 @@ class RobotKinematics {
 
   /// Platform FK, eqs. (2)-(3): the leg FKs give S_i; the pose is the frame of the triangle
   /// S_1 S_2 S_3 (centroid, x towards S_1, z its normal) mapped from the same frame of the u_i:
-  /// exact when the S_i are consistent. `fit_residual_m` (optional) receives the RMS distance between
-  /// p + R u_i and the legs' S_i (quantisation and closure errors show up here).
+  /// exact when the S_i are consistent. `fit_residual_m` (optional) receives the RMS distance
+  /// between p + R u_i and the legs' S_i (quantisation and closure errors show up here).
   bool ForwardKinematics(const Vector9d& q_rad, Pose* pose,
                          double* fit_residual_m = nullptr) const noexcept;
 
@@ -88,7 +90,8 @@ class RobotKinematics {
   static Matrix9d BlockKl(const KinematicState& state) noexcept;
 
  private:
-  void EvaluateLeg(int leg, const Vector3d& s_W_m, const Vector3d& q_rad, LegState* ls) const noexcept;
+  void EvaluateLeg(int leg, const Vector3d& s_W_m, const Vector3d& q_rad,
+                   LegState* ls) const noexcept;
 
   RobotDescription d_;
   std::array<std::array<Vector3d, 3>, 3> axis_x_c0_;  // a_k x c0_k

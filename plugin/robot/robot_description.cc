@@ -1,7 +1,7 @@
 #include "plugin/robot/robot_description.h"
 
-#include <Eigen/Eigenvalues>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <fstream>
@@ -27,7 +27,8 @@ class Reader {
     if (!node_.IsMap()) Fail(path_, node_, "expected a mapping");
   }
 
-  [[noreturn]] void Fail(const std::string& key, const YAML::Node& at, const std::string& what) const {
+  [[noreturn]] void Fail(const std::string& key, const YAML::Node& at,
+                         const std::string& what) const {
     int line = at.IsDefined() ? at.Mark().line + 1 : node_.Mark().line + 1;
     throw RobotFileError(file_, key, line, what);
   }
@@ -80,8 +81,9 @@ class Reader {
   template <int N>
   Eigen::Matrix<double, N, 1> AsVector(const YAML::Node& n, const std::string& key) const {
     if (!n.IsSequence() || n.size() != N)
-      Fail(key, n, "expected a list of " + std::to_string(N) + " numbers" +
-                       (n.IsSequence() ? " (got " + std::to_string(n.size()) + ")" : ""));
+      Fail(key, n,
+           "expected a list of " + std::to_string(N) + " numbers" +
+               (n.IsSequence() ? " (got " + std::to_string(n.size()) + ")" : ""));
     Eigen::Matrix<double, N, 1> v;
     for (int i = 0; i < N; ++i) v[i] = AsNumber(n[i], key + "[" + std::to_string(i) + "]");
     return v;
@@ -227,7 +229,8 @@ RobotDescription Read(const YAML::Node& root, const std::string& file) {
     for (int i = 0; i < 3; ++i)
       d.platform.u_B_m[i] =
           pl.AsVector<3>(u[i], pl.Key("spherical_joint_centres_body_m[" + std::to_string(i) + "]"));
-    if (((d.platform.u_B_m[1] - d.platform.u_B_m[0]).cross(d.platform.u_B_m[2] - d.platform.u_B_m[0]))
+    if (((d.platform.u_B_m[1] - d.platform.u_B_m[0])
+             .cross(d.platform.u_B_m[2] - d.platform.u_B_m[0]))
             .norm() < 1e-9)
       pl.Fail(pl.Key("spherical_joint_centres_body_m"), u, "the three points are collinear");
     d.platform.mass_kg = pl.Positive("mass_kg");
@@ -265,7 +268,8 @@ RobotDescription Read(const YAML::Node& root, const std::string& file) {
     L.crank_inertia_about_axis_kgm2 = l.PositiveArray<3>("crank_inertia_about_axis_kgm2");
     L.distal_link_mass_kg = l.Positive("distal_link_mass_kg");
     L.distal_link_inertia_perp_com_kgm2 = l.Positive("distal_link_inertia_perp_com_kgm2");
-    L.distal_link_com_fraction_from_u_joint = l.Fraction("distal_link_com_fraction_from_u_joint_unitless");
+    L.distal_link_com_fraction_from_u_joint =
+        l.Fraction("distal_link_com_fraction_from_u_joint_unitless");
     L.rod_mass_kg = l.PositiveArray<2>("rod_mass_kg");
     L.rod_com_fraction_from_crank = l.FractionArray<2>("rod_com_fraction_from_crank_unitless");
     L.rod_inertia_perp_com_kgm2 = l.PositiveArray<2>("rod_inertia_perp_com_kgm2");

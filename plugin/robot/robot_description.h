@@ -1,5 +1,6 @@
-// The robot description: every parameter of the emulated robot, loaded from a rapr9.yaml-format file.
-// Nothing of the robot is hard-coded elsewhere; see scenes/robot/README.md for the conventions.
+// The robot description: every parameter of the emulated robot, loaded from a rapr9.yaml-format
+// file. Nothing of the robot is hard-coded elsewhere; see scenes/robot/README.md for the
+// conventions.
 #pragma once
 
 #include <array>
@@ -14,10 +15,10 @@ namespace rapr::robot {
 /// Tip P(q) = pivot + cos(q) c0 + sin(q) (axis x c0).
 struct CrankJoint {
   std::string name;
-  Vector3d pivot_W_m = Vector3d::Zero();            ///< A_k, base frame
-  Vector3d axis_W = Vector3d::UnitZ();              ///< a_k, unit
-  Vector3d crank_at_zero_W_m = Vector3d::UnitX();   ///< c0_k, perpendicular to a_k
-  int ik_branch_sign = -1;                          ///< sigma in q = atan2(b, a) + sigma acos(...)
+  Vector3d pivot_W_m = Vector3d::Zero();           ///< A_k, base frame
+  Vector3d axis_W = Vector3d::UnitZ();             ///< a_k, unit
+  Vector3d crank_at_zero_W_m = Vector3d::UnitX();  ///< c0_k, perpendicular to a_k
+  int ik_branch_sign = -1;                         ///< sigma in q = atan2(b, a) + sigma acos(...)
   double limit_lower_rad = -M_PI;
   double limit_upper_rad = M_PI;
 };
@@ -26,33 +27,33 @@ struct CrankJoint {
 struct LegDescription {
   std::string name;
   std::array<CrankJoint, 3> joints;
-  double distal_link_length_m = 0;                  ///< l_d = |S - B|
-  std::array<double, 2> rod_attachment_m{};         ///< e_j: E_j = B + e_j d
-  std::array<double, 2> rod_length_m{};             ///< rho_j = |E_j - C_j|
-  int fk_assembly_mode_sign = 1;                    ///< sign of d . ((B - C2) x (B - C3))
+  double distal_link_length_m = 0;           ///< l_d = |S - B|
+  std::array<double, 2> rod_attachment_m{};  ///< e_j: E_j = B + e_j d
+  std::array<double, 2> rod_length_m{};      ///< rho_j = |E_j - C_j|
+  int fk_assembly_mode_sign = 1;             ///< sign of d . ((B - C2) x (B - C3))
   Vector3d spherical_joint_neutral_axis_B = Vector3d::UnitZ();  ///< body frame, unit
 };
 
 struct PlatformDescription {
-  std::array<Vector3d, 3> u_B_m;                    ///< spherical-joint centres S_i in the body frame
+  std::array<Vector3d, 3> u_B_m;  ///< spherical-joint centres S_i in the body frame
   double mass_kg = 0;
   Matrix3d inertia_about_com_B_kgm2 = Matrix3d::Zero();
   double spherical_joint_max_angle_deg = 0;
 };
 
 struct ActuationDescription {
-  double joint_side_inertia_kgm2 = 0;   ///< I_m of eqs. (12)-(16)
-  double joint_torque_limit_Nm = 0;     ///< controller saturation
-  double rotor_inertia_kgm2 = 0;        ///< motor side
-  double belt_ratio = 1;                ///< joint angle = motor angle / ratio
+  double joint_side_inertia_kgm2 = 0;  ///< I_m of eqs. (12)-(16)
+  double joint_torque_limit_Nm = 0;    ///< controller saturation
+  double rotor_inertia_kgm2 = 0;       ///< motor side
+  double belt_ratio = 1;               ///< joint angle = motor angle / ratio
   double pulley_inertia_joint_side_kgm2 = 0;
   double motor_rated_torque_Nm = 0, motor_peak_torque_Nm = 0;
   double joint_rated_torque_Nm = 0, joint_peak_torque_Nm = 0;
 };
 
 struct FrictionDescription {
-  double coulomb_Nm = 0;                ///< plant only (MuJoCo frictionloss)
-  double viscous_Nms_per_rad = 0;       ///< plant only (MuJoCo damping)
+  double coulomb_Nm = 0;           ///< plant only (MuJoCo frictionloss)
+  double viscous_Nms_per_rad = 0;  ///< plant only (MuJoCo damping)
 };
 
 /// Moving-link masses (in g, not in M or C; see README) and inertias.
@@ -85,7 +86,7 @@ struct WorkspaceCriteria {
 };
 
 struct RobotDescription {
-  std::string source_file;               ///< where it was loaded from
+  std::string source_file;  ///< where it was loaded from
   Vector3d gravity_W_mps2 = Vector3d(0, 0, -9.81);
   PlatformDescription platform;
   ActuationDescription actuation;
@@ -101,7 +102,8 @@ struct RobotDescription {
 /// `legs[1].actuated_joints[2].axis_unit_vector_unitless`), the line and the problem.
 class RobotFileError : public std::runtime_error {
  public:
-  RobotFileError(const std::string& file, const std::string& key, int line, const std::string& what);
+  RobotFileError(const std::string& file, const std::string& key, int line,
+                 const std::string& what);
   const std::string& key() const { return key_; }
 
  private:
@@ -109,9 +111,10 @@ class RobotFileError : public std::runtime_error {
 };
 
 /// Loads and validates a robot file.
-/// @throws RobotFileError on a missing file, malformed YAML, a missing or unknown key, a wrong length,
-///         a non-unit axis, a crank vector not perpendicular to its axis, a non-positive length, mass
-///         or inertia, or an inverted joint-limit range.
+/// @throws RobotFileError on a missing file, malformed YAML, a missing or unknown key, a wrong
+/// length,
+///         a non-unit axis, a crank vector not perpendicular to its axis, a non-positive length,
+///         mass or inertia, or an inverted joint-limit range.
 RobotDescription LoadRobotDescription(const std::string& path);
 
 /// The same from YAML text (`name` is used in error messages in place of the file name).

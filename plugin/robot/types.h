@@ -1,8 +1,9 @@
 // Fixed-size Eigen types and the platform pose used throughout the robot model.
 //
-// Frames (see scenes/robot/README.md): base frame W (origin at the base-plane centre, z up); platform
-// body frame B with origin P at the platform's centre of mass. Twist t = [v_WP_W; w_WB_W] (both in
-// the base frame), wrench [f_W; n_P_W] (torque about P, base frame). Joint order q11 q12 q13 q21 ... q33.
+// Frames (see scenes/robot/README.md): base frame W (origin at the base-plane centre, z up);
+// platform body frame B with origin P at the platform's centre of mass. Twist t = [v_WP_W; w_WB_W]
+// (both in the base frame), wrench [f_W; n_P_W] (torque about P, base frame). Joint order q11 q12
+// q13 q21 ... q33.
 #pragma once
 
 #include <Eigen/Core>
@@ -31,7 +32,8 @@ struct Pose {
   static Pose FromQuaternion(const Vector3d& p_m, const Eigen::Vector4d& q_wxyz) {
     Pose x;
     x.p_WP_W = p_m;
-    x.R_WB = Eigen::Quaterniond(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]).normalized()
+    x.R_WB = Eigen::Quaterniond(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3])
+                 .normalized()
                  .toRotationMatrix();
     return x;
   }

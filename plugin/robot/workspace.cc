@@ -15,7 +15,9 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 double Clamp1(double x) { return std::max(-1.0, std::min(1.0, x)); }
 
 // Angle between unit vectors, exact near 0 and pi (acos loses half the digits there).
-double AngleBetweenUnit(const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+double AngleBetweenUnit(const Vector3d& a, const Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
 
 double PointSegmentDistance(const Vector3d& x, const Vector3d& a, const Vector3d& b) {
   Vector3d ab = b - a;
@@ -96,8 +98,8 @@ WorkspaceAnalyzer::WorkspaceAnalyzer(const RobotKinematics& kinematics) : kin_(k
   Vector9d q;
   IkStatus st = kin_.InverseKinematics(d.home, &q);
   if (st != IkStatus::kOk)
-    throw std::runtime_error(d.source_file + ": the home pose has no IK solution (" +
-                             ToString(st) + ")");
+    throw std::runtime_error(d.source_file + ": the home pose has no IK solution (" + ToString(st) +
+                             ")");
   KinematicState s;
   kin_.Evaluate(d.home, q, &s);
   for (int i = 0; i < 3; ++i)
@@ -201,7 +203,8 @@ WorkspaceReport WorkspaceAnalyzer::Check(const KinematicState& st, IkStatus ik) 
                     Fmt(r.spherical_joint_angle_deg[i], 1) + " deg > " +
                     Fmt(d.platform.spherical_joint_max_angle_deg, 1) + " deg");
     // U joints: first axis parallel to the crank axis (free), the lateral angle is limited.
-    r.u_joint_lateral_deg[3 * i] = std::asin(std::abs(Clamp1(ls.d_W.dot(L.joints[0].axis_W)))) * kRadToDeg;
+    r.u_joint_lateral_deg[3 * i] =
+        std::asin(std::abs(Clamp1(ls.d_W.dot(L.joints[0].axis_W)))) * kRadToDeg;
     for (int j = 0; j < 2; ++j)
       r.u_joint_lateral_deg[3 * i + j + 1] =
           std::asin(std::abs(Clamp1(ls.rod_dir_W[j].dot(L.joints[j + 1].axis_W)))) * kRadToDeg;
@@ -268,7 +271,8 @@ WorkspaceReport WorkspaceAnalyzer::Check(const KinematicState& st, IkStatus ik) 
     }
   if (r.min_link_platform_distance_m < C.min_link_platform_distance_m)
     why.push_back("a link comes " + Fmt(r.min_link_platform_distance_m * 1000, 1) +
-                  " mm from the platform < " + Fmt(C.min_link_platform_distance_m * 1000, 1) + " mm");
+                  " mm from the platform < " + Fmt(C.min_link_platform_distance_m * 1000, 1) +
+                  " mm");
   r.in_workspace = why.empty();
   for (size_t k = 0; k < why.size(); ++k) r.reason += (k ? "; " : "") + why[k];
   return r;

@@ -11,10 +11,10 @@ namespace rapr::robot {
 
 /// Per-leg singularity figures (eq. 10).
 struct LegSingularity {
-  Vector3d sv_Jl = Vector3d::Zero();   ///< singular values of J_li, descending
-  double det_Kl = 0;                   ///< det K_li (zero: the leg's actuators lose control)
+  Vector3d sv_Jl = Vector3d::Zero();          ///< singular values of J_li, descending
+  double det_Kl = 0;                          ///< det K_li (zero: the leg's actuators lose control)
   std::array<double, 3> transmission_sine{};  ///< |K_li[k,k]| / crank length
-  bool Jl_singular = false;            ///< sigma_min(J_li) <= 1e-6 sigma_max
+  bool Jl_singular = false;                   ///< sigma_min(J_li) <= 1e-6 sigma_max
   /// |k . z| with k the unit kernel vector of J_li and z the platform normal (R e_z): eq. (10) says
   /// the robot loses rank through a singular leg i only when z is in ker J_li (this is 1).
   double kernel_alignment_with_normal = 0;
@@ -30,11 +30,11 @@ struct SingularityReport {
 /// The workspace verdict at one pose, with every criterion's figure.
 struct WorkspaceReport {
   bool in_workspace = false;
-  std::string reason;                  ///< empty when inside; else every violated criterion, "; "-joined
+  std::string reason;  ///< empty when inside; else every violated criterion, "; "-joined
   IkStatus ik = IkStatus::kOk;
-  std::array<double, 3> spherical_joint_angle_deg{};      ///< from each leg's neutral axis
-  std::array<double, 9> u_joint_lateral_deg{};            ///< k = 0: B; k = 1, 2: rod U joint at C_j
-  std::array<double, 6> rod_spherical_joint_deg{};        ///< at E_j, from the home direction
+  std::array<double, 3> spherical_joint_angle_deg{};  ///< from each leg's neutral axis
+  std::array<double, 9> u_joint_lateral_deg{};        ///< k = 0: B; k = 1, 2: rod U joint at C_j
+  std::array<double, 6> rod_spherical_joint_deg{};    ///< at E_j, from the home direction
   double min_transmission_sine = 0;
   double inverse_condition_JlJp_homogenized = 0;
   double min_interleg_link_distance_m = 0;

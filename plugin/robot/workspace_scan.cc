@@ -13,7 +13,8 @@ Matrix3d AxisAngle(const Vector3d& axis, double angle_rad) {
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 
-// Largest x in [0, max] such that ok(x') holds for every marching step up to x; refined by bisection.
+// Largest x in [0, max] such that ok(x') holds for every marching step up to x; refined by
+// bisection.
 double March(const std::function<bool(double)>& ok, double step, double max, double tol,
              double* first_bad) {
   double good = 0;

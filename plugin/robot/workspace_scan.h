@@ -1,6 +1,6 @@
-// Workspace scans around a pose: the largest tilt per azimuth, the torsion range and the translation
-// reach, each the largest value connected to the start pose along a straight path (1-degree or 1-mm
-// marching steps refined by bisection to 0.01 degree / 0.01 mm).
+// Workspace scans around a pose: the largest tilt per azimuth, the torsion range and the
+// translation reach, each the largest value connected to the start pose along a straight path
+// (1-degree or 1-mm marching steps refined by bisection to 0.01 degree / 0.01 mm).
 #pragma once
 
 #include <vector>
@@ -24,8 +24,8 @@ struct WorkspaceSummary {
   double min_max_tilt_deg = 0;                 ///< the smallest of max_tilt_deg
   double torsion_min_deg = 0, torsion_max_deg = 0;
   std::string torsion_min_reason, torsion_max_reason;
-  double z_min_m = 0, z_max_m = 0;             ///< vertical range (R = start)
-  std::vector<double> horizontal_reach_m;      ///< per azimuth, from the start position
+  double z_min_m = 0, z_max_m = 0;         ///< vertical range (R = start)
+  std::vector<double> horizontal_reach_m;  ///< per azimuth, from the start position
   double min_horizontal_reach_m = 0;
 };
 

@@ -54,24 +54,38 @@ TEST_CASE("bus config: bad files name the file, the key and the line", "[config]
       CHECK(std::string(e.what()).find(p) != std::string::npos);
     }
   };
-  const std::string ok = "  - {name: a, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: 8000000, nodes: [1, 2]}\n";
+  const std::string ok =
+      "  - {name: a, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: 8000000, "
+      "nodes: [1, 2]}\n";
   expect("buses:\n" + ok + ok, "buses[1].name': used twice");
   expect("buses:\n  - {name: a, transport: can, nominal_bitrate_bps: 1000000, nodes: [1]}\n",
          "buses[0].transport': expected socketcan, dds or inproc");
-  expect("buses:\n  - {name: a, transport: socketcan, nominal_bitrate_bps: 1000000, data_bitrate_bps: 8000000, nodes: [1]}\n",
-         "buses[0].interface': missing");
+  expect(
+      "buses:\n  - {name: a, transport: socketcan, nominal_bitrate_bps: 1000000, data_bitrate_bps: "
+      "8000000, nodes: [1]}\n",
+      "buses[0].interface': missing");
   expect("buses:\n  - {name: a, transport: dds, nominal_bitrate_bps: fast, nodes: [1]}\n",
          "buses[0].nominal_bitrate_bps': expected a number");
-  expect("buses:\n  - {name: a, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: 500000, nodes: [1]}\n",
-         "data_bitrate_bps': must be >= the nominal rate");
-  expect("buses:\n  - {name: a, transport: dds, fd: false, nominal_bitrate_bps: 1000000, nodes: [1, 200]}\n",
-         "buses[0].nodes[1]': a CANopen node id is 1..127");
-  expect("buses:\n" + ok + "  - {name: b, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: 8000000, nodes: [2]}\n",
+  expect(
+      "buses:\n  - {name: a, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: "
+      "500000, nodes: [1]}\n",
+      "data_bitrate_bps': must be >= the nominal rate");
+  expect(
+      "buses:\n  - {name: a, transport: dds, fd: false, nominal_bitrate_bps: 1000000, nodes: [1, "
+      "200]}\n",
+      "buses[0].nodes[1]': a CANopen node id is 1..127");
+  expect("buses:\n" + ok +
+             "  - {name: b, transport: dds, nominal_bitrate_bps: 1000000, data_bitrate_bps: "
+             "8000000, nodes: [2]}\n",
          "buses[1].nodes[0]': node 2 is on two buses");
-  expect("buses:\n  - {name: a, transport: dds, colour: red, nominal_bitrate_bps: 1000000, nodes: [1]}\n",
-         "buses[0].colour': unknown key");
+  expect(
+      "buses:\n  - {name: a, transport: dds, colour: red, nominal_bitrate_bps: 1000000, nodes: "
+      "[1]}\n",
+      "buses[0].colour': unknown key");
   expect("buses: [\n", "malformed YAML");
-  BusConfig classic = LoadBusConfig(Write("classic", "buses:\n  - {name: a, transport: inproc, fd: false, nominal_bitrate_bps: 500000, nodes: [1]}\n"));
+  BusConfig classic = LoadBusConfig(Write("classic",
+                                          "buses:\n  - {name: a, transport: inproc, fd: false, "
+                                          "nominal_bitrate_bps: 500000, nodes: [1]}\n"));
   CHECK_FALSE(classic.buses[0].topology.fd);
   CHECK_FALSE(classic.buses[0].topology.brs);
   CHECK(classic.buses[0].Spec() == "inproc:a");

@@ -83,7 +83,8 @@ TEST_CASE("plugin: bad configuration returns null with a reason", "[plugin]") {
 
   // A model without the robot's joints.
   std::string xml =
-      "<mujoco><worldbody><body><joint name='j' type='hinge'/><geom size='.1'/></body></worldbody></mujoco>";
+      "<mujoco><worldbody><body><joint name='j' type='hinge'/><geom "
+      "size='.1'/></body></worldbody></mujoco>";
   char e2[1000];
   std::string path = WriteTemp("nojoints.xml", xml);
   mjModel* m = mj_loadXML(path.c_str(), nullptr, e2, sizeof e2);
@@ -116,7 +117,8 @@ TEST_CASE("plugin: the tick allocates nothing after warm-up, C++ or MuJoCo", "[p
   CHECK(cpp == 0);
   CHECK(mj == 0);
   CHECK(rapr_plugin_ticks(s.p) == 4200);
-  CHECK((rapr::plugin::Instance(s.p)->last_tick().controller_flags & rapr::control::kFlagFault) == 0);
+  CHECK((rapr::plugin::Instance(s.p)->last_tick().controller_flags & rapr::control::kFlagFault) ==
+        0);
 }
 
 TEST_CASE("plugin: one cycle of latency and quantised encoders", "[plugin]") {
@@ -158,9 +160,10 @@ TEST_CASE("scenario: malformed files name the key and the line", "[scenario][uni
   expect(ok + "colour: red\n", "'colour': unknown key");
   expect("name: t\nphases:\n  - mode: sideways\n    duration_s: 1\n", "phases[0].mode");
   expect("name: t\nphases:\n  - mode: task\n    duration_s: abc\n", "phases[0].duration_s");
-  expect("name: t\nphases:\n  - mode: task\n    duration_s: 3\n    trajectory:\n      - move: {tilt: "
-         "{azimuth_deg: 0, angle_deg: 175}, duration_s: 1}\n",
-         "phases[0].trajectory[0].move': target not reachable");
+  expect(
+      "name: t\nphases:\n  - mode: task\n    duration_s: 3\n    trajectory:\n      - move: {tilt: "
+      "{azimuth_deg: 0, angle_deg: 175}, duration_s: 1}\n",
+      "phases[0].trajectory[0].move': target not reachable");
   expect(ok + "assertions:\n  speed_of_light: {max: 1}\n", "assertions.speed_of_light");
   expect("name: t\nphases: [\n", "malformed YAML");
   rapr::sim::Scenario s = rapr::sim::LoadScenario(WriteTemp("ok.yaml", ok), kSrc);

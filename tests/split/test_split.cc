@@ -107,8 +107,8 @@ TwoProcs RunTwo(const std::string& kind, const std::string& name,
 
 void RequireEqualToReference(const std::string& dir, bool all_rows = true) {
   for (const char* f : {"plant.csv", "controller.csv"}) {
-    rapr::split::LogComparison c = rapr::split::CompareLogs(
-        Reference() + "/" + f, dir + "/" + f, 1e-9, false, all_rows);
+    rapr::split::LogComparison c =
+        rapr::split::CompareLogs(Reference() + "/" + f, dir + "/" + f, 1e-9, false, all_rows);
     INFO(f << ": " << c.error << " worst " << c.worst);
     CHECK(c.error.empty());
     CHECK(c.columns >= 38);
@@ -120,7 +120,8 @@ void RequireEqualToReference(const std::string& dir, bool all_rows = true) {
   }
 }
 
-std::vector<std::vector<std::string>> ReadCsv(const std::string& path, std::vector<std::string>* names) {
+std::vector<std::vector<std::string>> ReadCsv(const std::string& path,
+                                              std::vector<std::string>* names) {
   std::ifstream f(path);
   std::string line, cell;
   std::vector<std::vector<std::string>> rows;
@@ -156,7 +157,8 @@ void SplitEqualsInProcess(const std::string& kind) {
 void ControllerVanishes(const std::string& kind) {
   // The controller SIGKILLs itself at tick 300: the plant must detect it, fault the drives (SYNC
   // loss, EMCY 0x8100, zero torque), log 20 more cycles and exit 4.
-  TwoProcs r = RunTwo(kind, kind + "-ctl-dies", {"--peer-timeout-ms", "1500"}, {"--die-at-tick", "300"});
+  TwoProcs r =
+      RunTwo(kind, kind + "-ctl-dies", {"--peer-timeout-ms", "1500"}, {"--die-at-tick", "300"});
   CHECK(r.controller_rc == 128 + SIGKILL);
   CHECK(r.plant_rc == rapr::split::kExitPeerLost);
   std::vector<std::string> names;
@@ -177,8 +179,8 @@ void ControllerVanishes(const std::string& kind) {
     for (int k = 0; k < 9; ++k) CHECK(std::stod(rows[i][tau + k]) == 0.0);
   }
   // Up to the loss the plant's log is the in-process run's.
-  rapr::split::LogComparison c =
-      rapr::split::CompareLogs(Reference() + "/plant.csv", r.dir + "/plant.csv", 1e-9, false, false);
+  rapr::split::LogComparison c = rapr::split::CompareLogs(Reference() + "/plant.csv",
+                                                          r.dir + "/plant.csv", 1e-9, false, false);
   // Rows after the loss differ (no torque): only the prefix must match.
   std::vector<std::string> rn;
   auto ref = ReadCsv(Reference() + "/plant.csv", &rn);
@@ -190,12 +192,14 @@ void ControllerVanishes(const std::string& kind) {
 void PlantVanishes(const std::string& kind) {
   // The plant SIGKILLs itself at tick 300: the master quick-stops every drive (TPDO missing) within
   // 3 cycles of the loss; the controller logs 20 cycles and exits 4.
-  TwoProcs r = RunTwo(kind, kind + "-plant-dies", {"--die-at-tick", "300"}, {"--peer-timeout-ms", "1500"});
+  TwoProcs r =
+      RunTwo(kind, kind + "-plant-dies", {"--die-at-tick", "300"}, {"--peer-timeout-ms", "1500"});
   CHECK(r.plant_rc == 128 + SIGKILL);
   CHECK(r.controller_rc == rapr::split::kExitPeerLost);
   std::vector<std::string> names;
   auto rows = ReadCsv(r.dir + "/controller.csv", &names);
-  // Ticks 1..300 ran (tick 300's feedback came from the plant's tick 299), then 20 without feedback.
+  // Ticks 1..300 ran (tick 300's feedback came from the plant's tick 299), then 20 without
+  // feedback.
   REQUIRE(rows.size() == 300 + 20);
   const size_t st = Col(names, "master_state"), fresh = Col(names, "all_fresh");
   for (size_t i = 0; i < 300; ++i) {
@@ -214,12 +218,14 @@ void PlantVanishes(const std::string& kind) {
   CHECK(rows.back()[st] == "safe stop");
   std::vector<std::string> rn;
   auto ref = ReadCsv(Reference() + "/controller.csv", &rn);
-  for (size_t i = 0; i < 300; ++i) CHECK(ref[i] == std::vector<std::string>(rows[i].begin(), rows[i].end() - 2));
+  for (size_t i = 0; i < 300; ++i)
+    CHECK(ref[i] == std::vector<std::string>(rows[i].begin(), rows[i].end() - 2));
 }
 
 }  // namespace
 
-TEST_CASE("split pair (two threads, in-process buses) equals the in-process run to 1e-9", "[split]") {
+TEST_CASE("split pair (two threads, in-process buses) equals the in-process run to 1e-9",
+          "[split]") {
   rapr::split::SplitOptions o;
   o.scenario_file = kScenario;
   o.source_dir = kSrc;
@@ -232,8 +238,9 @@ TEST_CASE("split pair (two threads, in-process buses) equals the in-process run 
   RequireEqualToReference(o.out_dir);
 }
 
-TEST_CASE("the full-precision reference is rapr run's log (same digits) and the comparison can fail",
-          "[split]") {
+TEST_CASE(
+    "the full-precision reference is rapr run's log (same digits) and the comparison can fail",
+    "[split]") {
   rapr::sim::Scenario sc = rapr::sim::LoadScenario(kScenario, kSrc);
   rapr::sim::RunOptions ro;
   ro.out_dir = TempDir("runner");
@@ -268,7 +275,8 @@ TEST_CASE("the full-precision reference is rapr run's log (same digits) and the 
   CHECK_FALSE(c.ok);
   CHECK(c.max_abs_diff > 0);
   CHECK(c.worst.find("tau_cmd_q22_Nm at tick 501") != std::string::npos);
-  auto missing = rapr::split::CompareLogs(Reference() + "/controller.csv", "/nonexistent.csv", 1e-9, false);
+  auto missing =
+      rapr::split::CompareLogs(Reference() + "/controller.csv", "/nonexistent.csv", 1e-9, false);
   CHECK_FALSE(missing.ok);
   CHECK(missing.error.find("/nonexistent.csv: cannot read") != std::string::npos);
 }
@@ -293,15 +301,18 @@ TEST_CASE("split: bad bus specs and counts are refused with the spec named", "[s
 TEST_CASE("dds: plant and controller as two processes equal the in-process run", "[dds]") {
   SplitEqualsInProcess("dds");
 }
-TEST_CASE("dds: a vanished controller -> drives fault on SYNC loss, zero torque, plant exits 4", "[dds]") {
+TEST_CASE("dds: a vanished controller -> drives fault on SYNC loss, zero torque, plant exits 4",
+          "[dds]") {
   ControllerVanishes("dds");
 }
-TEST_CASE("dds: a vanished plant -> master quick stop within 3 cycles, controller exits 4", "[dds]") {
+TEST_CASE("dds: a vanished plant -> master quick stop within 3 cycles, controller exits 4",
+          "[dds]") {
   PlantVanishes("dds");
 }
 #endif
 
-TEST_CASE("vcan: plant and controller over vcan0..2 equal the in-process run; vanished peers", "[vcan]") {
+TEST_CASE("vcan: plant and controller over vcan0..2 equal the in-process run; vanished peers",
+          "[vcan]") {
   SplitEqualsInProcess("socketcan");
   ControllerVanishes("socketcan");
   PlantVanishes("socketcan");
