@@ -12,6 +12,7 @@ set(RAPR_DRIVES_SOURCES
   master/master.cc
   canopen_drive_system.cc
   tools/node_harness.cc tools/node_link.cc tools/marker_link.cc tools/node_server.cc
+  tools/wall_link.cc
   tools/eds.cc tools/conformance.cc
 )
 list(TRANSFORM RAPR_DRIVES_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)

@@ -36,6 +36,14 @@ class Suite {
   void Check(const std::string& group, const std::string& name, bool pass, std::string detail) {
     out_->push_back({group, name, pass, std::move(detail)});
   }
+  // A check that needs the bench (the simulated plant, the emulator-only 0x2F00), reported as not
+  // run on a node without it (NodeLink::has_bench() false, e.g. a real drive).
+  bool Bench() const { return !opt_.link || opt_.link->has_bench(); }
+  void NotRun(const std::string& group, const std::string& name, const char* why) {
+    ConformanceCheck c{group, name, false, std::string("not run: ") + why};
+    c.not_run = true;
+    out_->push_back(std::move(c));
+  }
 
   // A harness on the node under test: a new emulated node here, or the node behind opt_.link.
   std::unique_ptr<NodeHarness> Make() {
@@ -83,8 +91,13 @@ class Suite {
     Faults();
     if (opt_.link) {
       const NodeLink& l = *opt_.link;
-      Check("link", "every step marker acknowledged (" + l.description() + ")", l.error().empty(),
-            l.error().empty() ? std::to_string(l.steps()) + " steps in lockstep" : l.error());
+      Check("link",
+            std::string(l.has_bench() ? "every step marker acknowledged (" : "no link error (") +
+                l.description() + ")",
+            l.error().empty(),
+            l.error().empty() ? std::to_string(l.steps()) +
+                                    (l.has_bench() ? " steps in lockstep" : " steps by wall clock")
+                              : l.error());
     }
   }
 
@@ -188,9 +201,13 @@ class Suite {
     h->Step();
     const Frame* t = h->Last(Cob(0x180));
     int32_t vel = t && t->len >= 10 ? static_cast<int32_t>(GetU32(t->data + 6)) : 0;
+    // Without the bench's plant the motor is at rest: 0x606C is not judged.
     Check("pdo", "TPDO1 remapped over SDO to 6041,6064,606C,6077 (12 B FD)",
-          ok && t && t->len == 12 && t->is_fd() && vel == std::lround((1 << 20) / (2 * M_PI)),
-          t ? "len " + std::to_string(t->len) + ", 0x606C " + std::to_string(vel) : "no TPDO");
+          ok && t && t->len == 12 && t->is_fd() &&
+              (!Bench() || vel == std::lround((1 << 20) / (2 * M_PI))),
+          t ? "len " + std::to_string(t->len) + ", 0x606C " + std::to_string(vel) +
+                  (Bench() ? "" : " (not judged: no bench plant)")
+            : "no TPDO");
     // 64-byte FD PDO.
     h->Nmt(0x80, opt_.node_id);
     h->Step();
@@ -309,10 +326,15 @@ class Suite {
     h->DownloadU32(0x6060, 0, 10, 1);
     Operational(*h);
     std::string d;
-    auto t = [&](const char* name, uint16_t cw, uint16_t mask, uint16_t value) {
+    auto t = [&](const char* name, uint16_t cw, uint16_t mask, uint16_t value,
+                 const char* needs_bench = nullptr) {
       bool ok = Expect(*h, cw, mask, value, &d);
-      Check("402", name, ok, d);
+      if (needs_bench && !Bench())
+        NotRun("402", name, needs_bench);
+      else
+        Check("402", name, ok, d);
     };
+    const char* inject = "needs the emulator's fault injection 0x2F00";
     t("2: shutdown -> Ready to switch on (x01x 0001)", 0x06, 0x6F, 0x21);
     t("3: switch on -> Switched on (x01x 0011)", 0x07, 0x6F, 0x23);
     t("4: enable operation -> Operation enabled (x01x 0111)", 0x0F, 0x6F, 0x27);
@@ -340,7 +362,7 @@ class Suite {
     h->Step();
     h->DownloadU32(0x2F00, 0, 0x1000, 2);
     Operational(*h);
-    t("13: fault -> Fault reaction active (x0xx 1111)", 0x0F, 0x4F, 0x0F);
+    t("13: fault -> Fault reaction active (x0xx 1111)", 0x0F, 0x4F, 0x0F, inject);
     for (int i = 0; i < 20; ++i) {  // the reaction (torque off) lasts a few cycles
       uint16_t sw = 0;
       if (TpdoStatus(*h, &sw) && (sw & 0x4F) != 0x0F) break;
@@ -349,10 +371,13 @@ class Suite {
     {
       uint16_t sw = 0;
       bool ok = TpdoStatus(*h, &sw) && (sw & 0x4F) == 0x08;
-      Check("402", "14: reaction done -> Fault (x0xx 1000)", ok, "sw " + Hex(sw, 4));
+      if (Bench())
+        Check("402", "14: reaction done -> Fault (x0xx 1000)", ok, "sw " + Hex(sw, 4));
+      else
+        NotRun("402", "14: reaction done -> Fault (x0xx 1000)", inject);
     }
-    t("no reset without a rising edge of bit 7", 0x0F, 0x4F, 0x08);
-    t("15: fault reset (rising edge) -> Switch on disabled", 0x80, 0x4F, 0x40);
+    t("no reset without a rising edge of bit 7", 0x0F, 0x4F, 0x08, inject);
+    t("15: fault reset (rising edge) -> Switch on disabled", 0x80, 0x4F, 0x40, inject);
     h->Nmt(0x80, opt_.node_id);
     h->Step();
     h->DownloadU32(0x605A, 0, 6, 2);
@@ -449,6 +474,16 @@ class Suite {
 
   void Faults() {
     auto none = [](NodeHarness&) {};
+    if (!Bench()) {  // a real drive: no simulated plant to spin, and peak torque is not safe
+      const char* why = "needs the bench's plant (simulated motor speed)";
+      NotRun("fault", "overspeed -> EMCY 0x8400, 0x603F, sw bit 3", why);
+      NotRun("fault", "overspeed: fault reset -> Switch on disabled, EMCY 0x0000", why);
+      const char* load =
+          "needs the bench's plant (peak torque for ~6 s on an unloaded real motor is unsafe)";
+      NotRun("fault", "I2t overload at peak torque -> EMCY 0x2310, 0x603F, sw bit 3", load);
+      NotRun("fault", "I2t overload at peak torque: fault reset -> Switch on disabled, EMCY 0x0000",
+             load);
+    } else {
     FaultCase(
         "overspeed", kEmcyOverspeed, none,
         [&](NodeHarness& h) {
@@ -460,6 +495,7 @@ class Suite {
         "I2t overload at peak torque", kEmcyOverload, none,
         [](NodeHarness& h) { h.Cycle(0x0F, 3000, 10, 0, 0, 3000); },
         [](NodeHarness& h) { h.Steps(10000); }, 30000);
+    }
     uint8_t op = 5;
     FaultCase(
         "heartbeat loss (consumer 0x1016 = 20 ms)", kEmcyHeartbeat,
@@ -487,7 +523,7 @@ bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCh
   Suite s(options, checks);
   s.Run();
   bool all = true;
-  for (const auto& c : *checks) all &= c.pass;
+  for (const auto& c : *checks) all &= c.pass || c.not_run;
   return all;
 }
 
@@ -503,17 +539,22 @@ std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks,
   std::snprintf(line, sizeof(line), "%3s  %-*s  %-*s  %-4s  %s\n", "#", static_cast<int>(wg),
                 "group", static_cast<int>(wn), "check", "res", "detail");
   o << line;
-  int i = 0, pass = 0;
+  int i = 0, pass = 0, not_run = 0;
   for (const auto& c : checks) {
     ++i;
     pass += c.pass;
-    if (failures_only && c.pass) continue;
+    not_run += c.not_run;
+    if (failures_only && (c.pass || c.not_run)) continue;
     std::snprintf(line, sizeof(line), "%3d  %-*s  %-*s  %-4s  %s\n", i, static_cast<int>(wg),
-                  c.group.c_str(), static_cast<int>(wn), c.name.c_str(), c.pass ? "ok" : "FAIL",
+                  c.group.c_str(), static_cast<int>(wn), c.name.c_str(), c.pass ? "ok" : c.not_run ? "n/r" : "FAIL",
                   c.detail.c_str());
     o << line;
   }
-  o << pass << "/" << checks.size() << " checks passed\n";
+  if (not_run)
+    o << pass << "/" << checks.size() - not_run << " checks passed, " << not_run
+      << " not run (they need the bench: simulated plant, fault injection)\n";
+  else
+    o << pass << "/" << checks.size() << " checks passed\n";
   return o.str();
 }
 

@@ -17,6 +17,9 @@ struct ConformanceCheck {
   std::string name;
   bool pass = false;
   std::string detail;
+  /// Not run: the node under test lacks what the check needs (the bench's simulated plant or the
+  /// emulator-only fault injection, e.g. a real drive); neither passed nor failed.
+  bool not_run = false;
 };
 
 struct ConformanceOptions {
@@ -30,7 +33,7 @@ struct ConformanceOptions {
   NodeLink* link = nullptr;
 };
 
-/// Runs every check; returns true when all pass. Simulated time, a few seconds of CPU at most.
+/// Runs every check; returns true when every check that ran passed. Simulated time, a few seconds of CPU at most.
 bool RunConformance(const ConformanceOptions& options, std::vector<ConformanceCheck>* checks);
 /// The checks as a text table (only the failed ones when `failures_only`), then "N/M checks
 /// passed".

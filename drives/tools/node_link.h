@@ -40,6 +40,9 @@ class NodeLink {
   virtual const std::string& error() const noexcept = 0;
   /// Steps run so far (sum of `count`).
   virtual uint64_t steps() const noexcept = 0;
+  /// True when the node comes with the bench: the simulated plant (PlantSample reaches its
+  /// encoder), the power switch and the emulator-only 0x2F00. False for a real drive.
+  virtual bool has_bench() const noexcept { return true; }
   /// True when the node lives in this process (its state can be inspected directly).
   virtual Sgd7sNode* local_node() noexcept { return nullptr; }
   /// "in-process", "socketcan:vcan0", ...

@@ -18,6 +18,7 @@
 #include "drives/tools/eds.h"
 #include "drives/tools/marker_link.h"
 #include "drives/tools/node_server.h"
+#include "drives/tools/wall_link.h"
 #include "hil/bus/transport.h"
 #include "hil/cli/bus_frame_io.h"
 #include "hil/cli/command_registry.h"
@@ -80,6 +81,7 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
     std::string bus;
     int timeout_ms = 3000;
     bool stop_node = false;
+    std::string clock = "lockstep";
   };
   auto o = std::make_shared<Opts>();
   conf->add_option("--node", o->node, "Node-ID of the node under test (1..127)")
@@ -96,6 +98,11 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
                    "With --bus: wall time the node has to answer one step (default 3000)")
       ->check(CLI::Range(10, 600000));
   conf->add_flag("--stop-node", o->stop_node, "With --bus: ask the node process to exit at the end");
+  conf->add_option("--clock", o->clock,
+                   "With --bus: lockstep (default; the node answers step markers and carries the "
+                   "bench's plant) or wall (any CANopen node, e.g. a real drive: wall-clock steps, "
+                   "NMT reset as power cycle; checks needing the bench are reported not run)")
+      ->check(CLI::IsMember({"lockstep", "wall"}));
   conf->callback([=]() {
     rapr::drives::ConformanceOptions opt;
     opt.node_id = static_cast<uint8_t>(o->node);
@@ -125,29 +132,61 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
     } catch (const rapr::bus::BusError& e) {
       throw Exit{kExitInternal, std::string("conform: ") + e.what()};
     }
+    const bool wall = o->clock == "wall";
     std::atomic<bool> stop{false};
     std::thread node_thread;
     if (node_ep) {
       node_thread = std::thread([&] {
         rapr::drives::NodeServer server(opt.node_id, rapr::drives::Sgd7sConfig{}, node_ep->io());
-        while (!stop.load() && server.WaitAndPoll(20'000'000)) {
+        auto next = std::chrono::steady_clock::now();
+        while (!stop.load()) {
+          if (wall) {  // frames handled as they come, cycles on the clock
+            next += std::chrono::microseconds(500);
+            bool up = true;
+            for (auto now = std::chrono::steady_clock::now(); up && now < next;
+                 now = std::chrono::steady_clock::now())
+              up = server.WaitAndPoll(
+                  std::chrono::duration_cast<std::chrono::nanoseconds>(next - now).count());
+            if (!up || !server.RunCycle(500)) break;
+          } else if (!server.WaitAndPoll(20'000'000)) {
+            break;
+          }
         }
       });
     }
-    rapr::drives::MarkerNodeLink::Options lo;
-    lo.reply_timeout_ms = o->timeout_ms;
-    rapr::drives::MarkerNodeLink link(tester->io(), opt.node_id, lo);
-    opt.link = &link;
-    bool ok = rapr::drives::RunConformance(opt, &checks);
-    if (o->stop_node && link.error().empty()) link.StopNode();
+    uint64_t frames = 0, fd_frames = 0;
+    bool ok = false;
+    std::string desc;
+    uint64_t steps = 0;
+    if (wall) {
+      rapr::drives::WallNodeLink link(tester->io(), opt.node_id);
+      opt.link = &link;
+      ok = rapr::drives::RunConformance(opt, &checks);
+      frames = link.frames_received();
+      fd_frames = link.fd_frames_received();
+      desc = link.description();
+      steps = link.steps();
+    } else {
+      rapr::drives::MarkerNodeLink::Options lo;
+      lo.reply_timeout_ms = o->timeout_ms;
+      rapr::drives::MarkerNodeLink link(tester->io(), opt.node_id, lo);
+      opt.link = &link;
+      ok = rapr::drives::RunConformance(opt, &checks);
+      if (o->stop_node && link.error().empty()) link.StopNode();
+      frames = link.frames_received();
+      fd_frames = link.fd_frames_received();
+      desc = link.description();
+      steps = link.steps();
+    }
     stop = true;
     if (node_thread.joinable()) node_thread.join();
     std::cout << rapr::drives::FormatConformanceTable(checks, o->failures_only);
     const auto& st = tester->transport().stats();
-    std::cout << "bus: " << link.description() << ", node " << int(opt.node_id)
-              << (node_ep ? " (in a second thread)" : " (another process)") << ", lockstep: "
-              << link.steps() << " steps, " << link.frames_received() << " frames from the node ("
-              << link.fd_frames_received() << " CAN FD), " << st.tx_frames << " frames sent\n";
+    std::cout << "bus: " << desc << ", node " << int(opt.node_id)
+              << (node_ep ? " (in a second thread)" : " (another process)") << ", "
+              << (wall ? "wall clock" : "lockstep") << ": " << steps << " steps, " << frames
+              << " frames from the node (" << fd_frames << " CAN FD), " << st.tx_frames
+              << " frames sent\n";
     std::cout << (ok ? "conformance: PASS\n" : "conformance: FAIL\n");
     *exit_code = ok ? kExitOk : kExitFailed;
   });

@@ -65,8 +65,16 @@ int RunNode(const std::string& spec, int node_id, int cycle_us, const std::strin
         next.tv_nsec -= 1'000'000'000;
         ++next.tv_sec;
       }
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
-      if (!(ok = server.RunCycle(static_cast<uint32_t>(cycle_us)))) break;
+      // Frames are handled as they come (a drive answers within microseconds), cycles on the clock.
+      for (;;) {
+        timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        const int64_t left_ns = (next.tv_sec - now.tv_sec) * 1'000'000'000LL +
+                                (next.tv_nsec - now.tv_nsec);
+        if (left_ns <= 0 || g_node_stop) break;
+        if (!(ok = server.WaitAndPoll(left_ns))) break;
+      }
+      if (!ok || !(ok = server.RunCycle(static_cast<uint32_t>(cycle_us)))) break;
     }
   }
   const bool failed = *server.error() != '\0';

@@ -180,3 +180,66 @@ TEST_CASE("conformance suite over the in-process transport, node in a second thr
   CHECK(link.fd_frames_received() > 0);
   CHECK(node.server.power_cycles() >= 7);
 }
+
+namespace {
+// The in-process node seen as a node without the bench (as a real drive would be): the plant the
+// tester sets does not reach it and the suite must not rely on it.
+class NoBenchLink final : public NodeLink {
+ public:
+  NoBenchLink(uint8_t node_id, bool claims_bench)
+      : local_(node_id, Sgd7sConfig{}), claims_bench_(claims_bench) {}
+  canopen::FrameSink& tester() noexcept override { return local_.tester(); }
+  void PowerCycle() override { local_.PowerCycle(); }
+  bool Step(uint32_t us, uint16_t count, const PlantSample&,
+            std::vector<canopen::Frame>* rx) override {
+    return local_.Step(us, count, PlantSample{}, rx);  // motor at rest whatever the tester says
+  }
+  const std::string& error() const noexcept override { return local_.error(); }
+  uint64_t steps() const noexcept override { return local_.steps(); }
+  bool has_bench() const noexcept override { return claims_bench_; }
+  std::string description() const override { return "no-bench"; }
+
+ private:
+  LocalNodeLink local_;
+  bool claims_bench_;
+};
+}  // namespace
+
+TEST_CASE("a node without the bench: plant and 0x2F00 checks reported not run, the rest pass",
+          "[link]") {
+  NoBenchLink link(4, false);
+  ConformanceOptions opt;
+  opt.node_id = 4;
+  opt.link = &link;
+  std::vector<ConformanceCheck> checks;
+  const bool ok = RunConformance(opt, &checks);
+  const std::string table = FormatConformanceTable(checks);
+  INFO(table);
+  CHECK(ok);
+  int not_run = 0, failed = 0;
+  for (const auto& c : checks) {
+    not_run += c.not_run;
+    failed += !c.pass && !c.not_run;
+    if (c.not_run) {
+      CHECK_FALSE(c.pass);
+      CHECK(c.detail.rfind("not run: needs", 0) == 0);
+    }
+  }
+  CHECK(failed == 0);
+  CHECK(not_run == 8);  // 402: 13, 14, no-reset, 15 (0x2F00); fault: overspeed x2, I2t x2
+  CHECK(table.find("not run (they need the bench") != std::string::npos);
+  CHECK(table.find(" n/r ") != std::string::npos);
+  // The same node claiming the bench: the checks that need the plant run, and fail.
+  NoBenchLink liar(4, true);
+  opt.link = &liar;
+  CHECK_FALSE(RunConformance(opt, &checks));
+  int failed_with_bench = 0;
+  bool overspeed_failed = false;
+  for (const auto& c : checks) {
+    CHECK_FALSE(c.not_run);
+    failed_with_bench += !c.pass;
+    if (c.name.rfind("overspeed -> EMCY", 0) == 0) overspeed_failed = !c.pass;
+  }
+  CHECK(overspeed_failed);
+  CHECK(failed_with_bench >= 1);
+}
