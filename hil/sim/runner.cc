@@ -291,6 +291,22 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     }
     res.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";
+    // A human-readable report beside the machine-readable files.
+    std::ofstream md(fs::path(opt.out_dir) / "report.md");
+    md << "# rapr run: " << sc.name << "\n\n" << sc.description << "\n\n"
+       << "- scenario file: `" << sc.file << "`\n- robot file: `" << sc.robot_file
+       << "` (fnv1a64 " << FileHash(sc.robot_file) << ")\n- drives: " << sc.drives
+       << "\n- " << res.ticks << " ticks of " << sc.period_us << " us, " << res.sim_time_s
+       << " s simulated in " << res.wall_time_s << " s\n- result: "
+       << (res.completed ? (res.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED")
+                         : (res.interrupted ? "interrupted" : "error: " + res.error))
+       << "\n\n| assertion | value | min | max | |\n|---|---|---|---|---|\n";
+    for (const auto& c : res.checks)
+      md << "| " << c.metric << " | " << c.value << " | " << c.min << " | " << c.max << " | "
+         << (c.pass ? "ok" : "**FAILED**") << " |\n";
+    md << "\n| metric | value |\n|---|---|\n";
+    for (const auto& [k, v] : M) md << "| " << k << " | " << v << " |\n";
+    md << "\nPer-tick log: `log.csv` (units in the column names), sidecar `log.json`.\n";
   }
   return res;
 }

@@ -197,4 +197,9 @@ TEST_CASE("scenario: the log has one complete row per tick with named units", "[
   CHECK(rows == 200);
   CHECK(fs::exists(fs::path(opt.out_dir) / "log.json"));
   CHECK(fs::exists(fs::path(opt.out_dir) / "metrics.json"));
+  std::ifstream md(fs::path(opt.out_dir) / "report.md");
+  std::stringstream report;
+  report << md.rdbuf();
+  CHECK(report.str().find("# rapr run: short") != std::string::npos);
+  CHECK(report.str().find("| ticks | 200 |") != std::string::npos);
 }
