@@ -1,6 +1,7 @@
 # tests/conform: the conformance suite with the tester and the node on two endpoints of a bus.
 # Labels: unit (step markers, link errors), conformance (the whole suite over the in-process
-# transport, node in a second thread; `rapr conform --bus inproc:`), vcan (`rapr node` and
+# transport, node in a second thread; `rapr conform --bus inproc:`), dds (`rapr node` and `rapr
+# conform` as two processes over Cyclone DDS on loopback), vcan (`rapr node` and
 # `rapr conform` as two processes over socketcan:vcan0 with CAN FD, in the QEMU guest; SKIPPED with
 # the reason when the guest cannot boot).
 if(NOT TARGET rapr_bus)
@@ -24,6 +25,14 @@ if(TARGET rapr)
   add_test(NAME conform.cli.bad_bus_exits_3
            COMMAND sh -c "$<TARGET_FILE:rapr> conform --bus socketcan:vcan0 2>&1 | grep -q 'vcan0'; test $? -eq 0 && { $<TARGET_FILE:rapr> conform --bus socketcan:vcan0; test $? -eq 3; }")
   set_tests_properties(conform.cli.node_inproc_rejected conform.cli.bad_spec_exits_2 conform.cli.bad_bus_exits_3 PROPERTIES LABELS "unit")
+  # Two processes over Cyclone DDS on loopback (own domain and partition).
+  if(RAPR_WITH_DDS)
+    add_test(NAME conform.dds.two_processes
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/two_process_conform.sh $<TARGET_FILE:rapr>
+                     "dds:conform?domain=7&partition=conform-ctest" 5)
+    set_tests_properties(conform.dds.two_processes PROPERTIES LABELS "dds" TIMEOUT 300 RUN_SERIAL TRUE
+                         ENVIRONMENT "CYCLONEDDS_URI=file://${RAPR_DDS_LOOPBACK_XML}")
+  endif()
   # Two processes over vcan0 with CAN FD, in one guest boot.
   add_test(NAME conform.vcan.guest
            COMMAND ${PROJECT_SOURCE_DIR}/hil/vcan-guest/run --work-dir ${CMAKE_BINARY_DIR}/vcan-guest
