@@ -100,6 +100,25 @@ TEST_CASE("plugin: bad configuration returns null with a reason", "[plugin]") {
   mj_deleteModel(m);
 }
 
+TEST_CASE("plugin: a YAML file overrides the <custom> config; its unknown keys are refused",
+          "[plugin]") {
+  Sim s;
+  std::string err;
+  std::string good = WriteTemp("override.yaml", "velocity_filter_hz: 123\nlatency_cycles: 0\n");
+  auto cfg = rapr::plugin::PluginConfig::FromModel(s.m, kSrc + "/scenes", good.c_str(), &err);
+  REQUIRE(cfg != nullptr);
+  CHECK(cfg->velocity_filter_hz == 123);
+  CHECK(cfg->latency_cycles == 0);
+  CHECK(cfg->period_us == 500);  // from <custom>
+  CHECK(cfg->robot_file.find("rapr9.yaml") != std::string::npos);
+  std::string bad = WriteTemp("override_bad.yaml", "velocity_filter: 123\n");
+  CHECK(rapr::plugin::PluginConfig::FromModel(s.m, kSrc + "/scenes", bad.c_str(), &err) == nullptr);
+  CHECK(err.find("unknown key 'velocity_filter'") != std::string::npos);
+  std::string missing = WriteTemp("override_robot.yaml", "robot_file: /nonexistent/robot.yaml\n");
+  CHECK(rapr::plugin::PluginConfig::FromModel(s.m, kSrc + "/scenes", missing.c_str(), &err) == nullptr);
+  CHECK(err.find("robot file not found") != std::string::npos);
+}
+
 TEST_CASE("plugin: the tick allocates nothing after warm-up, C++ or MuJoCo", "[plugin][alloc]") {
   Sim s;
   char err[512] = "";
