@@ -197,6 +197,8 @@ void Master::Start(FrameSink& tx) noexcept {
   sync_counter_ = 0;
   enable_ = true;
   saw_disable_in_safe_ = false;
+  cycle_ = 0;  // a restart is a fresh boot: cycle count and heartbeat timer from zero
+  hb_us_ = 0;
   state_ = MasterState::kBooting;
   tx.Send(MakeNmtFrame(NmtCommand::kResetCommunication, 0));
 }

@@ -272,14 +272,19 @@ TEST_CASE("the tick path allocates nothing (master + 9 drives + bus)", "[system]
     ds.SampleFeedback(plant);
     ds.ReadFeedback(&fb);
   }
-  ds.Reset();  // the boot too
+  const uint64_t cycles_run = s.master().cycle();
+  ds.Reset();  // the boot too (Master::Start restarts the cycle count)
   uint64_t after = rapr::test::Allocations();
-  CHECK(s.master().cycle() > 5000);
+  const uint64_t cycles_after_reset = s.master().cycle();
   CHECK(after - before == 0);
+  CHECK(cycles_run > 5000);
+  CHECK(cycles_after_reset < cycles_run);
   // The counter works: an allocation is seen.
+  const uint64_t base = rapr::test::Allocations();
   auto* p = new int(3);
-  CHECK(rapr::test::Allocations() == after + 1);
+  const uint64_t one = rapr::test::Allocations() - base;
   delete p;
+  CHECK(one == 1);
 }
 
 TEST_CASE("default (full) PDO maps work too: 15-byte FD RPDO, 9-byte TPDO", "[system]") {
