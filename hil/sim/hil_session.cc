@@ -67,6 +67,21 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
   *torque_Nm = Tq;
 }
 
+void ConfigurePlantModel(const Scenario& sc, mjModel* m) {
+  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
+  m->opt.enableflags |= mjENBL_ENERGY;
+  if (sc.joint_friction_scale == 1.0) return;
+  static const char* const kJoints[9] = {"q11", "q12", "q13", "q21", "q22",
+                                         "q23", "q31", "q32", "q33"};
+  for (const char* name : kJoints) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, name);
+    if (j < 0) continue;  // the plugin refuses such a model with a message
+    const int dof = m->jnt_dofadr[j];
+    m->dof_frictionloss[dof] *= sc.joint_friction_scale;
+    m->dof_damping[dof] *= sc.joint_friction_scale;
+  }
+}
+
 drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription& robot,
                                                   int period_us) {
   const robot::ActuationDescription& act = robot.actuation;
@@ -87,8 +102,7 @@ std::unique_ptr<HilSession> HilSession::Create(const Scenario& sc, std::string* 
     *error = sc.scene_file + ": MuJoCo could not load the scene: " + err;
     return nullptr;
   }
-  s->m_->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
-  s->m_->opt.enableflags |= mjENBL_ENERGY;
+  ConfigurePlantModel(sc, s->m_);
   s->d_ = mj_makeData(s->m_);
   auto cfg = plugin::PluginConfig::FromModel(
       s->m_, std::filesystem::path(sc.scene_file).parent_path().string(), nullptr, error);

@@ -25,6 +25,11 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
                          const Vector3d& handle_start, const Eigen::Matrix3d& R_grip, double tp,
                          Vector3d* force_N, Vector3d* torque_Nm);
 
+/// Applies the scenario's plant settings to a loaded scene: the timestep (period / substeps), the
+/// energy computation (for the passivity metric) and the joint-friction scale of the nine actuated
+/// joints (q11 .. q33). Every plant of a scenario (in-process or split) goes through this.
+void ConfigurePlantModel(const Scenario& scenario, mjModel* m);
+
 /// The emulated drives' configuration from the robot file (belt ratio, SGMCS motor figures).
 drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription& robot,
                                                   int period_us);

@@ -227,7 +227,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   Node top(root, path, "");
   if (!top.IsMap()) top.Fail("expected a mapping at the top level");
   top.Only({"name", "description", "robot", "scene", "period_us", "substeps", "seed", "drives",
-            "controller", "phases", "assertions"});
+            "controller", "plant", "phases", "assertions"});
   namespace fs = std::filesystem;
   fs::path dir = fs::path(path).parent_path();
   s.name = top["name"].Str();
@@ -252,6 +252,12 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     s.drives = top["drives"].Str();
     if (s.drives != "ideal" && s.drives != "canopen")
       top["drives"].Fail("expected ideal or canopen");
+  }
+
+  if (top.Has("plant")) {
+    Node pl = top["plant"];
+    pl.Only({"joint_friction_scale"});
+    if (pl.Has("joint_friction_scale")) s.joint_friction_scale = pl["joint_friction_scale"].NonNeg();
   }
 
   robot::RobotDescription robot;

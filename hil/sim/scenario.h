@@ -73,6 +73,9 @@ struct Scenario {
   uint64_t seed = 1;
   std::string drives = "ideal";
   double velocity_filter_hz = 400;
+  /// Plant only: scales the robot file's joint friction (MuJoCo frictionloss and damping of the nine
+  /// actuated joints); 1 = as the file says, 0 = frictionless (what-if runs).
+  double joint_friction_scale = 1.0;
   control::ControllerConfig controller;
   std::vector<Phase> phases;
   std::vector<Assertion> assertions;

@@ -62,8 +62,7 @@ SplitResult RunPlant(const SplitOptions& opt) {
   mj.m = mj_loadXML(sc.scene_file.c_str(), nullptr, err, sizeof err);
   if (!mj.m) return fail(2, sc.scene_file + ": MuJoCo could not load the scene: " + err);
   mjModel* m = mj.m;
-  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
-  m->opt.enableflags |= mjENBL_ENERGY;
+  sim::ConfigurePlantModel(sc, m);
   mj.d = mj_makeData(m);
   mjData* d = mj.d;
   std::string e;
