@@ -26,15 +26,12 @@ SplitResult RunController(const SplitOptions& opt) {
     return res;
   };
   sim::Scenario sc;
-  try {
-    sc = sim::LoadScenario(opt.scenario_file, opt.source_dir);
-  } catch (const sim::ScenarioError& e) {
-    return fail(2, e.what());
-  }
   robot::RobotDescription robot;
+  const std::string bad =
+      detail::LoadScenarioAndRobot(opt.scenario_file, opt.source_dir, &sc, &robot);
+  if (!bad.empty()) return fail(2, bad);
   std::unique_ptr<plugin::ControllerSide> side;
   try {
-    robot = robot::LoadRobotDescription(sc.robot_file);
     side = std::make_unique<plugin::ControllerSide>(robot, sc.controller, sc.period_us * 1e-6,
                                                     sc.velocity_filter_hz);
   } catch (const std::exception& e) {

@@ -45,17 +45,10 @@ SplitResult RunPlant(const SplitOptions& opt) {
     return res;
   };
   sim::Scenario sc;
-  try {
-    sc = sim::LoadScenario(opt.scenario_file, opt.source_dir);
-  } catch (const sim::ScenarioError& e) {
-    return fail(2, e.what());
-  }
   robot::RobotDescription robot;
-  try {
-    robot = robot::LoadRobotDescription(sc.robot_file);
-  } catch (const std::exception& e) {
-    return fail(2, e.what());
-  }
+  const std::string bad =
+      detail::LoadScenarioAndRobot(opt.scenario_file, opt.source_dir, &sc, &robot);
+  if (!bad.empty()) return fail(2, bad);
   // MuJoCo as hil/sim/runner.cc sets it up.
   Mj mj;
   char err[1024] = "";

@@ -6,9 +6,24 @@
 #include <string>
 
 #include "drives/canopen_drive_system.h"
+#include "hil/sim/scenario.h"
 #include "plugin/robot/robot_description.h"
 
 namespace rapr::split::detail {
+
+/// Loads the scenario and its robot file (what both sides need first).
+/// @return "" or the error message (a bad scenario or robot file: exit code 2 for the caller).
+inline std::string LoadScenarioAndRobot(const std::string& scenario_file,
+                                        const std::string& source_dir, sim::Scenario* sc,
+                                        robot::RobotDescription* robot) {
+  try {
+    *sc = sim::LoadScenario(scenario_file, source_dir);
+    *robot = robot::LoadRobotDescription(sc->robot_file);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
 
 /// Joint names in robot order, for the CSV headers.
 inline const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22",
