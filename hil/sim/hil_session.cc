@@ -67,16 +67,10 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
   *torque_Nm = Tq;
 }
 
-void ConfigurePlantModel(const Scenario& sc, mjModel* m) {
+void ConfigurePlantModel(const Scenario& sc, const std::array<int, 9>& dof_adr, mjModel* m) {
   m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
   m->opt.enableflags |= mjENBL_ENERGY;
-  if (sc.joint_friction_scale == 1.0) return;
-  static const char* const kJoints[9] = {"q11", "q12", "q13", "q21", "q22",
-                                         "q23", "q31", "q32", "q33"};
-  for (const char* name : kJoints) {
-    const int j = mj_name2id(m, mjOBJ_JOINT, name);
-    if (j < 0) continue;  // the plugin refuses such a model with a message
-    const int dof = m->jnt_dofadr[j];
+  for (int dof : dof_adr) {
     m->dof_frictionloss[dof] *= sc.joint_friction_scale;
     m->dof_damping[dof] *= sc.joint_friction_scale;
   }
@@ -102,7 +96,8 @@ std::unique_ptr<HilSession> HilSession::Create(const Scenario& sc, std::string* 
     *error = sc.scene_file + ": MuJoCo could not load the scene: " + err;
     return nullptr;
   }
-  ConfigurePlantModel(sc, s->m_);
+  // The plugin checks the timestep against the period: set it before the plugin reads the model.
+  s->m_->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
   s->d_ = mj_makeData(s->m_);
   auto cfg = plugin::PluginConfig::FromModel(
       s->m_, std::filesystem::path(sc.scene_file).parent_path().string(), nullptr, error);
@@ -114,6 +109,7 @@ std::unique_ptr<HilSession> HilSession::Create(const Scenario& sc, std::string* 
   s->handle_ = plugin::CreateInstalled(s->m_, s->d_, *cfg, &sc.controller, error);
   if (!s->handle_) return nullptr;
   plugin::HilPlugin& P = s->plugin();
+  ConfigurePlantModel(sc, P.dof_adr(), s->m_);
   if (sc.drives == "canopen") {
     // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
     auto ds =

@@ -27,8 +27,9 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
 
 /// Applies the scenario's plant settings to a loaded scene: the timestep (period / substeps), the
 /// energy computation (for the passivity metric) and the joint-friction scale of the nine actuated
-/// joints (q11 .. q33). Every plant of a scenario (in-process or split) goes through this.
-void ConfigurePlantModel(const Scenario& scenario, mjModel* m);
+/// joints at `dof_adr` (robot order). Every plant of a scenario (in-process or split) goes through
+/// this, before its first step.
+void ConfigurePlantModel(const Scenario& scenario, const std::array<int, 9>& dof_adr, mjModel* m);
 
 /// The emulated drives' configuration from the robot file (belt ratio, SGMCS motor figures).
 drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription& robot,

@@ -105,7 +105,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     std::error_code ec;
     fs::create_directories(opt.out_dir, ec);
     res.log_path = (fs::path(opt.out_dir) / "log.csv").string();
-    if (!log.Open(res.log_path, &res.error)) return res;
+    if (!log.Open(res.log_path, robot::JointNames(P->robot()), &res.error)) return res;
     json side = {{"scenario", sc.name},
                  {"scenario_file", sc.file},
                  {"description", sc.description},
@@ -293,11 +293,12 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";
     // A human-readable report beside the machine-readable files.
     std::ofstream md(fs::path(opt.out_dir) / "report.md");
-    md << "# rapr run: " << sc.name << "\n\n" << sc.description << "\n\n"
-       << "- scenario file: `" << sc.file << "`\n- robot file: `" << sc.robot_file
-       << "` (fnv1a64 " << FileHash(sc.robot_file) << ")\n- drives: " << sc.drives
-       << "\n- " << res.ticks << " ticks of " << sc.period_us << " us, " << res.sim_time_s
-       << " s simulated in " << res.wall_time_s << " s\n- result: "
+    md << "# rapr run: " << sc.name << "\n\n"
+       << sc.description << "\n\n"
+       << "- scenario file: `" << sc.file << "`\n- robot file: `" << sc.robot_file << "` (fnv1a64 "
+       << FileHash(sc.robot_file) << ")\n- drives: " << sc.drives << "\n- " << res.ticks
+       << " ticks of " << sc.period_us << " us, " << res.sim_time_s << " s simulated in "
+       << res.wall_time_s << " s\n- result: "
        << (res.completed ? (res.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED")
                          : (res.interrupted ? "interrupted" : "error: " + res.error))
        << "\n\n| assertion | value | min | max | |\n|---|---|---|---|---|\n";

@@ -10,7 +10,8 @@ void WritePose(FILE* f, const robot::Pose& p) {
 }
 }  // namespace
 
-bool TickLog::Open(const std::string& path, std::string* error) {
+bool TickLog::Open(const std::string& path, const std::array<std::string, 9>& joints,
+                   std::string* error) {
   Close();
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) {
@@ -21,8 +22,7 @@ bool TickLog::Open(const std::string& path, std::string* error) {
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
   std::fprintf(f_, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
   auto names9 = [&](const char* prefix, const char* unit) {
-    const char* j[9] = {"q11", "q12", "q13", "q21", "q22", "q23", "q31", "q32", "q33"};
-    for (int k = 0; k < 9; ++k) std::fprintf(f_, ",%s_%s_%s", prefix, j[k], unit);
+    for (const std::string& j : joints) std::fprintf(f_, ",%s_%s_%s", prefix, j.c_str(), unit);
   };
   names9("q_meas", "rad");
   names9("qdot_est", "rad_per_s");

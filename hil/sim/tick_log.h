@@ -2,6 +2,7 @@
 // every 200 ticks and on Close(), so that a run stopped between ticks leaves only complete rows.
 #pragma once
 
+#include <array>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -18,7 +19,8 @@ class TickLog {
   TickLog& operator=(const TickLog&) = delete;
 
   /// Creates the file and writes the header. @return false with the reason in *error.
-  bool Open(const std::string& path, std::string* error);
+  /// `joints`: the robot file's joint names (robot order), used in the column names.
+  bool Open(const std::string& path, const std::array<std::string, 9>& joints, std::string* error);
   bool is_open() const { return f_ != nullptr; }
 
   /// One row. Forces in the world frame.

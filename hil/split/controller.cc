@@ -52,9 +52,10 @@ SplitResult RunController(const SplitOptions& opt) {
   if (!log) return fail(3, res.log_path + ": cannot write the log");
   std::setvbuf(log, nullptr, _IOLBF, 1 << 16);
   std::fprintf(log, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
-  detail::Names9(log, "q_meas", "rad");
-  detail::Names9(log, "qdot_est", "rad_per_s");
-  detail::Names9(log, "tau_cmd", "Nm");
+  const std::array<std::string, 9> joint_names = robot::JointNames(robot);
+  detail::Names9(log, joint_names, "q_meas", "rad");
+  detail::Names9(log, joint_names, "qdot_est", "rad_per_s");
+  detail::Names9(log, joint_names, "tau_cmd", "Nm");
   detail::PoseNames(log, "p_est");
   detail::PoseNames(log, "p_target");
   std::fprintf(log, ",master_state,all_fresh\n");

@@ -55,23 +55,24 @@ SplitResult RunPlant(const SplitOptions& opt) {
   mj.m = mj_loadXML(sc.scene_file.c_str(), nullptr, err, sizeof err);
   if (!mj.m) return fail(2, sc.scene_file + ": MuJoCo could not load the scene: " + err);
   mjModel* m = mj.m;
-  sim::ConfigurePlantModel(sc, m);
+  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;  // before the config check below
   mj.d = mj_makeData(m);
   mjData* d = mj.d;
   std::string e;
   auto cfg = plugin::PluginConfig::FromModel(m, fs::path(sc.scene_file).parent_path().string(),
                                              nullptr, &e);
   if (!cfg) return fail(2, e);
+  const std::array<std::string, 9> joint_names = robot::JointNames(robot);
   std::array<int, 9> qpos_adr{}, dof_adr{}, act{};
   for (int k = 0; k < 9; ++k) {
-    int j = mj_name2id(m, mjOBJ_JOINT, detail::kJointNames[k]);
-    int a = mj_name2id(m, mjOBJ_ACTUATOR, (std::string("m_") + detail::kJointNames[k]).c_str());
-    if (j < 0 || a < 0)
-      return fail(2, sc.scene_file + ": no joint/motor for " + detail::kJointNames[k]);
+    int j = mj_name2id(m, mjOBJ_JOINT, joint_names[k].c_str());
+    int a = mj_name2id(m, mjOBJ_ACTUATOR, ("m_" + joint_names[k]).c_str());
+    if (j < 0 || a < 0) return fail(2, sc.scene_file + ": no joint/motor for " + joint_names[k]);
     qpos_adr[k] = m->jnt_qposadr[j];
     dof_adr[k] = m->jnt_dofadr[j];
     act[k] = a;
   }
+  sim::ConfigurePlantModel(sc, dof_adr, m);
   const int platform_body = mj_name2id(m, mjOBJ_BODY, "platform");
   const int handle_body = mj_name2id(m, mjOBJ_BODY, "handle");
   if (platform_body < 0) return fail(2, sc.scene_file + ": no body named 'platform'");
@@ -110,8 +111,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
   if (!log) return fail(3, res.log_path + ": cannot write the log");
   std::setvbuf(log, nullptr, _IOLBF, 1 << 16);  // a row per write: complete up to the last tick
   std::fprintf(log, "time_s,tick,phase");
-  detail::Names9(log, "q_true", "rad");
-  detail::Names9(log, "tau_applied", "Nm");
+  detail::Names9(log, joint_names, "q_true", "rad");
+  detail::Names9(log, joint_names, "tau_applied", "Nm");
   detail::PoseNames(log, "p_true");
   std::fprintf(log, ",ft_fx_N,ft_fy_N,ft_fz_N,ft_tx_Nm,ft_ty_Nm,ft_tz_Nm");
   std::fprintf(log, ",op_fx_N,op_fy_N,op_fz_N,closure_violation_m,drives_fault_mask,sync_seen\n");

@@ -39,16 +39,17 @@ std::string RunInProcessReference(const std::string& scenario_file, const std::s
     return out_dir + ": cannot write the reference logs";
   }
   std::fprintf(pl, "time_s,tick,phase");
-  detail::Names9(pl, "q_true", "rad");
-  detail::Names9(pl, "tau_applied", "Nm");
+  const std::array<std::string, 9> joint_names = robot::JointNames(P->robot());
+  detail::Names9(pl, joint_names, "q_true", "rad");
+  detail::Names9(pl, joint_names, "tau_applied", "Nm");
   detail::PoseNames(pl, "p_true");
   std::fprintf(pl,
                ",ft_fx_N,ft_fy_N,ft_fz_N,ft_tx_Nm,ft_ty_Nm,ft_tz_Nm,op_fx_N,op_fy_N,op_fz_N,"
                "closure_violation_m\n");
   std::fprintf(cl, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
-  detail::Names9(cl, "q_meas", "rad");
-  detail::Names9(cl, "qdot_est", "rad_per_s");
-  detail::Names9(cl, "tau_cmd", "Nm");
+  detail::Names9(cl, joint_names, "q_meas", "rad");
+  detail::Names9(cl, joint_names, "qdot_est", "rad_per_s");
+  detail::Names9(cl, joint_names, "tau_cmd", "Nm");
   detail::PoseNames(cl, "p_est");
   detail::PoseNames(cl, "p_target");
   std::fprintf(cl, "\n");

@@ -25,12 +25,10 @@ inline std::string LoadScenarioAndRobot(const std::string& scenario_file,
   return "";
 }
 
-/// Joint names in robot order, for the CSV headers.
-inline const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22",
-                                           "q23", "q31", "q32", "q33"};
-
-inline void Names9(FILE* f, const char* prefix, const char* unit) {
-  for (const char* j : kJointNames) std::fprintf(f, ",%s_%s_%s", prefix, j, unit);
+/// Nine CSV column names <prefix>_<joint>_<unit>, joints as the robot file names them.
+inline void Names9(FILE* f, const std::array<std::string, 9>& joints, const char* prefix,
+                   const char* unit) {
+  for (const std::string& j : joints) std::fprintf(f, ",%s_%s_%s", prefix, j.c_str(), unit);
 }
 inline void PoseNames(FILE* f, const char* p) {
   std::fprintf(f, ",%s_x_m,%s_y_m,%s_z_m,%s_qw,%s_qx,%s_qy,%s_qz", p, p, p, p, p, p, p);

@@ -4,10 +4,6 @@
 
 namespace rapr::plugin {
 
-namespace {
-const char* const kJointNames[9] = {"q11", "q12", "q13", "q21", "q22", "q23", "q31", "q32", "q33"};
-}
-
 std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
                                              const PluginConfig& config,
                                              const control::ControllerConfig* controller_config,
@@ -20,19 +16,21 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
     *error = e.what();
     return nullptr;
   }
+  // The scene generator names the hinges and motors after the robot file's joints.
+  const std::array<std::string, 9> names = robot::JointNames(p->robot_);
   for (int k = 0; k < 9; ++k) {
-    int j = mj_name2id(m, mjOBJ_JOINT, kJointNames[k]);
+    const char* name = names[k].c_str();
+    int j = mj_name2id(m, mjOBJ_JOINT, name);
     if (j < 0 || m->jnt_type[j] != mjJNT_HINGE) {
-      *error =
-          std::string("rapr plugin: the model has no hinge joint named '") + kJointNames[k] + "'";
+      *error = std::string("rapr plugin: the model has no hinge joint named '") + name + "'";
       return nullptr;
     }
     p->qpos_adr_[k] = m->jnt_qposadr[j];
     p->dof_adr_[k] = m->jnt_dofadr[j];
-    std::string act = std::string("m_") + kJointNames[k];
+    std::string act = std::string("m_") + name;
     int a = mj_name2id(m, mjOBJ_ACTUATOR, act.c_str());
     if (a < 0 || m->actuator_trntype[a] != mjTRN_JOINT || m->actuator_trnid[2 * a] != j) {
-      *error = "rapr plugin: the model has no motor '" + act + "' on joint " + kJointNames[k];
+      *error = "rapr plugin: the model has no motor '" + act + "' on joint " + name;
       return nullptr;
     }
     p->actuator_[k] = a;

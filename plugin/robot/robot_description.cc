@@ -319,6 +319,13 @@ RobotDescription Read(const YAML::Node& root, const std::string& file) {
 
 }  // namespace
 
+std::array<std::string, 9> JointNames(const RobotDescription& d) {
+  std::array<std::string, 9> names;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) names[3 * i + k] = d.legs[i].joints[k].name;
+  return names;
+}
+
 RobotDescription ParseRobotDescription(const std::string& yaml_text, const std::string& name) {
   YAML::Node root;
   try {

@@ -110,6 +110,10 @@ class RobotFileError : public std::runtime_error {
   std::string key_;
 };
 
+/// The nine actuated joints' names in robot order (legs[i].actuated_joints[k].name, i major): the
+/// names the scene's hinges carry and the motors' (m_<name>), and the log's column names.
+std::array<std::string, 9> JointNames(const RobotDescription& d);
+
 /// Loads and validates a robot file.
 /// @throws RobotFileError on a missing file, malformed YAML, a missing or unknown key, a wrong
 /// length,
