@@ -9,6 +9,7 @@ PKGS=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
   can-utils iproute2 clang libfuzzer-14-dev
+  libzstd-dev zstd
 )
 # The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).
 GUEST_PKGS=(qemu-system-x86 busybox-static cpio)
