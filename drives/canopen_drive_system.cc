@@ -6,13 +6,23 @@ namespace rapr::drives {
 
 using namespace rapr::canopen;
 
+DriveBankConfig CanopenDriveSystemConfig::drive_bank() const {
+  DriveBankConfig c;
+  c.drive = drive;
+  c.belt_ratio = belt_ratio;
+  c.encoder_zero_offset_rad = encoder_zero_offset_rad;
+  if (static_cast<int>(master.nodes.size()) != kNumJoints)
+    throw std::invalid_argument("CanopenDriveSystem: the master must list 9 nodes (one per joint)");
+  for (int k = 0; k < kNumJoints; ++k) c.node_ids[k] = master.nodes[k].node_id;
+  return c;
+}
+
 CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
-    : cfg_(config), bus_(kNumJoints + 1, 512), master_(config.master) {
-  if (static_cast<int>(cfg_.master.nodes.size()) != kNumJoints)
-    throw std::invalid_argument("CanopenDriveSystem: the master must list 9 nodes (q11..q33)");
-  if (!(cfg_.belt_ratio > 0)) throw std::invalid_argument("CanopenDriveSystem: belt_ratio <= 0");
-  for (int k = 0; k < kNumJoints; ++k)
-    drives_[k] = std::make_unique<Sgd7sNode>(cfg_.master.nodes[k].node_id, cfg_.drive);
+    : cfg_(config),
+      bus_(kNumJoints + 1, 512),
+      master_(config.master, config.belt_ratio),
+      drives_(config.drive_bank()) {
+  for (int k = 0; k < kNumJoints; ++k) drive_ports_[k] = &bus_.port(k + 1);
   Reset();
 }
 
@@ -20,68 +30,43 @@ void CanopenDriveSystem::DeliverToDrives() noexcept {
   Frame f;
   for (int k = 0; k < kNumJoints; ++k) {
     MemoryBus::Port& p = bus_.port(k + 1);
-    while (p.Receive(&f)) drives_[k]->OnFrame(f, p);
+    while (p.Receive(&f)) drives_.Deliver(k, f, p);
   }
 }
 
 void CanopenDriveSystem::DeliverToMaster() noexcept {
   Frame f;
   MemoryBus::Port& p = bus_.port(0);
-  while (p.Receive(&f)) master_.OnFrame(f, p);
+  while (p.Receive(&f)) master_.master().OnFrame(f, p);
 }
 
 void CanopenDriveSystem::WriteCommand(const JointCommand& command) noexcept {
-  std::array<double, kNumJoints> motor{};
-  for (int k = 0; k < kNumJoints; ++k) motor[k] = command.torque_Nm[k] / cfg_.belt_ratio;
   DeliverToMaster();
-  master_.SetCommand(motor.data(), command.enable);
-  master_.BeginCycle(cfg_.period_us, bus_.port(0));
+  master_.WriteCommand(command, cfg_.period_us, bus_.port(0));
 }
 
 void CanopenDriveSystem::ProcessCycle(uint32_t elapsed_us, PlantJointTorque* applied) noexcept {
   DeliverToDrives();
-  for (int k = 0; k < kNumJoints; ++k) {
-    drives_[k]->Process(elapsed_us, bus_.port(k + 1));
-    if (applied) applied->torque_Nm[k] = drives_[k]->applied_torque_Nm() * cfg_.belt_ratio;
-  }
+  drives_.Process(elapsed_us, drive_ports_, applied);
 }
 
 void CanopenDriveSystem::SampleFeedback(const PlantJointState& state) noexcept {
   last_state_ = state;
   DeliverToDrives();  // frames sent during ProcessCycle by other nodes (EMCY, heartbeats)
-  for (int k = 0; k < kNumJoints; ++k) {
-    double q = (state.position_rad[k] - cfg_.joint_offset_rad[k]) * cfg_.belt_ratio;
-    drives_[k]->SamplePlant(q, state.velocity_rad_per_s[k] * cfg_.belt_ratio);
-    drives_[k]->SendSyncTpdos(bus_.port(k + 1));
-  }
+  drives_.Sample(state, drive_ports_);
 }
 
 bool CanopenDriveSystem::ReadFeedback(JointFeedback* fb) noexcept {
   DeliverToMaster();
-  master_.EndCycle();
-  bool any = false;
-  fb->all_fresh = true;
-  fb->fault_mask = 0;
-  for (int k = 0; k < kNumJoints; ++k) {
-    const MasterNodeFeedback& n = master_.feedback(k);
-    fb->motor_position_counts[k] = n.position_counts;
-    fb->torque_actual_Nm[k] =
-        n.torque_actual_per_mille * 1e-3 * master_.rated_torque_Nm(k) * cfg_.belt_ratio;
-    fb->statusword[k] = n.statusword;
-    if (n.fault || !n.fresh) fb->fault_mask |= 1u << k;
-    fb->all_fresh &= n.fresh;
-    any |= n.fresh;
-  }
-  fb->cycle = master_.cycle();
-  return any;
+  return master_.ReadFeedback(fb);
 }
 
 void CanopenDriveSystem::Reset() noexcept {
   bus_.Clear();
-  for (auto& d : drives_) d->PowerOn();
+  drives_.PowerOn();
   // Boot-up frames of the drives go out at their first Process; the master starts with a reset
   // communication to all, so it sees them whatever the order.
-  master_.Start(bus_.port(0));
+  master_.master().Start(bus_.port(0));
   JointCommand zero;
   PlantJointTorque sink;
   JointFeedback fb;
@@ -91,11 +76,11 @@ void CanopenDriveSystem::Reset() noexcept {
     ProcessCycle(cfg_.period_us, &sink);
     // Stop right after a SYNC: the TPDOs are due, so the first SampleFeedback after Reset (whatever
     // order the tick calls us in) delivers the plant's real state to the first ReadFeedback.
-    if (master_.state() == MasterState::kOperational) {
+    if (master_.master().state() == MasterState::kOperational) {
       booted_ = true;
       break;
     }
-    if (master_.state() == MasterState::kFailed) break;
+    if (master_.master().state() == MasterState::kFailed) break;
     SampleFeedback(last_state_);
     ReadFeedback(&fb);
   }

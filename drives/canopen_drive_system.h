@@ -1,34 +1,42 @@
-// DriveSystem over CANopen: the master + nine emulated SGD7S drives + an in-memory CAN FD bus, for
-// the HIL tick (drives/joint_io.h). Joint side at the interface; the drives work on the motor side
-// of the belt: joint torque = belt_ratio * motor torque, motor angle = belt_ratio * (joint angle -
-// offset). The rotor inertia is in MuJoCo's armature: the drives only turn the plant's joint state
-// into encoder counts and output torque (no motor dynamics integrated here).
+// DriveSystem over CANopen, in one process: the master side (master_side.h) + the nine emulated
+// SGD7S drives (drive_bank.h) on an in-memory CAN FD bus, for the HIL tick (drives/joint_io.h). The
+// split processes run the same two halves over real buses. Joint side at the interface; the drives
+// work on the motor side of the belt: joint torque = belt_ratio · motor torque, and the encoders
+// read drives/encoder.h's JointEncoder. The rotor inertia is in MuJoCo's armature: the drives only
+// turn the plant's joint state into encoder counts and output torque (no motor dynamics here).
 #pragma once
 
 #include <array>
 #include <memory>
 
 #include "drives/canopen/memory_bus.h"
+#include "drives/drive_bank.h"
 #include "drives/joint_io.h"
-#include "drives/master/master.h"
-#include "drives/sgd7s/sgd7s_node.h"
+#include "drives/master_side.h"
 
 namespace rapr::drives {
 
+/// Every figure from the robot file (hil/sim's CanopenConfigFor builds it); no robot defaults here.
 struct CanopenDriveSystemConfig {
-  double belt_ratio = 2.117647058824;  ///< rapr9.yaml actuation.belt_ratio_unitless (72/34)
-  Sgd7sConfig drive;                   ///< motor (SGMCS-05B defaults) and identity of every drive
-  MasterConfig master = DefaultRobotMasterConfig();   ///< nodes 1..9 = joints q11..q33
-  uint32_t period_us = 500;                           ///< bus cycle (SYNC period)
-  std::array<double, kNumJoints> joint_offset_rad{};  ///< joint angle at encoder count 0
+  double belt_ratio = 0;  ///< robot file actuation.belt_ratio; must be > 0
+  Sgd7sConfig drive;      ///< motor (rated/peak torque from the robot file) and identity
+  MasterConfig master = DefaultRobotMasterConfig();  ///< nodes 1..9 = joints in robot order
+  uint32_t period_us = 500;                          ///< bus cycle (SYNC period)
+  /// Joint angle at which joint k's encoder reads 0 (robot file encoder_zero_offset_rad): the
+  /// drives' encoders use it; the controller side adds it back (plugin/tick's ControllerSide).
+  std::array<double, kNumJoints> encoder_zero_offset_rad{};
   int boot_max_cycles = 8000;  ///< Reset() gives up after this many cycles (4 s at 2 kHz)
+
+  /// The drive half's configuration (node-IDs from `master`).
+  DriveBankConfig drive_bank() const;
 };
 
 class CanopenDriveSystem final : public DriveSystem {
  public:
   /// Builds the drives, master and bus and boots them (Reset()).
-  /// @throws std::invalid_argument when the master configuration does not list kNumJoints nodes.
-  explicit CanopenDriveSystem(const CanopenDriveSystemConfig& config = {});
+  /// @throws std::invalid_argument when the master configuration does not list kNumJoints nodes or
+  ///         belt_ratio <= 0.
+  explicit CanopenDriveSystem(const CanopenDriveSystemConfig& config);
 
   void WriteCommand(const JointCommand& command) noexcept override;
   void ProcessCycle(uint32_t elapsed_us, PlantJointTorque* applied) noexcept override;
@@ -39,8 +47,10 @@ class CanopenDriveSystem final : public DriveSystem {
 
   /// True when the last Reset() reached Operation enabled on all nodes.
   bool booted() const noexcept { return booted_; }
-  Master& master() noexcept { return master_; }
-  Sgd7sNode& drive(int joint) noexcept { return *drives_[static_cast<size_t>(joint)]; }
+  Master& master() noexcept { return master_.master(); }
+  MasterSide& master_side() noexcept { return master_; }
+  DriveBank& drive_bank() noexcept { return drives_; }
+  Sgd7sNode& drive(int joint) noexcept { return drives_.drive(joint); }
   canopen::MemoryBus& bus() noexcept { return bus_; }
   const CanopenDriveSystemConfig& config() const noexcept { return cfg_; }
 
@@ -50,8 +60,9 @@ class CanopenDriveSystem final : public DriveSystem {
 
   CanopenDriveSystemConfig cfg_;
   canopen::MemoryBus bus_;
-  Master master_;
-  std::array<std::unique_ptr<Sgd7sNode>, kNumJoints> drives_;
+  MasterSide master_;
+  DriveBank drives_;
+  std::array<canopen::FrameSink*, kNumJoints> drive_ports_{};
   PlantJointState last_state_{};
   bool booted_ = false;
 };

@@ -1,5 +1,7 @@
 #include "drives/sgd7s/motor_model.h"
 
+#include "drives/encoder.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -52,13 +54,11 @@ bool MotorModel::overspeed(double v) const noexcept {
 }
 
 double MotorModel::counts_per_rad() const noexcept {
-  return std::ldexp(1.0, cfg_.encoder_bits_per_turn) / (2 * M_PI);
+  return EncoderQuantiser{cfg_.encoder_bits_per_turn}.counts_per_motor_rad();
 }
 
 int64_t MotorModel::Counts(double angle) const noexcept {
-  double c = std::floor(angle * counts_per_rad());
-  if (!(c > -9.0e18 && c < 9.0e18)) return 0;
-  return static_cast<int64_t>(c);
+  return EncoderQuantiser{cfg_.encoder_bits_per_turn}.Counts(angle);
 }
 
 }  // namespace rapr::drives

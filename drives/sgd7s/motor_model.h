@@ -49,7 +49,7 @@ class MotorModel {
   bool overloaded() const noexcept;
   bool overload_cleared() const noexcept;
   bool overspeed(double motor_velocity_rad_per_s) const noexcept;
-  /// Encoder counts of a motor angle (floor, multi-turn).
+  /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
   int64_t Counts(double motor_angle_rad) const noexcept;
   double counts_per_rad() const noexcept;
   void Reset() noexcept {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "drives/canopen_drive_system.h"
+#include "plugin/tick/drive_config.h"
 #include "drives/tools/conformance.h"
 #include "drives/tools/eds.h"
 #include "drives/tools/marker_link.h"
@@ -197,7 +198,9 @@ using Clock = std::chrono::steady_clock;
 int BenchDrives(int scale) {
   using namespace rapr::drives;
   const int cycles = 20000 * scale;
-  CanopenDriveSystem sys;
+  const robot::RobotDescription robot =
+      robot::LoadRobotDescription(SourceDir() + "/scenes/robot/rapr9.yaml");
+  CanopenDriveSystem sys(tick::CanopenConfigFor(robot, 500));
   if (!sys.booted()) {
     std::fprintf(stderr, "bench drives: boot failed: %s\n", sys.master().error());
     return kExitInternal;

@@ -70,7 +70,7 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     if (r.interrupted) {
       std::cerr << "rapr: interrupted at t = " << r.sim_time_s
                 << " s; the log is complete up to tick " << r.ticks << ": " << r.log_path << "\n";
-      *exit_code = 130;
+      *exit_code = kExitInterrupted;
       return;
     }
     if (!r.error.empty()) {

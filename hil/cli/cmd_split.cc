@@ -125,40 +125,38 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
   auto ro = std::make_shared<std::string>("runs/split-reference");
   auto* refc =
       sp->add_subcommand("reference",
-                         "The in-process run (HilPlugin + CanopenDriveSystem) logged at full "
-                         "precision with the split logs' columns");
+                         "The in-process run of the scenario (rapr run's loop) logged with every "
+                         "column at exact precision: what the split logs are compared with");
   refc->add_option("scenario", *rs, "Scenario file")->required();
   refc->add_option("--out", *ro, "Output folder")->capture_default_str();
   refc->callback([=]() {
     std::string err = split::RunInProcessReference(*rs, SourceDir(), *ro);
     if (!err.empty()) throw Exit{kExitBadInput, "split reference: " + err};
-    std::cout << "reference: " << *ro << "/plant.csv, " << *ro << "/controller.csv\n";
+    std::cout << "reference: " << *ro << "/log.csv (every column, exact)\n";
     *exit_code = kExitOk;
   });
   auto ref = std::make_shared<std::string>();
   auto cand = std::make_shared<std::vector<std::string>>();
   auto tol = std::make_shared<double>(1e-9);
-  auto runner = std::make_shared<bool>(false);
   auto prefix = std::make_shared<bool>(false);
   auto* cmp =
       sp->add_subcommand("compare", "Compare split logs with an in-process log, column by column");
-  cmp->add_option("reference", *ref, "Reference CSV (rapr run's log.csv, or a split log)")
+  cmp->add_option("reference", *ref,
+                  "Reference log (rapr run's log.csv[.zst] or its run folder, the reference run's)")
       ->required();
-  cmp->add_option("candidates", *cand, "plant.csv / controller.csv")->required();
-  cmp->add_option("--tolerance", *tol, "Largest |difference| accepted")->capture_default_str();
-  cmp->add_flag(
-      "--runner-format", *runner,
-      "The reference is rapr run's log.csv (rounded): compare after printing the candidate "
-      "with the runner's formats");
+  cmp->add_option("candidates", *cand, "plant.csv / controller.csv (or any log)")->required();
+  cmp->add_option("--tolerance", *tol,
+                  "Largest |difference| accepted (0: bitwise; compact logs are rounded to 4-9 "
+                  "digits, exact ones round-trip)")
+      ->capture_default_str();
   cmp->add_flag("--prefix", *prefix, "The candidate may stop early (a vanished peer)");
   cmp->callback([=]() {
     int rc = kExitOk;
     for (const auto& c : *cand) {
-      split::LogComparison r = split::CompareLogs(*ref, c, *tol, *runner, !*prefix);
-      std::printf(
-          "%s: %zu rows x %zu shared columns, max |diff| %.3g, text mismatches %zu%s%s  %s\n",
-          c.c_str(), r.rows, r.columns, r.max_abs_diff, r.text_mismatches,
-          r.worst.empty() ? "" : "; worst ", r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
+      split::LogComparison r = split::CompareLogs(*ref, c, *tol, !*prefix);
+      std::printf("%s: %zu rows x %zu shared columns, max |diff| %.3g%s%s  %s\n", c.c_str(),
+                  r.rows, r.columns, r.max_abs_diff, r.worst.empty() ? "" : "; worst ",
+                  r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
       if (!r.error.empty()) std::fprintf(stderr, "compare: %s\n", r.error.c_str());
       if (!r.ok) rc = r.error.empty() ? kExitFailed : kExitBadInput;
     }

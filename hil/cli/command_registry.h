@@ -8,11 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "hil/exit_codes.h"
+
 namespace rapr::cli {
 
-/// Exit codes of `rapr`: 0 ok / assertions held, 1 a result that failed (no IK solution, failed
-/// check), 2 bad input (usage, malformed file), 3 an internal or environment error.
-enum ExitCode : int { kExitOk = 0, kExitFailed = 1, kExitBadInput = 2, kExitInternal = 3 };
+/// Exit codes of `rapr`: hil/exit_codes.h.
+using ::rapr::ExitCode;
+using ::rapr::kExitBadInput;
+using ::rapr::kExitFailed;
+using ::rapr::kExitInternal;
+using ::rapr::kExitInterrupted;
+using ::rapr::kExitOk;
+using ::rapr::kExitPeerLost;
 
 /// Thrown by a subcommand's callback to end `rapr` with `code` after printing `message` to stderr.
 struct Exit {

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <complex>
 
+#include "hil/sim/controller_half.h"
+#include "hil/sim/plant_half.h"
+
 namespace rapr::sim {
 
 namespace {
@@ -14,8 +17,31 @@ double AngleBetween(const robot::Matrix3d& A, const robot::Matrix3d& B) {
 }
 }  // namespace
 
+std::vector<double> ReplayCheckTimes(const Phase& ph, double t0, size_t taught, double T) {
+  std::vector<double> out;
+  double tt = t0;
+  for (const Segment& s : ph.trajectory) {
+    if (s.kind == Segment::Kind::kReplay)
+      for (size_t k = 0; k < taught; ++k)
+        out.push_back(tt + (k + 1) * (s.replay_segment_s + s.replay_hold_s) - T);
+    tt += s.duration_s;
+  }
+  return out;
+}
+
 RunMetrics::RunMetrics(const Scenario& scenario, const Pose& home, double period_s)
     : sc_(scenario), home_(home), T_(period_s) {}
+
+void RunMetrics::OnPhaseBegin(Session& session, size_t pi) {
+  const Phase& ph = sc_.phases[pi];
+  PlantHalf* plant = session.driver().plant();
+  ControllerHalf* ctrl = session.driver().controller();
+  const Vector3d p0 =
+      plant ? Vector3d(Eigen::Map<const Vector3d>(plant->data()->xpos + 3 * plant->platform_body()))
+            : Vector3d::Zero();
+  const double t0 = session.driver().time_s();
+  BeginPhase(ph, p0, ReplayCheckTimes(ph, t0, ctrl ? ctrl->taught().size() : 0, T_));
+}
 
 void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
                             std::vector<double> replay_check_times_s) {
@@ -31,24 +57,28 @@ void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start
     fit_a_.clear();
     fit_t_.clear();
     fit_freq_ = phase.op.frequency_hz;
+    const size_t n = static_cast<size_t>(std::llround(phase.duration_s / T_)) + 1;
+    fit_F_.reserve(n);
+    fit_v_.reserve(n);
+    fit_a_.reserve(n);
+    fit_t_.reserve(n);
   }
 }
 
-void RunMetrics::Add(const TickSample& s) {
-  const plugin::TickRecord& r = *s.record;
+void RunMetrics::Add(const TickRow& r) noexcept {
   const Phase& ph = *phase_;
   const OperatorSpec& op = ph.op;
   ++ticks_;
   const Vector3d p = r.pose_true.p_WP_W;
-  const Vector3d pe = p - r.target.pose.p_WP_W;
-  closure_max_ = std::max(closure_max_, s.closure_violation_m);
+  const Vector3d pe = p - r.pose_target.p_WP_W;
+  closure_max_ = std::max(closure_max_, r.closure_violation_m);
   fk_max_ = std::max(fk_max_, (r.pose_est.p_WP_W - p).norm());
   for (int j = 0; j < 9; ++j) peak_tau_ = std::max(peak_tau_, std::abs(r.tau_cmd_Nm[j]));
   sat_ticks_ += (r.controller_flags & control::kFlagSaturated) != 0;
   fault_ticks_ += (r.controller_flags & control::kFlagFault) != 0;
   if (ticks_ > 11) {  // skip the first 11 ticks: the start transient of the constraint solver
-    peak_lin_ = std::max(peak_lin_, s.platform_accel_mps2.norm());
-    peak_ang_ = std::max(peak_ang_, s.platform_accel_rad_per_s2.norm());
+    peak_lin_ = std::max(peak_lin_, r.A_WP_W.head<3>().norm());
+    peak_ang_ = std::max(peak_ang_, r.A_WP_W.tail<3>().norm());
   }
   const Vector3d z = r.pose_true.R_WB.col(2);
   tilt_max_ = std::max(tilt_max_, std::acos(std::min(1.0, z.z())) * kRadToDeg);
@@ -62,22 +92,21 @@ void RunMetrics::Add(const TickSample& s) {
     track_sum2_ += pe.squaredNorm();
     ++track_n_;
     orient_max_ =
-        std::max(orient_max_, AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg);
-    while (replay_idx_ < replay_checks_.size() && s.time_s >= replay_checks_[replay_idx_]) {
+        std::max(orient_max_, AngleBetween(r.pose_true.R_WB, r.pose_target.R_WB) * kRadToDeg);
+    while (replay_idx_ < replay_checks_.size() && r.time_after_s >= replay_checks_[replay_idx_]) {
       replay_max_ = std::max(replay_max_, pe.norm());
       ++replay_idx_;
     }
   } else {
     // Passivity seen from the operator port: storage = kinetic energy + the controller's spring
     // energy (gravity is compensated); it may not grow by more than the operator's work.
-    const double S = s.kinetic_energy_J + s.spring_energy_J;
+    const double S = r.kinetic_energy_J + r.spring_energy_J;
     if (!S0_set_) {
       S0_ = S;
       S0_set_ = true;
     }
-    W_op_ += (s.op_force_N.dot(s.handle_velocity.tail<3>()) +
-              s.op_torque_Nm.dot(s.handle_velocity.head<3>())) *
-             T_;
+    // Operator power: F · v + τ · ω of the handle (twist [v; ω]).
+    W_op_ += (r.op_force_N.dot(r.V_WH_W.head<3>()) + r.op_torque_Nm.dot(r.V_WH_W.tail<3>())) * T_;
     passivity_excess_ = std::max(passivity_excess_, S - S0_ - W_op_);
     if (op.kind == OperatorSpec::Kind::kNone)
       drift_max_ = std::max(drift_max_, (p - p_phase_start_).norm());
@@ -86,20 +115,22 @@ void RunMetrics::Add(const TickSample& s) {
           (p.head<2>() - sc_.controller.wall.centre_xy_m).norm() - sc_.controller.wall.radius_m;
       if (pen > 0) {
         pen_max_ = std::max(pen_max_, pen);
-        wall_force_max_ = std::max(wall_force_max_, s.ft_force_N.head<2>().norm());
+        wall_force_max_ = std::max(wall_force_max_, r.ft_force_N.head<2>().norm());
       }
     }
-    const double tp = s.phase_time_s;
+    const double tp = r.phase_time_s;
     if (op.kind == OperatorSpec::Kind::kSinusoid && tp >= op.start_s + 1.0 / op.frequency_hz &&
         tp < op.stop_s) {
-      fit_F_.push_back(s.ft_force_N[op.axis]);
-      fit_v_.push_back(r.twist_true[op.axis]);
-      fit_a_.push_back(s.platform_accel_mps2[op.axis]);
-      fit_t_.push_back(tp);
+      if (fit_F_.size() < fit_F_.capacity()) {  // reserved at BeginPhase: no allocation here
+        fit_F_.push_back(r.ft_force_N[op.axis]);
+        fit_v_.push_back(r.V_WP_W[op.axis]);
+        fit_a_.push_back(r.A_WP_W[op.axis]);
+        fit_t_.push_back(tp);
+      }
     }
   }
   final_pos_ = pe.norm();
-  final_ori_ = AngleBetween(r.pose_true.R_WB, r.target.pose.R_WB) * kRadToDeg;
+  final_ori_ = AngleBetween(r.pose_true.R_WB, r.pose_target.R_WB) * kRadToDeg;
 }
 
 std::map<std::string, double> RunMetrics::Finish() const {

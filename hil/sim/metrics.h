@@ -1,5 +1,7 @@
-// The scenario metrics (the names KnownMetrics() lists), accumulated tick by tick from what the
-// plugin recorded and what the plant shows (validation data: the controller never sees it).
+// The scenario metrics (the names KnownMetrics() lists), accumulated tick by tick from the session's
+// rows (controller estimate and plant truth: validation data, the controller never sees it). An
+// observer of the in-process session (session.h); it needs the plant half for the platform's
+// position at each phase start.
 #pragma once
 
 #include <map>
@@ -7,34 +9,25 @@
 #include <vector>
 
 #include "hil/sim/scenario.h"
-#include "plugin/mujoco/hil_plugin.h"
+#include "hil/sim/session.h"
 
 namespace rapr::sim {
 
-/// One tick as the metrics see it. Forces and velocities in the world frame.
-struct TickSample {
-  const plugin::TickRecord* record = nullptr;
-  double phase_time_s = 0;                 ///< time since the phase began (before the tick's step)
-  double time_s = 0;                       ///< bench time after the tick's step
-  Vector3d ft_force_N = Vector3d::Zero();  ///< handle F/T: the force the operator puts through it
-  Vector3d op_force_N = Vector3d::Zero(),
-           op_torque_Nm = Vector3d::Zero();     ///< operator wrench applied
-  Vector6d handle_velocity = Vector6d::Zero();  ///< [angular; linear] (mj_objectVelocity order)
-  Vector3d platform_accel_mps2 = Vector3d::Zero(), platform_accel_rad_per_s2 = Vector3d::Zero();
-  double closure_violation_m = 0;  ///< largest connect-equality violation
-  double kinetic_energy_J = 0;     ///< MuJoCo's
-  double spring_energy_J = 0;      ///< 1/2 zeta^T K zeta when a task-mode spring acts, else 0
-};
-
-class RunMetrics {
+class RunMetrics final : public SessionObserver {
  public:
   RunMetrics(const Scenario& scenario, const Pose& home, double period_s);
+
   /// Starts a phase. `replay_check_times_s`: bench times at which a replayed pose must be reached.
+  /// Reserves the admittance fit's samples for the phase (no allocation per tick).
   void BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
                   std::vector<double> replay_check_times_s);
-  void Add(const TickSample& s);
+  void Add(const TickRow& row) noexcept;
   /// Every metric by name (the admittance fit ones only when a sinusoidal push ran long enough).
   std::map<std::string, double> Finish() const;
+
+  // SessionObserver: BeginPhase from the session's plant and controller halves, Add every tick.
+  void OnPhaseBegin(Session& session, size_t phase) override;
+  void OnTick(Session& /*session*/, const TickRow& row) noexcept override { Add(row); }
 
  private:
   const Scenario& sc_;
@@ -58,5 +51,9 @@ class RunMetrics {
   std::vector<double> fit_F_, fit_v_, fit_a_, fit_t_;
   double fit_freq_ = 0;
 };
+
+/// Bench times at which the replay of taught pose k must have arrived (end of its hold), for a
+/// phase starting at t0 with `taught` poses taught so far.
+std::vector<double> ReplayCheckTimes(const Phase& phase, double t0, size_t taught, double period_s);
 
 }  // namespace rapr::sim

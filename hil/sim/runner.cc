@@ -9,10 +9,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "hil/sim/hil_session.h"
+#include "hil/sim/inprocess_driver.h"
 #include "hil/sim/metrics.h"
-#include "hil/sim/tick_log.h"
-#include "hil/sim/trajectory.h"
+#include "hil/sim/run_log.h"
 
 namespace rapr::sim {
 
@@ -33,36 +32,17 @@ std::string FileHash(const std::string& path) {
 namespace {
 
 using json = nlohmann::json;
-using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-// Bench times at which the replay of taught pose k must have arrived (end of its hold).
-std::vector<double> ReplayCheckTimes(const Phase& ph, double t0, size_t taught, double T) {
-  std::vector<double> out;
-  double tt = t0;
-  for (const Segment& s : ph.trajectory) {
-    if (s.kind == Segment::Kind::kReplay)
-      for (size_t k = 0; k < taught; ++k)
-        out.push_back(tt + (k + 1) * (s.replay_segment_s + s.replay_hold_s) - T);
-    tt += s.duration_s;
-  }
-  return out;
-}
 
 // Progress: a bar on a terminal, a line every 10 % otherwise.
-class Progress {
+class Progress final : public SessionObserver {
  public:
   Progress(bool on, const std::string& name, uint64_t total)
       : on_(on && total > 0), tty_(on_ && isatty(fileno(stderr))), name_(name), total_(total) {}
   ~Progress() {
-    if (tty_) std::fprintf(stderr, "\n");
+    if (tty_ && last_ >= 0) std::fprintf(stderr, "\n");
   }
-  void Update(uint64_t done, double t) {
+  void OnTick(Session& s, const TickRow& row) noexcept override { Update(s.tick(), row.time_after_s); }
+  void Update(uint64_t done, double t) noexcept {
     if (!on_) return;
     int pct = static_cast<int>(100.0 * done / total_);
     if (tty_ && pct != last_) {
@@ -87,154 +67,83 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   RunResult res;
   namespace fs = std::filesystem;
   std::string e;
-  std::unique_ptr<HilSession> session = HilSession::Create(sc, &e);
-  if (!session) {
+  std::error_code ec;
+  if (opt.write_log) fs::create_directories(opt.out_dir, ec);
+  std::unique_ptr<InProcessDriver> driver =
+      InProcessDriver::Create(sc, opt.write_log ? opt.out_dir : "", &e);
+  if (!driver) {
     res.error = e;
     return res;
   }
-  mjModel* m = session->model();
-  mjData* d = session->data();
-  plugin::HilPlugin* P = &session->plugin();
-  const int handle_body = P->handle_body();
-  const int platform_body = P->platform_body();
-  const int platform_dof = m->body_dofadr[platform_body];
-  const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  res.warnings = driver->plant()->warnings();
+  for (const std::string& w : res.warnings) std::fprintf(stderr, "rapr: warning: %s\n", w.c_str());
+  plugin::HilPlugin* P = driver->plant()->plugin();
+  const std::string plant_scene = driver->plant()->scene_file();
 
-  TickLog log;
+  Session session(sc, driver.get());
+  RunLog log;
   if (opt.write_log) {
-    std::error_code ec;
-    fs::create_directories(opt.out_dir, ec);
-    res.log_path = (fs::path(opt.out_dir) / "log.csv").string();
-    if (!log.Open(res.log_path, robot::JointNames(P->robot()), &res.error)) return res;
+    RunLogOptions lo;
+    lo.dir = opt.out_dir;
+    lo.zstd = opt.log_zstd;
+    lo.writer.sides = LogSides::kAll;
+    lo.writer.precision = opt.log_precision;
+    lo.writer.every_n_ticks = opt.log_every_n_ticks;
+    lo.qpos_every_n_ticks = opt.log_qpos_every_n_ticks;
+    if (!log.Open(lo, robot::JointNames(P->robot()), driver->plant()->model()->nq, &res.error))
+      return res;
+    res.log_path = log.path();
     json side = {{"scenario", sc.name},
                  {"scenario_file", sc.file},
                  {"description", sc.description},
                  {"robot_file", sc.robot_file},
                  {"robot_file_fnv1a64", FileHash(sc.robot_file)},
-                 {"scene_file", sc.scene_file},
-                 {"scene_file_fnv1a64", FileHash(sc.scene_file)},
+                 {"controller_robot_file", sc.robot_file},
+                 {"controller_robot_file_fnv1a64", FileHash(sc.robot_file)},
+                 {"plant_robot_file", sc.plant_robot_file},
+                 {"plant_robot_file_fnv1a64", FileHash(sc.plant_robot_file)},
+                 {"scene_file", plant_scene},
+                 {"scene_file_fnv1a64", FileHash(plant_scene)},
+                 {"scene_generated", sc.scene_file.empty()},
                  {"rapr_bench_version", RAPR_VERSION_STR},
                  {"mujoco_version", mj_version()},
                  {"seed", sc.seed},
                  {"period_us", sc.period_us},
                  {"substeps", sc.substeps},
                  {"drives", sc.drives},
-                 {"columns_units", "in the CSV header names"}};
+                 {"log_file", fs::path(log.path()).filename().string()},
+                 {"log_every_n_ticks", opt.log_every_n_ticks},
+                 {"log_precision", opt.log_precision == LogPrecision::kExact ? "exact" : "compact"},
+                 {"qpos_file", opt.log_qpos_every_n_ticks > 0
+                                   ? json(fs::path(log.qpos_path()).filename().string())
+                                   : json(nullptr)},
+                 {"qpos_every_n_ticks", opt.log_qpos_every_n_ticks},
+                 {"columns_units", "in the CSV header names (hil/sim/log_schema.h)"}};
     std::ofstream(fs::path(opt.out_dir) / "log.json") << side.dump(2) << "\n";
+    session.AddObserver(&log);
   }
-
   const double T = sc.period_us * 1e-6;
-  const int64_t period_ns = int64_t{sc.period_us} * 1000;
-  const uint64_t total_ticks = static_cast<uint64_t>(std::llround(sc.duration_s() / T));
   RunMetrics metrics(sc, P->robot().home, T);
-  Progress progress(opt.progress, sc.name, total_ticks);
-  std::unique_ptr<rt::Pacer> pacer;
-  int64_t wake_ns = 0, late_ns = 0;
-  if (opt.realtime) {
-    rt::RtReport& R = res.realtime;
-    R.latency_name = "tick (encoders -> controller -> drives -> mj_step)";
-    R.wake_late_ns.Reserve(total_ticks);
-    R.period_ns.Reserve(total_ticks);
-    R.sync_to_feedback_ns.Reserve(total_ticks);
-    rt::EnterRealtime(&R);
-    pacer = std::make_unique<rt::Pacer>(period_ns);
-  }
-  const auto wall_t0 = std::chrono::steady_clock::now();
-  std::vector<Pose> taught;
-  Pose start_pose = P->robot().home;
-  control::ControlMode prev_mode = control::ControlMode::kTask;
-  uint64_t tick = 0;
-  bool stopped = false;
+  session.AddObserver(&metrics);
+  Progress progress(opt.progress, sc.name, session.total_ticks());
+  session.AddObserver(&progress, 20);
+  for (const auto& [o, n] : opt.observers) session.AddObserver(o, n);
 
-  for (size_t pi = 0; pi < sc.phases.size() && !stopped; ++pi) {
-    const Phase& ph = sc.phases[pi];
-    const double t0 = d->time;
-    // After a collaborative phase the trajectory starts where the robot is (as the controller sees
-    // it).
-    if (pi > 0 && prev_mode != control::ControlMode::kTask) start_pose = P->last_tick().pose_est;
-    Trajectory traj(ph.trajectory, start_pose, t0, taught);
-    P->controller().SetMode(ph.mode);
-    P->SetTargetSource(&traj);
-    metrics.BeginPhase(ph, Eigen::Map<const Vector3d>(d->xpos + 3 * platform_body),
-                       ReplayCheckTimes(ph, t0, taught.size(), T));
-    const Vector3d handle_start =
-        handle_body >= 0 ? Vector3d(Eigen::Map<const Vector3d>(d->xpos + 3 * handle_body))
-                         : Vector3d::Zero();
-    const Eigen::Matrix3d R_grip =
-        handle_body >= 0 ? Eigen::Matrix3d(Eigen::Map<const RowMajor3>(d->xmat + 9 * handle_body))
-                         : Eigen::Matrix3d::Identity();
-    const uint64_t n = static_cast<uint64_t>(std::llround(ph.duration_s / T));
-    size_t rec_idx = 0;
-    for (uint64_t k = 0; k < n; ++k, ++tick) {
-      if (opt.stop && opt.stop->load()) {
-        stopped = res.interrupted = true;
-        break;
-      }
-      TickSample s;
-      s.phase_time_s = d->time - t0;
-      ApplyOperatorWrench(m, d, ph.op, handle_body, handle_start, R_grip, s.phase_time_s,
-                          &s.op_force_N, &s.op_torque_Nm);
-      if (pacer) {
-        late_ns = pacer->WaitNext();
-        const int64_t now = NowNs();
-        res.realtime.wake_late_ns.Add(late_ns);
-        if (wake_ns) res.realtime.period_ns.Add(now - wake_ns);
-        wake_ns = now;
-      }
-      for (int j = 0; j < sc.substeps; ++j) mj_step(m, d);  // the plugin ticks in the first
-      if (pacer) {
-        rt::RtReport& R = res.realtime;
-        const int64_t done = NowNs();
-        R.sync_to_feedback_ns.Add(done - wake_ns);
-        ++R.cycles;
-        // The tick's work must end within one period of its deadline (a late wake-up counts).
-        if (done - wake_ns + late_ns > period_ns) ++R.deadline_misses;
-      }
-      if (!std::isfinite(d->qpos[0]) || !std::isfinite(d->qvel[0])) {
-        res.error = "the simulation diverged at t = " + std::to_string(d->time) + " s";
-        stopped = true;
-        break;
-      }
-      const plugin::TickRecord& r = P->last_tick();
-      s.record = &r;
-      s.time_s = d->time;
-      // Teach: record the pose the controller sees.
-      for (; rec_idx < ph.record_at_s.size() && s.phase_time_s + 1e-12 >= ph.record_at_s[rec_idx];
-           ++rec_idx)
-        taught.push_back(r.pose_est);
-      // F/T in the world frame, signed as the force the operator puts through the handle.
-      Vector3d ft_t = Vector3d::Zero();
-      if (ft_site >= 0) {
-        Eigen::Map<const RowMajor3> Rs(d->site_xmat + 9 * ft_site);
-        s.ft_force_N = -(Rs * r.ft_wrench.head<3>());
-        ft_t = -(Rs * r.ft_wrench.tail<3>());
-      }
-      for (int i = 0; i < d->nefc; ++i)
-        if (d->efc_type[i] == mjCNSTR_EQUALITY)
-          s.closure_violation_m = std::max(s.closure_violation_m, std::abs(d->efc_pos[i]));
-      Eigen::Map<const RowMajor3> Rp(d->xmat + 9 * platform_body);
-      s.platform_accel_mps2 = Eigen::Map<const Vector3d>(d->qacc + platform_dof);
-      s.platform_accel_rad_per_s2 = Rp * Eigen::Map<const Vector3d>(d->qacc + platform_dof + 3);
-      s.kinetic_energy_J = d->energy[1];
-      if (ph.mode == control::ControlMode::kVirtualWall &&
-          (r.controller_flags & control::kFlagOutsideWall)) {
-        const Vector6d& zeta = P->controller().impedance().zeta;
-        s.spring_energy_J = 0.5 * zeta.dot(sc.controller.task_gains.K * zeta);
-      }
-      if (handle_body >= 0)
-        mj_objectVelocity(m, d, mjOBJ_BODY, handle_body, s.handle_velocity.data(), 0);
-      metrics.Add(s);
-      log.Row(pi, r, s.ft_force_N, ft_t, s.op_force_N, s.closure_violation_m);
-      progress.Update(tick + 1, d->time);
-    }
-    prev_mode = ph.mode;
-    start_pose = traj.final_pose();
+  SessionOptions so;
+  so.stop = opt.stop;
+  so.realtime = opt.realtime;
+  SessionResult sr = session.Run(so);
+  res.realtime = std::move(sr.realtime);
+  res.interrupted = sr.interrupted;
+  if (sr.failed) res.error = sr.error;
+  if (opt.write_log) {
+    std::string le;
+    if (!log.Close(&le) && res.error.empty()) res.error = le;
   }
-  log.Close();
-  res.wall_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_t0).count();
-  res.sim_time_s = d->time;
-  res.ticks = tick;
+  res.wall_time_s = sr.wall_time_s;
+  res.sim_time_s = sr.sim_time_s;
+  res.ticks = sr.ticks;
+  const bool stopped = !sr.completed;
   res.metrics = metrics.Finish();
   auto& M = res.metrics;
   res.assertions_hold = true;
@@ -295,8 +204,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     std::ofstream md(fs::path(opt.out_dir) / "report.md");
     md << "# rapr run: " << sc.name << "\n\n"
        << sc.description << "\n\n"
-       << "- scenario file: `" << sc.file << "`\n- robot file: `" << sc.robot_file << "` (fnv1a64 "
-       << FileHash(sc.robot_file) << ")\n- drives: " << sc.drives << "\n- " << res.ticks
+       << "- scenario file: `" << sc.file << "`\n- controller robot file: `" << sc.robot_file
+       << "` (fnv1a64 " << FileHash(sc.robot_file) << ")\n- plant robot file: `"
+       << sc.plant_robot_file << "` (fnv1a64 " << FileHash(sc.plant_robot_file)
+       << ")\n- drives: " << sc.drives << "\n- " << res.ticks
        << " ticks of " << sc.period_us << " us, " << res.sim_time_s << " s simulated in "
        << res.wall_time_s << " s\n- result: "
        << (res.completed ? (res.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED")
@@ -307,7 +218,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
          << (c.pass ? "ok" : "**FAILED**") << " |\n";
     md << "\n| metric | value |\n|---|---|\n";
     for (const auto& [k, v] : M) md << "| " << k << " | " << v << " |\n";
-    md << "\nPer-tick log: `log.csv` (units in the column names), sidecar `log.json`.\n";
+    md << "\nPer-tick log: `" << fs::path(res.log_path).filename().string()
+       << "` (units in the column names), sidecar `log.json`.\n";
   }
   return res;
 }

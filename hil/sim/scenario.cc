@@ -240,6 +240,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     return p.lexically_normal().string();
   };
   s.robot_file = resolve("robot", "scenes/robot/rapr9.yaml");
+  s.plant_robot_file = s.robot_file;
+  const bool scene_given = top.Has("scene");
   s.scene_file = resolve("scene", "scenes/rapr9.xml");
   if (top.Has("period_us")) s.period_us = static_cast<int>(top["period_us"].Positive());
   if (top.Has("substeps")) {
@@ -254,11 +256,27 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
       top["drives"].Fail("expected ideal or canopen");
   }
 
+  // A robot file of the plant's or the controller's own (as-built plant vs nominal model): a path
+  // relative to the scenario file, as `robot`.
+  auto resolve_in = [&](Node n, const std::string& key) {
+    fs::path p = n[key].Str();
+    if (p.is_relative()) p = dir / p;
+    if (!fs::exists(p)) n[key].Fail("file not found: " + p.string());
+    return p.lexically_normal().string();
+  };
   if (top.Has("plant")) {
     Node pl = top["plant"];
-    pl.Only({"joint_friction_scale"});
+    pl.Only({"joint_friction_scale", "robot_file"});
     if (pl.Has("joint_friction_scale")) s.joint_friction_scale = pl["joint_friction_scale"].NonNeg();
+    if (pl.Has("robot_file")) s.plant_robot_file = resolve_in(pl, "robot_file");
   }
+  if (top.Has("controller") && top["controller"].Has("robot_file"))
+    s.robot_file = resolve_in(top["controller"], "robot_file");
+  // The plant's scene: the one given, else the committed scene when the plant is the default
+  // robot, else generated from the plant's robot file when the run starts.
+  const std::string default_robot =
+      (fs::path(source_dir) / "scenes/robot/rapr9.yaml").lexically_normal().string();
+  if (!scene_given && s.plant_robot_file != default_robot) s.scene_file.clear();
 
   robot::RobotDescription robot;
   try {
@@ -266,11 +284,18 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   } catch (const robot::RobotFileError& e) {
     throw ScenarioError(path, "robot", 0, e.what());
   }
+  if (s.plant_robot_file != s.robot_file) {
+    try {
+      robot::LoadRobotDescription(s.plant_robot_file);
+    } catch (const robot::RobotFileError& e) {
+      throw ScenarioError(path, "plant.robot_file", 0, e.what());
+    }
+  }
   s.controller = control::ControllerConfig::FromDescription(robot);
   if (top.Has("controller")) {
     Node c = top["controller"];
-    c.Only({"include_link_gravity", "include_link_inertia", "saturation", "velocity_filter_hz",
-            "collaborative_damping", "gains", "wall", "tau0_Nm"});
+    c.Only({"robot_file", "include_link_gravity", "include_link_inertia", "saturation",
+            "velocity_filter_hz", "collaborative_damping", "gains", "wall", "tau0_Nm"});
     if (c.Has("include_link_gravity"))
       s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
     if (c.Has("include_link_inertia"))

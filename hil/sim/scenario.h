@@ -66,8 +66,16 @@ struct Assertion {
 
 struct Scenario {
   std::string file, name, description;
-  std::string robot_file;  ///< resolved
-  std::string scene_file;  ///< resolved
+  /// The controller's robot file (resolved): `controller.robot_file`, else `robot`, else the
+  /// project's scenes/robot/rapr9.yaml. Its model, gains and encoder zero offsets are the
+  /// controller's.
+  std::string robot_file;
+  /// The plant's robot file (resolved): `plant.robot_file`, else `robot`. The MuJoCo plant, the
+  /// drives' encoders (zero offsets) and torque limits come from it.
+  std::string plant_robot_file;
+  /// The plant's MJCF (resolved): `scene`, else scenes/rapr9.xml for the default robot file; empty
+  /// when the scene is generated from plant_robot_file at the start of the run.
+  std::string scene_file;
   int period_us = 500;
   int substeps = 1;
   uint64_t seed = 1;

@@ -4,6 +4,6 @@ add_library(rapr_split STATIC lockstep_bus.cc plant.cc controller.cc inprocess_p
                               log_compare.cc reference_run.cc)
 add_library(rapr::split ALIAS rapr_split)
 target_include_directories(rapr_split PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rapr_split PUBLIC rapr::sim rapr::time rapr::bus rapr::drives rapr::plugin Threads::Threads
+target_link_libraries(rapr_split PUBLIC rapr::sim rapr::tick rapr::time rapr::bus rapr::drives rapr::plugin Threads::Threads
                                  PRIVATE rapr::warnings)
 set_property(GLOBAL APPEND PROPERTY RAPR_CLI_LIBS rapr::split)

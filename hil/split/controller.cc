@@ -1,4 +1,6 @@
-// `rapr controller`: the CANopen master and plugin::ControllerSide over the buses.
+// `rapr controller`: the controller's half of the session loop (hil/sim/session.h) over the buses:
+// the CANopen master (MasterSide) and the scenario's controller (ControllerHalf over
+// tick::ControllerSide).
 #include <signal.h>
 
 #include <cmath>
@@ -6,17 +8,214 @@
 #include <filesystem>
 #include <memory>
 
-#include "hil/sim/hil_session.h"
-#include "hil/sim/scenario.h"
-#include "hil/sim/trajectory.h"
+#include "drives/master_side.h"
+#include "hil/sim/controller_half.h"
+#include "hil/sim/run_log.h"
+#include "hil/sim/session.h"
 #include "hil/split/lockstep_bus.h"
 #include "hil/split/split_common.h"
 #include "hil/split/split_run.h"
-#include "plugin/mujoco/controller_side.h"
+#include "plugin/tick/drive_config.h"
 
 namespace rapr::split {
 
-namespace fs = std::filesystem;
+namespace {
+
+class ControllerDriver final : public sim::TickDriver {
+ public:
+  ControllerDriver(const SplitOptions& opt, const sim::Scenario& sc, sim::ControllerHalf* ctrl,
+                   drives::MasterSide* master, LockstepBus* bus, uint32_t period_us,
+                   SplitResult* res)
+      : opt_(opt),
+        sc_(sc),
+        ctrl_(ctrl),
+        ms_(master),
+        bus_(bus),
+        period_us_(period_us),
+        res_(res),
+        dt_(sc.period_us * 1e-6 / sc.substeps) {}
+
+  auto OnFrame() {
+    return [this](int, const canopen::Frame& f) { ms_->master().OnFrame(f, bus_->router()); };
+  }
+
+  // Boot over the bus (CanopenDriveSystem::Reset's sequence), the plant's physics frozen.
+  // @return 0 or an exit code with *why.
+  int Boot(std::string* why, int boot_max_cycles) {
+    drives::Master& master = ms_->master();
+    const std::array<double, 9> zero_motor{};
+    master.Start(bus_->router());
+    for (cycle_ = 1;; ++cycle_) {
+      master.SetCommand(zero_motor.data(), true);
+      master.BeginCycle(period_us_, bus_->router());
+      if (master.state() == drives::MasterState::kOperational) {
+        bus_->SendMarkers(cycle_, kMarkerBootDone, 0);
+        return 0;
+      }
+      if (master.state() == drives::MasterState::kFailed ||
+          static_cast<int>(cycle_) >= boot_max_cycles) {
+        bus_->SendMarkers(cycle_, kMarkerAbort, 0);
+        *why = std::string(
+                   "controller: the master did not bring the nine drives to Operation enabled: ") +
+               master.error();
+        return kExitFailed;
+      }
+      bus_->SendMarkers(cycle_, kMarkerBooting, 0);
+      uint8_t flags;
+      WaitResult w = bus_->WaitCycle(cycle_, int64_t{opt_.peer_timeout_ms} * 1'000'000 * 10,
+                                     &flags, OnFrame());
+      if (w != WaitResult::kOk) {
+        *why = "controller: the plant vanished during the boot (cycle " + std::to_string(cycle_) +
+               ")";
+        return kExitPeerLost;
+      }
+      master.EndCycle();
+    }
+  }
+
+  void StartRealtime(uint64_t total_ticks) {
+    rt::EnterRealtime(&res_->rt);
+    res_->rt.wake_late_ns.Reserve(total_ticks + 16);
+    res_->rt.period_ns.Reserve(total_ticks + 16);
+    res_->rt.sync_to_feedback_ns.Reserve(total_ticks + 16);
+    pacer_ = std::make_unique<rt::Pacer>(int64_t{sc_.period_us} * 1000);
+  }
+
+  void BeginPhase(size_t pi, const sim::Phase&) override { ctrl_->BeginPhase(pi, t_sim_); }
+  void EndPhase(size_t) override { ctrl_->EndPhase(); }
+
+  sim::TickStatus Tick(sim::TickRow* row) noexcept override {
+    if (lost_ && ++lost_cycles_ > opt_.loss_cycles) return sim::TickStatus::kEnd;
+    const uint64_t done = row->tick - 1;  // ticks before this one
+    if (static_cast<int64_t>(row->tick) == opt_.die_at_tick) ::raise(SIGKILL);
+    const int64_t period_ns = int64_t{sc_.period_us} * 1000;
+    if (pacer_ && pending_send_) {
+      // Deadline: SYNC + RPDOs (built at the end of the previous cycle) go out now.
+      const int64_t late = pacer_->WaitNext();
+      const int64_t now = rt::MonotonicNs();
+      res_->rt.wake_late_ns.Add(late < 0 ? 0 : late);
+      if (last_wake_) res_->rt.period_ns.Add(now - last_wake_);
+      last_wake_ = now;
+      bus_->SendMarkers(cycle_, kMarkerStep, now);
+      sync_sent_ns_ = now;
+      ++res_->rt.cycles;
+    }
+    pending_send_ = false;
+    if (!lost_) {
+      uint8_t flags = 0;
+      const int64_t timeout = (pacer_ && done > 0)
+                                  ? (sync_sent_ns_ + period_ns * 9 / 10) - rt::MonotonicNs()
+                                  : int64_t{opt_.peer_timeout_ms} * 1'000'000;
+      const WaitResult w = bus_->WaitCycle(cycle_, timeout, &flags, OnFrame());
+      if (w == WaitResult::kOk && pacer_ && done > 0)
+        res_->rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns_);
+      if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
+        lost_ = true;
+        std::snprintf(why_, sizeof why_, "the plant aborted");
+      } else if (w == WaitResult::kSequence) {
+        lost_ = true;
+        std::snprintf(why_, sizeof why_, "cycle sequence broken");
+      } else if (w == WaitResult::kTimeout) {
+        if (pacer_ && done > 0) {
+          ++res_->rt.deadline_misses;
+          if (++consecutive_missing_ >= opt_.loss_cycles) {
+            lost_ = true;
+            std::snprintf(why_, sizeof why_, "no TPDO for %d cycles", consecutive_missing_);
+          }
+        } else {
+          lost_ = true;
+          std::snprintf(why_, sizeof why_, "no TPDO/marker within %d ms", opt_.peer_timeout_ms);
+        }
+      } else {
+        consecutive_missing_ = 0;
+      }
+      if (lost_) {
+        lost_cycles_ = 1;
+        loss_detected_tick_ = static_cast<int64_t>(done);
+        if (!opt_.quiet)
+          std::fprintf(
+              stderr,
+              "controller: plant lost after tick %llu (%s): master cycles on without feedback\n",
+              static_cast<unsigned long long>(done), why_);
+      }
+    } else {
+      bus_->Drain(OnFrame());
+    }
+    drives::JointFeedback fb;
+    ms_->ReadFeedback(&fb);
+    if (lost_ && safe_stop_cycles_ < 0 &&
+        ms_->master().state() == drives::MasterState::kSafeStop)
+      safe_stop_cycles_ = lost_cycles_;
+    // The controller (not after a loss: safe state, zero torque; the master quick-stops).
+    drives::JointCommand cmd;
+    if (!lost_) {
+      ctrl_->Tick(fb, t_sim_, &cmd);
+    } else {
+      cmd.torque_Nm.fill(0);
+      cmd.enable = true;  // the master in safe stop holds its quick stop whatever we ask
+    }
+    row->time_s = t_sim_;
+    ctrl_->AfterTick(row->phase_time_s, fb.fault_mask, row);
+    if (lost_) row->controller_flags = 0;
+    row->tau_cmd_Nm = cmd.torque_Nm;
+    row->master_state = static_cast<int>(ms_->master().state());
+    row->all_fresh = fb.all_fresh;
+    // Joint -> motor torque, SYNC + RPDOs.
+    ms_->WriteCommand(cmd, period_us_, bus_->router());
+    ++cycle_;
+    if (pacer_ && !lost_) {
+      pending_send_ = true;
+    } else {
+      bus_->SendMarkers(cycle_, lost_ ? kMarkerAbort : kMarkerStep, 0);
+    }
+    for (int s = 0; s < sc_.substeps; ++s) t_sim_ += dt_;  // d->time of the in-process run
+    return sim::TickStatus::kOk;
+  }
+
+  double time_s() const noexcept override { return t_sim_; }
+  sim::ControllerHalf* controller() noexcept override { return ctrl_; }
+
+  // After the loop: the last SYNC of a real-time run, the plant's last half-cycle, the end marker.
+  bool Finish() {
+    if (pacer_ && pending_send_) {
+      pacer_->WaitNext();
+      bus_->SendMarkers(cycle_, kMarkerStep, rt::MonotonicNs());
+    }
+    uint8_t flags;
+    const WaitResult w = bus_->WaitCycle(cycle_, int64_t{opt_.peer_timeout_ms} * 1'000'000, &flags,
+                                         [](int, const canopen::Frame&) {});
+    bus_->SendMarkers(cycle_ + 1, kMarkerEnd, 0);
+    return w == WaitResult::kOk;
+  }
+
+  bool lost() const { return lost_; }
+  uint32_t cycle() const { return cycle_; }
+  int safe_stop_cycles() const { return safe_stop_cycles_; }
+  int64_t loss_detected_tick() const { return loss_detected_tick_; }
+  const char* why() const { return why_; }
+
+ private:
+  const SplitOptions& opt_;
+  const sim::Scenario& sc_;
+  sim::ControllerHalf* ctrl_;
+  drives::MasterSide* ms_;
+  LockstepBus* bus_;
+  uint32_t period_us_;
+  SplitResult* res_;
+  const double dt_;  // MuJoCo's m->opt.timestep
+  double t_sim_ = 0;  // d->time of the in-process run
+  std::unique_ptr<rt::Pacer> pacer_;
+  int64_t last_wake_ = 0, sync_sent_ns_ = 0;
+  bool pending_send_ = false;  // real time: this cycle's frames wait for the deadline
+  int consecutive_missing_ = 0;
+  uint32_t cycle_ = 0;
+  bool lost_ = false;
+  int lost_cycles_ = 0, safe_stop_cycles_ = -1;
+  int64_t loss_detected_tick_ = -1;
+  char why_[96] = "";
+};
+
+}  // namespace
 
 SplitResult RunController(const SplitOptions& opt) {
   SplitResult res;
@@ -26,262 +225,80 @@ SplitResult RunController(const SplitOptions& opt) {
     return res;
   };
   sim::Scenario sc;
+  const std::string bad = detail::LoadScenario(opt.scenario_file, opt.source_dir, &sc);
+  if (!bad.empty()) return fail(kExitBadInput, bad);
   robot::RobotDescription robot;
-  const std::string bad =
-      detail::LoadScenarioAndRobot(opt.scenario_file, opt.source_dir, &sc, &robot);
-  if (!bad.empty()) return fail(2, bad);
-  std::unique_ptr<plugin::ControllerSide> side;
+  std::unique_ptr<tick::ControllerSide> side;
   try {
-    side = std::make_unique<plugin::ControllerSide>(robot, sc.controller, sc.period_us * 1e-6,
-                                                    sc.velocity_filter_hz);
+    robot = robot::LoadRobotDescription(sc.robot_file);
+    side = std::make_unique<tick::ControllerSide>(robot, sc.controller, sc.period_us * 1e-6,
+                                                  sc.velocity_filter_hz);
   } catch (const std::exception& e) {
-    return fail(2, e.what());
+    return fail(kExitBadInput, e.what());
   }
-  const drives::CanopenDriveSystemConfig dc = sim::CanopenConfigFor(robot, sc.period_us);
-  drives::Master master(dc.master);
+  const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(robot, sc.period_us);
+  std::unique_ptr<drives::MasterSide> master;
   std::unique_ptr<LockstepBus> bus;
   try {
+    master = std::make_unique<drives::MasterSide>(dc.master, dc.belt_ratio);
     bus = std::make_unique<LockstepBus>(opt.buses, Role::kController, opt.hub);
   } catch (const std::exception& ex) {
-    return fail(3, ex.what());
+    return fail(kExitInternal, ex.what());
   }
-  std::error_code ec;
-  fs::create_directories(opt.out_dir, ec);
-  res.log_path = (fs::path(opt.out_dir) / "controller.csv").string();
-  FILE* log = std::fopen(res.log_path.c_str(), "w");
-  if (!log) return fail(3, res.log_path + ": cannot write the log");
-  std::setvbuf(log, nullptr, _IOLBF, 1 << 16);
-  std::fprintf(log, "time_s,tick,phase,mode,controller_flags,drive_fault_mask,saturation_scale");
-  const std::array<std::string, 9> joint_names = robot::JointNames(robot);
-  detail::Names9(log, joint_names, "q_meas", "rad");
-  detail::Names9(log, joint_names, "qdot_est", "rad_per_s");
-  detail::Names9(log, joint_names, "tau_cmd", "Nm");
-  detail::PoseNames(log, "p_est");
-  detail::PoseNames(log, "p_target");
-  std::fprintf(log, ",master_state,all_fresh\n");
+  std::string e;
+  sim::RunLog log;
+  sim::RunLogOptions lo;
+  lo.dir = opt.out_dir;
+  lo.stem = "controller";
+  lo.writer.sides = sim::LogSides::kController;
+  lo.writer.precision = sim::LogPrecision::kExact;
+  if (!log.Open(lo, robot::JointNames(robot), 0, &e)) return fail(kExitInternal, e);
+  res.log_path = log.path();
 
   if (!opt.quiet)
     std::fprintf(stderr, "controller: %s, %d bus(es), looking for the plant...\n", sc.name.c_str(),
                  bus->num_buses());
-  if (!bus->WaitForPeers(opt.start_timeout_ms) || !bus->Handshake(opt.start_timeout_ms)) {
-    std::fclose(log);
-    return fail(3, "controller: no plant answered on every bus within " +
+  if (!bus->WaitForPeers(opt.start_timeout_ms) || !bus->Handshake(opt.start_timeout_ms))
+    return fail(kExitInternal, "controller: no plant answered on every bus within " +
                        std::to_string(opt.start_timeout_ms) + " ms");
-  }
-  auto on_frame = [&](int, const canopen::Frame& f) { master.OnFrame(f, bus->router()); };
-  const std::array<double, 9> zero_motor{};
-
-  // Boot over the bus (CanopenDriveSystem::Reset's sequence), the plant's physics frozen.
-  master.Start(bus->router());
-  uint32_t cycle = 1;
-  for (;; ++cycle) {
-    master.SetCommand(zero_motor.data(), true);
-    master.BeginCycle(dc.period_us, bus->router());
-    if (master.state() == drives::MasterState::kOperational) {
-      bus->SendMarkers(cycle, kMarkerBootDone, 0);
-      break;
-    }
-    if (master.state() == drives::MasterState::kFailed ||
-        static_cast<int>(cycle) >= dc.boot_max_cycles) {
-      bus->SendMarkers(cycle, kMarkerAbort, 0);
-      std::fclose(log);
-      return fail(1,
-                  std::string("controller: the master did not bring the nine drives to Operation "
-                              "enabled: ") +
-                      master.error());
-    }
-    bus->SendMarkers(cycle, kMarkerBooting, 0);
-    uint8_t flags;
-    WaitResult w =
-        bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000 * 10, &flags, on_frame);
-    if (w != WaitResult::kOk) {
-      std::fclose(log);
-      return fail(kExitPeerLost, "controller: the plant vanished during the boot (cycle " +
-                                     std::to_string(cycle) + ")");
-    }
-    master.EndCycle();
-  }
-  res.boot_cycles = cycle;
-  if (!opt.quiet)
-    std::fprintf(stderr, "controller: nine drives in Operation enabled after %u cycles\n", cycle);
-
-  // Real time.
-  std::unique_ptr<rt::Pacer> pacer;
-  const double T = sc.period_us * 1e-6;
-  const uint64_t total = static_cast<uint64_t>(std::llround(sc.duration_s() / T));
-  if (opt.realtime) {
-    rt::EnterRealtime(&res.rt);
-    res.rt.wake_late_ns.Reserve(total + 16);
-    res.rt.period_ns.Reserve(total + 16);
-    res.rt.sync_to_feedback_ns.Reserve(total + 16);
-    pacer = std::make_unique<rt::Pacer>(int64_t{sc.period_us} * 1000);
-  }
-  const int64_t period_ns = int64_t{sc.period_us} * 1000;
-  int64_t last_wake = 0, sync_sent_ns = 0;
-  bool pending_send = false;  // real time: this cycle's frames wait for the deadline
-  int consecutive_missing = 0;
-
-  const double dt = sc.period_us * 1e-6 / sc.substeps;  // MuJoCo's m->opt.timestep
-  double t_sim = 0;                                     // d->time of the in-process run
-  uint64_t tick = 0;
-  bool lost = false;
-  int lost_cycles = 0;
+  sim::ControllerHalf ctrl(sc, side.get(), robot.home);
+  ControllerDriver driver(opt, sc, &ctrl, master.get(), bus.get(), dc.period_us, &res);
   std::string why;
-  robot::Pose start_pose = robot.home;
-  control::ControlMode prev_mode = control::ControlMode::kTask;
-  std::vector<robot::Pose> taught;
-  drives::JointFeedback fb;
-  drives::JointCommand cmd;
-  for (size_t pi = 0; pi < sc.phases.size() && !(lost && lost_cycles > opt.loss_cycles); ++pi) {
-    const sim::Phase& ph = sc.phases[pi];
-    const double t0 = t_sim;
-    if (pi > 0 && prev_mode != control::ControlMode::kTask) start_pose = side->output().pose;
-    sim::Trajectory traj(ph.trajectory, start_pose, t0, taught);
-    side->controller().SetMode(ph.mode);
-    const uint64_t n = static_cast<uint64_t>(std::llround(ph.duration_s / T));
-    size_t rec_idx = 0;
-    for (uint64_t k = 0; k < n; ++k) {
-      if (lost && ++lost_cycles > opt.loss_cycles) break;
-      if (static_cast<int64_t>(tick + 1) == opt.die_at_tick) ::raise(SIGKILL);
-      const double tp = t_sim - t0;
-      if (pacer && pending_send) {
-        // Deadline: SYNC + RPDOs (built at the end of the previous cycle) go out now.
-        const int64_t late = pacer->WaitNext();
-        const int64_t now = rt::MonotonicNs();
-        res.rt.wake_late_ns.Add(late < 0 ? 0 : late);
-        if (last_wake) res.rt.period_ns.Add(now - last_wake);
-        last_wake = now;
-        bus->SendMarkers(cycle, kMarkerStep, now);
-        sync_sent_ns = now;
-        ++res.rt.cycles;
-      }
-      pending_send = false;
-      if (!lost) {
-        uint8_t flags = 0;
-        const int64_t timeout = (pacer && tick > 0)
-                                    ? (sync_sent_ns + period_ns * 9 / 10) - rt::MonotonicNs()
-                                    : int64_t{opt.peer_timeout_ms} * 1'000'000;
-        WaitResult w = bus->WaitCycle(cycle, timeout, &flags, on_frame);
-        if (w == WaitResult::kOk && pacer && tick > 0)
-          res.rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns);
-        if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
-          lost = true;
-          why = "the plant aborted";
-        } else if (w == WaitResult::kSequence) {
-          lost = true;
-          why = "cycle sequence broken";
-        } else if (w == WaitResult::kTimeout) {
-          if (pacer && tick > 0) {
-            ++res.rt.deadline_misses;
-            if (++consecutive_missing >= opt.loss_cycles) {
-              lost = true;
-              why = "no TPDO for " + std::to_string(consecutive_missing) + " cycles";
-            }
-          } else {
-            lost = true;
-            why = "no TPDO/marker within " + std::to_string(opt.peer_timeout_ms) + " ms";
-          }
-        } else {
-          consecutive_missing = 0;
-        }
-        if (lost) {
-          lost_cycles = 1;
-          res.peer_lost = true;
-          res.loss_detected_tick = static_cast<int64_t>(tick);
-          if (!opt.quiet)
-            std::fprintf(
-                stderr,
-                "controller: plant lost after tick %llu (%s): master cycles on without feedback\n",
-                static_cast<unsigned long long>(tick), why.c_str());
-        }
-      } else {
-        bus->Drain(on_frame);
-      }
-      // ReadFeedback (CanopenDriveSystem).
-      master.EndCycle();
-      fb.all_fresh = true;
-      fb.fault_mask = 0;
-      for (int j = 0; j < 9; ++j) {
-        const drives::MasterNodeFeedback& nf = master.feedback(j);
-        fb.motor_position_counts[j] = nf.position_counts;
-        fb.torque_actual_Nm[j] =
-            nf.torque_actual_per_mille * 1e-3 * master.rated_torque_Nm(j) * dc.belt_ratio;
-        fb.statusword[j] = nf.statusword;
-        if (nf.fault || !nf.fresh) fb.fault_mask |= 1u << j;
-        fb.all_fresh &= nf.fresh;
-      }
-      fb.cycle = master.cycle();
-      if (lost && res.safe_stop_cycles < 0 && master.state() == drives::MasterState::kSafeStop)
-        res.safe_stop_cycles = lost_cycles;
-      // The controller (not after a loss: safe state, zero torque; the master quick-stops).
-      control::Target target;
-      traj.Sample(t_sim, &target);
-      if (!lost) {
-        side->Tick(fb, &target, &cmd);
-      } else {
-        cmd.torque_Nm.fill(0);
-        cmd.enable = false;
-      }
-      const control::ControllerOutput& out = side->output();
-      ++tick;
-      // Log row (runner.cc column names).
-      std::fprintf(log, "%.17g,%llu,%zu,%d,%u,%u,%.17g", t_sim,
-                   static_cast<unsigned long long>(tick), pi, static_cast<int>(out.active_mode),
-                   lost ? 0u : out.flags, fb.fault_mask, out.saturation_scale);
-      for (double v : side->q_meas_rad()) std::fprintf(log, ",%.17g", v);
-      for (double v : side->qdot_est_rad_per_s()) std::fprintf(log, ",%.17g", v);
-      for (double v : cmd.torque_Nm) std::fprintf(log, ",%.17g", v);
-      detail::WritePose(log, out.pose);
-      detail::WritePose(log, side->target().pose);
-      std::fprintf(log, ",%s,%d\n", drives::MasterStateName(master.state()), fb.all_fresh ? 1 : 0);
-      while (rec_idx < ph.record_at_s.size() && tp + 1e-12 >= ph.record_at_s[rec_idx]) {
-        taught.push_back(out.pose);
-        ++rec_idx;
-      }
-      // WriteCommand (CanopenDriveSystem): joint -> motor torque, SYNC + RPDOs.
-      std::array<double, 9> motor{};
-      for (int j = 0; j < 9; ++j) motor[j] = cmd.torque_Nm[j] / dc.belt_ratio;
-      master.SetCommand(motor.data(), lost ? true : cmd.enable);
-      master.BeginCycle(dc.period_us, bus->router());
-      ++cycle;
-      if (pacer && !lost) {
-        pending_send = true;
-      } else {
-        bus->SendMarkers(cycle, lost ? kMarkerAbort : kMarkerStep, 0);
-      }
-      for (int s = 0; s < sc.substeps; ++s) t_sim += dt;
-    }
-    prev_mode = ph.mode;
-    start_pose = traj.final_pose();
-  }
-  res.ticks = tick;
-  if (lost) {
-    std::fclose(log);
-    char buf[320];
+  if (const int rc = driver.Boot(&why, dc.boot_max_cycles)) return fail(rc, why);
+  res.boot_cycles = driver.cycle();
+  if (!opt.quiet)
+    std::fprintf(stderr, "controller: nine drives in Operation enabled after %u cycles\n",
+                 driver.cycle());
+
+  sim::Session session(sc, &driver);
+  if (opt.realtime) driver.StartRealtime(session.total_ticks());
+  session.AddObserver(&log);
+  const sim::SessionResult sr = session.Run(sim::SessionOptions{});
+  res.ticks = sr.ticks;
+  std::string le;
+  const bool log_ok = log.Close(&le);
+  res.peer_lost = driver.lost();
+  res.loss_detected_tick = driver.loss_detected_tick();
+  res.safe_stop_cycles = driver.safe_stop_cycles();
+  if (driver.lost()) {
+    char buf[640];
     std::snprintf(
         buf, sizeof buf,
         "controller: plant lost after tick %lld (%s); safe stop: master %s (%s) %d cycle(s) "
         "after the loss, quick stop sent to every drive",
-        static_cast<long long>(res.loss_detected_tick), why.c_str(),
-        drives::MasterStateName(master.state()), master.error(), res.safe_stop_cycles);
+        static_cast<long long>(driver.loss_detected_tick()), driver.why(),
+        drives::MasterStateName(master->master().state()), master->master().error(),
+        driver.safe_stop_cycles());
     res.message = buf;
     res.exit_code = kExitPeerLost;
     return res;
   }
-  if (pacer && pending_send) {
-    pacer->WaitNext();
-    bus->SendMarkers(cycle, kMarkerStep, rt::MonotonicNs());
-  }
-  // The plant's last half-cycle, then the end marker.
-  uint8_t flags;
-  WaitResult w = bus->WaitCycle(cycle, int64_t{opt.peer_timeout_ms} * 1'000'000, &flags,
-                                [](int, const canopen::Frame&) {});
-  bus->SendMarkers(cycle + 1, kMarkerEnd, 0);
-  std::fclose(log);
-  res.message = "controller: " + std::to_string(tick) + " ticks, boot " +
+  if (!log_ok) return fail(kExitInternal, le);
+  const bool last = driver.Finish();
+  res.message = "controller: " + std::to_string(res.ticks) + " ticks, boot " +
                 std::to_string(res.boot_cycles) + " cycles, master " +
-                drives::MasterStateName(master.state()) +
-                (w == WaitResult::kOk ? "" : " (the plant's last cycle did not arrive)");
+                drives::MasterStateName(master->master().state()) +
+                (last ? "" : " (the plant's last cycle did not arrive)");
   return res;
 }
 

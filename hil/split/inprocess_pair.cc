@@ -14,13 +14,13 @@ SplitResult RunInProcessPair(const SplitOptions& options) {
       spec = bus::ParseBusSpec(s);
     } catch (const std::exception& e) {
       SplitResult r;
-      r.exit_code = 2;
+      r.exit_code = kExitBadInput;
       r.message = e.what();
       return r;
     }
     if (spec.kind != bus::BusSpec::Kind::kInProcess) {
       SplitResult r;
-      r.exit_code = 2;
+      r.exit_code = kExitBadInput;
       r.message =
           "split: '" + s + "': both sides in one process need in-process buses (inproc:NAME)";
       return r;

@@ -1,142 +1,72 @@
 #include "hil/split/log_compare.h"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <vector>
+
+#include "hil/sim/log_reader.h"
 
 namespace rapr::split {
 
 namespace {
-
-struct Csv {
-  std::vector<std::string> names;
-  std::vector<std::vector<std::string>> rows;
-};
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.push_back("");
-  return out;
+std::string Num(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
 }
-
-bool Read(const std::string& path, Csv* csv, std::string* error) {
-  std::ifstream f(path);
-  if (!f) {
-    *error = path + ": cannot read";
-    return false;
-  }
-  std::string line;
-  if (!std::getline(f, line)) {
-    *error = path + ": empty (no header)";
-    return false;
-  }
-  csv->names = Split(line);
-  int n = 1;
-  while (std::getline(f, line)) {
-    ++n;
-    if (line.empty()) continue;
-    csv->rows.push_back(Split(line));
-    if (csv->rows.back().size() != csv->names.size()) {
-      *error = path + ":" + std::to_string(n) + ": " + std::to_string(csv->rows.back().size()) +
-               " cells, the header has " + std::to_string(csv->names.size());
-      return false;
-    }
-  }
-  return true;
-}
-
-// runner.cc's printf format of a column.
-const char* RunnerFormat(const std::string& c) {
-  auto starts = [&](const char* p) { return c.rfind(p, 0) == 0; };
-  if (c == "time_s") return "%.6f";
-  if (c == "tick" || c == "phase" || c == "mode" || c == "controller_flags" ||
-      c == "drive_fault_mask")
-    return "%.0f";
-  if (c == "saturation_scale") return "%.6g";
-  if (starts("q_meas") || starts("q_true") || starts("p_")) return "%.9g";
-  if (starts("qdot_est") || starts("tau_")) return "%.7g";
-  if (starts("ft_") || starts("op_")) return "%.6g";
-  if (c == "closure_violation_m") return "%.4g";
-  return nullptr;
-}
-
 }  // namespace
 
 LogComparison CompareLogs(const std::string& reference, const std::string& candidate,
-                          double tolerance, bool runner_format, bool all_rows) {
+                          double tolerance, bool all_rows) {
   LogComparison r;
-  Csv a, b;
-  if (!Read(reference, &a, &r.error) || !Read(candidate, &b, &r.error)) return r;
-  std::map<std::string, size_t> ia;
-  for (size_t i = 0; i < a.names.size(); ++i) ia[a.names[i]] = i;
+  sim::LogTable a, b;
+  try {
+    a = sim::ReadLog(reference);
+    b = sim::ReadLog(candidate);
+  } catch (const sim::LogReadError& e) {
+    r.error = e.what();
+    return r;
+  }
+  if (!a.has("tick")) {
+    r.error = a.path + ": no 'tick' column";
+    return r;
+  }
+  if (!b.has("tick")) {
+    r.error = b.path + ": no 'tick' column";
+    return r;
+  }
   std::vector<std::pair<size_t, size_t>> cols;  // (a, b)
   for (size_t j = 0; j < b.names.size(); ++j) {
-    auto it = ia.find(b.names[j]);
-    if (it != ia.end()) cols.push_back({it->second, j});
-  }
-  if (!ia.count("tick")) {
-    r.error = reference + ": no 'tick' column";
-    return r;
+    const int i = a.index(b.names[j]);
+    if (i >= 0) cols.push_back({static_cast<size_t>(i), j});
   }
   r.columns = cols.size();
-  // Rows by tick.
-  std::map<long, size_t> row_of;
-  const size_t ta = ia["tick"];
-  for (size_t i = 0; i < a.rows.size(); ++i)
-    row_of[std::strtol(a.rows[i][ta].c_str(), nullptr, 10)] = i;
-  size_t tb = b.names.size();
-  for (size_t j = 0; j < b.names.size(); ++j)
-    if (b.names[j] == "tick") tb = j;
-  if (tb == b.names.size()) {
-    r.error = candidate + ": no 'tick' column";
-    return r;
-  }
-  for (const auto& row : b.rows) {
-    const long tick = std::strtol(row[tb].c_str(), nullptr, 10);
+  std::map<long long, size_t> row_of;
+  const std::vector<double>& ta = a.col("tick");
+  for (size_t i = 0; i < ta.size(); ++i) row_of[std::llround(ta[i])] = i;
+  const std::vector<double>& tb = b.col("tick");
+  for (size_t k = 0; k < tb.size(); ++k) {
+    const long long tick = std::llround(tb[k]);
     auto it = row_of.find(tick);
     if (it == row_of.end()) {
-      r.error = candidate + ": tick " + std::to_string(tick) + " is not in " + reference;
+      r.error = b.path + ": tick " + std::to_string(tick) + " is not in " + a.path;
       return r;
     }
-    const auto& ra = a.rows[it->second];
     for (auto [ca, cb] : cols) {
-      char* end = nullptr;
-      const double va = std::strtod(ra[ca].c_str(), &end);
-      if (end == ra[ca].c_str()) continue;  // text column (e.g. master_state)
-      const double vb = std::strtod(row[cb].c_str(), nullptr);
+      const double va = a.columns[ca][it->second], vb = b.columns[cb][k];
       const double diff = std::isnan(va) && std::isnan(vb) ? 0 : std::abs(va - vb);
       if (!(diff <= r.max_abs_diff)) {
         r.max_abs_diff = diff;
-        r.worst =
-            b.names[cb] + " at tick " + std::to_string(tick) + ": " + ra[ca] + " vs " + row[cb];
-      }
-      if (runner_format) {
-        if (const char* fmt = RunnerFormat(b.names[cb])) {
-          char buf[64];
-          std::snprintf(buf, sizeof buf, fmt, vb);
-          if (ra[ca] != buf) {
-            if (r.text_mismatches == 0 && r.worst.find("(text)") == std::string::npos)
-              r.worst += "; first text mismatch " + b.names[cb] + " at tick " +
-                         std::to_string(tick) + ": " + ra[ca] + " vs " + buf + " (text)";
-            ++r.text_mismatches;
-          }
-        }
+        r.worst = b.names[cb] + " at tick " + std::to_string(tick) + ": " + Num(va) + " vs " +
+                  Num(vb);
       }
     }
     ++r.rows;
   }
-  if (all_rows && b.rows.size() != a.rows.size())
-    r.error = candidate + ": " + std::to_string(b.rows.size()) + " rows, " + reference + ": " +
-              std::to_string(a.rows.size());
-  // runner.cc's log is rounded to its print precision: there the text comparison decides.
-  r.ok = r.error.empty() && (runner_format ? r.text_mismatches == 0 : r.max_abs_diff <= tolerance);
+  if (all_rows && b.rows() != a.rows())
+    r.error = b.path + ": " + std::to_string(b.rows()) + " rows, " + a.path + ": " +
+              std::to_string(a.rows());
+  r.ok = r.error.empty() && r.max_abs_diff <= tolerance;
   return r;
 }
 

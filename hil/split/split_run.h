@@ -25,12 +25,12 @@
 #include <vector>
 
 #include "hil/bus/bus_spec.h"
+#include "hil/exit_codes.h"
 #include "hil/time/realtime.h"
 
 namespace rapr::split {
 
-/// Exit codes (beyond rapr's 0..3): the peer vanished; the safe stop is in the log.
-inline constexpr int kExitPeerLost = 4;
+using ::rapr::kExitPeerLost;  // hil/exit_codes.h
 
 struct SplitOptions {
   std::vector<std::string> buses;  ///< --bus specs (default three DDS buses leg0..leg2)
@@ -58,8 +58,8 @@ struct SplitResult {
   ::rapr::rt::RtReport rt;  ///< real time only
 };
 
-/// Runs the plant side. Never throws; errors are in the result (exit code 2 bad input, 3
-/// environment).
+/// Runs the plant side. Never throws; errors are in the result (hil/exit_codes.h: 2 bad input, 3
+/// environment, 4 peer lost).
 SplitResult RunPlant(const SplitOptions& options);
 /// Runs the controller side. Never throws.
 SplitResult RunController(const SplitOptions& options);

@@ -1,6 +1,7 @@
 #include "plugin/mujoco/hil_plugin.h"
 
-#include "plugin/mujoco/ideal_drive.h"
+#include "plugin/tick/drive_config.h"
+#include "plugin/mujoco/plant_probe.h"
 
 namespace rapr::plugin {
 
@@ -40,8 +41,6 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
     *error = "rapr plugin: the model has no body named 'platform'";
     return nullptr;
   }
-  int pj = m->body_jntadr[p->platform_body_];
-  if (pj >= 0 && m->jnt_type[pj] == mjJNT_FREE) p->platform_qvel_adr_ = m->jnt_dofadr[pj];
   p->handle_body_ = mj_name2id(m, mjOBJ_BODY, "handle");
   int fs = mj_name2id(m, mjOBJ_SENSOR, "handle_force");
   int ts = mj_name2id(m, mjOBJ_SENSOR, "handle_torque");
@@ -52,17 +51,19 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
                                      ? *controller_config
                                      : control::ControllerConfig::FromDescription(p->robot_);
   try {
-    p->side_ = std::make_unique<ControllerSide>(p->robot_, cc, config.period_s(),
-                                                config.velocity_filter_hz);
+    p->side_ = std::make_unique<tick::ControllerSide>(p->robot_, cc, config.period_s(),
+                                                      config.velocity_filter_hz);
   } catch (const std::invalid_argument& e) {
     *error = std::string("rapr plugin: ") + e.what();
     return nullptr;
   }
-  IdealDriveSystem::Config dc;
-  dc.peak_torque_Nm = p->robot_.actuation.joint_peak_torque_Nm;
-  dc.encoder = p->side_->encoder();
-  dc.latency_cycles = config.latency_cycles;
-  p->drives_ = std::make_unique<IdealDriveSystem>(dc);
+  try {
+    p->drives_ = std::make_unique<drives::IdealDriveSystem>(
+        tick::IdealDriveConfigFor(p->robot_, config.latency_cycles));
+  } catch (const std::invalid_argument& e) {
+    *error = std::string("rapr plugin: ") + p->robot_.source_file + ": " + e.what();
+    return nullptr;
+  }
   p->Reset(m, d);
   return p;
 }
@@ -84,7 +85,7 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   // 1. Encoders sample the plant (state after the previous step); feedback goes to the master.
   drives::PlantJointState plant;
   for (int k = 0; k < 9; ++k) {
-    plant.position_rad[k] = d->qpos[qpos_adr_[k]] + config_.qpos_offset_rad[k];
+    plant.position_rad[k] = d->qpos[qpos_adr_[k]];
     plant.velocity_rad_per_s[k] = d->qvel[dof_adr_[k]];
   }
   drives_->SampleFeedback(plant);
@@ -117,24 +118,15 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   }
   r.pose_est = out_.pose;
   r.twist_est = out_.twist;
-  r.pose_true.p_WP_W = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * platform_body_);
-  r.pose_true.R_WB =
-      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * platform_body_);
-  if (platform_qvel_adr_ >= 0) {
-    // Free joint: linear velocity in the world frame, angular velocity in the body frame.
-    r.twist_true.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_);
-    r.twist_true.tail<3>() =
-        r.pose_true.R_WB * Eigen::Map<const Eigen::Vector3d>(d->qvel + platform_qvel_adr_ + 3);
-  }
+  r.pose_true = BodyPose(d, platform_body_);
+  r.twist_true = BodyTwist(m, d, platform_body_, /*at_com=*/false);
   r.target = side_->target();
-  if (force_sensor_adr_ >= 0)
-    r.ft_wrench.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->sensordata + force_sensor_adr_);
-  if (torque_sensor_adr_ >= 0)
-    r.ft_wrench.tail<3>() = Eigen::Map<const Eigen::Vector3d>(d->sensordata + torque_sensor_adr_);
+  r.ft_wrench = SensorWrench(d, force_sensor_adr_, torque_sensor_adr_);
   r.saturation_scale = out_.saturation_scale;
   r.mode = out_.active_mode;
   r.controller_flags = out_.flags;
   r.drive_fault_mask = fb.fault_mask;
+  r.all_fresh = fb.all_fresh;
 }
 
 }  // namespace rapr::plugin

@@ -19,9 +19,8 @@
 
 #include "drives/joint_io.h"
 #include "plugin/control/controller.h"
-#include "plugin/mujoco/controller_side.h"
-#include "plugin/mujoco/encoder.h"
 #include "plugin/mujoco/plugin_config.h"
+#include "plugin/tick/controller_side.h"
 
 namespace rapr::plugin {
 
@@ -44,14 +43,15 @@ struct TickRecord {
   std::array<double, 9> tau_applied_Nm{};  ///< what the drives apply during this step
   robot::Pose pose_est;                    ///< FK of the encoder angles
   robot::Pose pose_true;                   ///< MuJoCo's platform body (validation only)
-  robot::Vector6d twist_est = robot::Vector6d::Zero();
-  robot::Vector6d twist_true = robot::Vector6d::Zero();
+  robot::Vector6d twist_est = robot::Vector6d::Zero();  ///< [v; ω], W (the controller's)
+  robot::Vector6d twist_true = robot::Vector6d::Zero();  ///< [v; ω] of the platform, W
   control::Target target;
   robot::Vector6d ft_wrench = robot::Vector6d::Zero();  ///< handle force/torque sensor (site frame)
   double saturation_scale = 0;
   control::ControlMode mode = control::ControlMode::kTask;
   uint32_t controller_flags = 0;
-  uint32_t drive_fault_mask = 0;
+  uint32_t drive_fault_mask = 0;  ///< the feedback's: bit k stale or in Fault
+  bool all_fresh = false;         ///< every drive's feedback arrived for this tick
 };
 
 class HilPlugin {
@@ -68,11 +68,13 @@ class HilPlugin {
   /// Back to the power-on state (drives, filters, tick counter).
   void Reset(const mjModel* m, mjData* d) noexcept;
 
-  /// Swaps the drives (the ideal drive by default). Not on the tick path.
+  /// Swaps the drives (by default the ideal drive with the encoders of the plugin's robot file).
+  /// A session with a plant robot file of its own builds the drives from that file. Not on the
+  /// tick path.
   void SetDriveSystem(std::unique_ptr<drives::DriveSystem> drives) { drives_ = std::move(drives); }
   void SetTargetSource(TargetSource* source) noexcept { target_source_ = source; }
   control::Controller& controller() noexcept { return side_->controller(); }
-  ControllerSide& controller_side() noexcept { return *side_; }
+  tick::ControllerSide& controller_side() noexcept { return *side_; }
   drives::DriveSystem& drive_system() noexcept { return *drives_; }
   const robot::RobotDescription& robot() const noexcept { return robot_; }
   const PluginConfig& config() const noexcept { return config_; }
@@ -91,11 +93,11 @@ class HilPlugin {
 
   PluginConfig config_;
   robot::RobotDescription robot_;
-  std::unique_ptr<ControllerSide> side_;
+  std::unique_ptr<tick::ControllerSide> side_;
   std::unique_ptr<drives::DriveSystem> drives_;
   TargetSource* target_source_ = nullptr;
   std::array<int, 9> qpos_adr_{}, dof_adr_{}, actuator_{};
-  int platform_body_ = -1, handle_body_ = -1, platform_qvel_adr_ = -1;
+  int platform_body_ = -1, handle_body_ = -1;
   int force_sensor_adr_ = -1, torque_sensor_adr_ = -1;
   uint64_t step_count_ = 0;
   bool ticked_ = false;

@@ -21,6 +21,9 @@ struct CrankJoint {
   int ik_branch_sign = -1;                         ///< sigma in q = atan2(b, a) + sigma acos(...)
   double limit_lower_rad = -M_PI;
   double limit_upper_rad = M_PI;
+  /// The joint angle at which the motor encoder reads count 0 (`encoder_zero_offset_rad`, default
+  /// 0). Stored only: the drives / controller side decide how to use it.
+  double encoder_zero_offset_rad = 0;
 };
 
 /// One RU/2-RUS leg. Joint 0 is the RU chain (tip = universal joint B), 1 and 2 the RUS chains.

@@ -1,7 +1,8 @@
 # Catch2 tests of drives/ (one binary).
 add_executable(drives_tests
   main.cc test_canopen.cc test_cia402.cc test_node.cc test_system.cc test_tools.cc)
-target_link_libraries(drives_tests PRIVATE rapr::drives Catch2::Catch2 rapr::warnings)
+target_link_libraries(drives_tests PRIVATE rapr::drives_tools rapr::tick Catch2::Catch2 rapr::warnings)
+target_compile_definitions(drives_tests PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(main.cc PROPERTIES COMPILE_OPTIONS "-Wno-mismatched-new-delete")
 target_compile_definitions(drives_tests PRIVATE RAPR_DRIVES_DIR="${PROJECT_SOURCE_DIR}/drives")
 catch_discover_tests(drives_tests PROPERTIES LABELS "unit")
@@ -16,7 +17,6 @@ endif()
 if(TARGET rapr_plugin)
   target_sources(drives_tests PRIVATE test_hil.cc)
   target_link_libraries(drives_tests PRIVATE rapr::plugin)
-  target_compile_definitions(drives_tests PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 if(TARGET rapr)
   # Bad input and a failing check give the documented exit codes.

@@ -8,6 +8,7 @@
 
 #include "drives/canopen_drive_system.h"
 #include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/tick/drive_config.h"
 
 namespace {
 
@@ -48,12 +49,8 @@ Trace Run(bool canopen, int steps) {
   REQUIRE(h != nullptr);
   auto* P = rapr::plugin::Instance(h);
   if (canopen) {
-    rapr::drives::CanopenDriveSystemConfig c;
-    c.belt_ratio = P->robot().actuation.belt_ratio;
-    c.drive.motor.rated_torque_Nm = P->robot().actuation.motor_rated_torque_Nm;
-    c.drive.motor.peak_torque_Nm = P->robot().actuation.motor_peak_torque_Nm;
-    c.drive.motor.rotor_inertia_kgm2 = P->robot().actuation.rotor_inertia_kgm2;
-    auto ds = std::make_unique<rapr::drives::CanopenDriveSystem>(c);
+    auto ds = std::make_unique<rapr::drives::CanopenDriveSystem>(
+        rapr::tick::CanopenConfigFor(P->robot(), P->config().period_us));
     REQUIRE(ds->booted());
     P->SetDriveSystem(std::move(ds));
     P->Reset(m, d);

@@ -5,7 +5,18 @@
 #include <cmath>
 
 #include "drives/canopen_drive_system.h"
+#include "plugin/robot/robot_description.h"
+#include "plugin/tick/drive_config.h"
 #include "tests/drives/alloc_counter.h"
+
+namespace {
+// The drives as the robot file configures them (belt ratio, motor figures): no literals.
+rapr::drives::CanopenDriveSystemConfig RobotConfig() {
+  static const rapr::robot::RobotDescription robot =
+      rapr::robot::LoadRobotDescription(RAPR_SOURCE_DIR "/scenes/robot/rapr9.yaml");
+  return rapr::tick::CanopenConfigFor(robot, 500);
+}
+}  // namespace
 
 using namespace rapr::drives;
 using namespace rapr::canopen;
@@ -21,7 +32,7 @@ void Tick(CanopenDriveSystem& s, const JointCommand& cmd, PlantJointState& plant
 }  // namespace
 
 TEST_CASE("boot: nine drives reach Operation enabled in CST", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   CHECK(s.master().state() == MasterState::kOperational);
   for (int k = 0; k < kNumJoints; ++k) {
@@ -42,7 +53,7 @@ TEST_CASE("boot: nine drives reach Operation enabled in CST", "[system]") {
 }
 
 TEST_CASE("cyclic exchange: joint torque through the belt, encoder counts back", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   const double r = s.config().belt_ratio;
   JointCommand cmd;
@@ -78,7 +89,7 @@ TEST_CASE("cyclic exchange: joint torque through the belt, encoder counts back",
 
 TEST_CASE("command latency: one cycle (SYNC first), zero with rpdo_before_sync", "[system]") {
   for (bool before : {false, true}) {
-    CanopenDriveSystemConfig c;
+    CanopenDriveSystemConfig c = RobotConfig();
     c.master.rpdo_before_sync = before;
     c.drive.motor.torque_time_constant_s = 1e-9;  // isolate the bus latency from the torque lag
     CanopenDriveSystem s(c);
@@ -97,7 +108,7 @@ TEST_CASE("command latency: one cycle (SYNC first), zero with rpdo_before_sync",
 }
 
 TEST_CASE("enable false disables operation; true enables again", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   cmd.torque_Nm.fill(2.0);
@@ -115,7 +126,7 @@ TEST_CASE("enable false disables operation; true enables again", "[system]") {
 }
 
 TEST_CASE("identity mismatch: the master refuses, with a clear error", "[system]") {
-  CanopenDriveSystemConfig c;
+  CanopenDriveSystemConfig c = RobotConfig();
   c.master.nodes[4].product_code = 0x12345678;
   CanopenDriveSystem s(c);
   CHECK_FALSE(s.booted());
@@ -128,7 +139,7 @@ TEST_CASE("identity mismatch: the master refuses, with a clear error", "[system]
 }
 
 TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   cmd.torque_Nm.fill(1.0);
@@ -160,7 +171,7 @@ TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery
 }
 
 TEST_CASE("an EMCY alone (short RPDO at node 2) -> fault reaction, logged", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   PlantJointState plant;
@@ -193,7 +204,7 @@ bool DropNode6All(void*, int from, const Frame& f) { return from != 6; }
 }  // namespace
 
 TEST_CASE("missing TPDO -> fault reaction", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   PlantJointState plant;
@@ -210,7 +221,7 @@ TEST_CASE("missing TPDO -> fault reaction", "[system]") {
 }
 
 TEST_CASE("lost heartbeat of a drive -> fault reaction", "[system]") {
-  CanopenDriveSystemConfig c;
+  CanopenDriveSystemConfig c = RobotConfig();
   c.master.max_missed_tpdo_cycles = 1000;  // isolate the heartbeat monitor
   CanopenDriveSystem s(c);
   REQUIRE(s.booted());
@@ -226,7 +237,7 @@ TEST_CASE("lost heartbeat of a drive -> fault reaction", "[system]") {
 }
 
 TEST_CASE("orderly shutdown: disable, NMT stop", "[system]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   PlantJointState plant;
@@ -244,7 +255,7 @@ TEST_CASE("orderly shutdown: disable, NMT stop", "[system]") {
 }
 
 TEST_CASE("the tick path allocates nothing (master + 9 drives + bus)", "[system][alloc]") {
-  CanopenDriveSystem s;
+  CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
   PlantJointState plant;
@@ -288,7 +299,7 @@ TEST_CASE("the tick path allocates nothing (master + 9 drives + bus)", "[system]
 }
 
 TEST_CASE("default (full) PDO maps work too: 15-byte FD RPDO, 9-byte TPDO", "[system]") {
-  CanopenDriveSystemConfig c;
+  CanopenDriveSystemConfig c = RobotConfig();
   c.master.compact_pdos = false;
   CanopenDriveSystem s(c);
   REQUIRE(s.booted());
@@ -339,13 +350,15 @@ TEST_CASE("master: bad configurations are refused at construction", "[system]") 
   CHECK_THROWS_AS(Master(mc), std::invalid_argument);
   mc.nodes = {MasterNodeConfig{0}};
   CHECK_THROWS_AS(Master(mc), std::invalid_argument);
-  CanopenDriveSystemConfig c;
+  CanopenDriveSystemConfig c = RobotConfig();
   c.master.nodes.pop_back();
   CHECK_THROWS_AS(CanopenDriveSystem(c), std::invalid_argument);
+  // No robot figure is a default: a configuration without the robot file's belt ratio is refused.
+  CHECK_THROWS_AS(CanopenDriveSystem(CanopenDriveSystemConfig{}), std::invalid_argument);
 }
 
 TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object", "[system]") {
-  CanopenDriveSystemConfig c;
+  CanopenDriveSystemConfig c = RobotConfig();
   c.master.max_torque_per_mille = 20000;  // 0x6072 accepts 0..10000
   CanopenDriveSystem s(c);
   CHECK_FALSE(s.booted());

@@ -153,7 +153,9 @@ TEST_CASE("plugin: one cycle of latency and quantised encoders", "[plugin]") {
     for (int j = 0; j < 9; ++j) {
       // What the drives apply this step is what the controller commanded one tick earlier.
       REQUIRE_THAT(r.tau_applied_Nm[j], Catch::Matchers::WithinAbs(prev_cmd[j], 1e-12));
-      REQUIRE(std::abs(r.q_meas_rad[j] - r.q_true_rad[j]) <= 0.5 * count_rad + 1e-15);
+      // The SGD7S's quantiser (drives/encoder.h) floors: q - 1 count < q_meas <= q.
+      REQUIRE(r.q_meas_rad[j] <= r.q_true_rad[j] + 1e-15);
+      REQUIRE(r.q_meas_rad[j] > r.q_true_rad[j] - count_rad - 1e-15);
     }
     prev_cmd = r.tau_cmd_Nm;
   }

@@ -1,6 +1,7 @@
 // The split HIL: plant and controller as two threads (in-process buses) or two `rapr` processes
 // (Cyclone DDS on loopback; SocketCAN vcan0..2 in the QEMU guest), compared with the in-process
-// run (HilPlugin + CanopenDriveSystem) at full precision, and the vanished-peer safe stop.
+// run (the same session loop with the plugin and CanopenDriveSystem) bitwise, and the vanished-peer
+// safe stop.
 #define CATCH_CONFIG_MAIN
 #include <signal.h>
 #include <spawn.h>
@@ -15,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "drives/master/master.h"
+#include "hil/sim/log_reader.h"
 #include "hil/sim/runner.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
@@ -25,6 +28,8 @@ extern char** environ;
 namespace {
 
 namespace fs = std::filesystem;
+using rapr::sim::LogTable;
+using rapr::sim::ReadLog;
 const std::string kSrc = RAPR_SOURCE_DIR_STR;
 const std::string kScenario = kSrc + "/tests/split/split_short.yaml";
 
@@ -35,7 +40,7 @@ std::string TempDir(const std::string& name) {
   return p.string();
 }
 
-// The full-precision in-process reference, computed once per test binary run.
+// The exact in-process reference (log.csv, every column), computed once per test binary run.
 const std::string& Reference() {
   static std::string dir;
   if (dir.empty()) {
@@ -108,43 +113,33 @@ TwoProcs RunTwo(const std::string& kind, const std::string& name,
 void RequireEqualToReference(const std::string& dir, bool all_rows = true) {
   for (const char* f : {"plant.csv", "controller.csv"}) {
     rapr::split::LogComparison c =
-        rapr::split::CompareLogs(Reference() + "/" + f, dir + "/" + f, 1e-9, false, all_rows);
+        rapr::split::CompareLogs(Reference() + "/log.csv", dir + "/" + f, 0.0, all_rows);
     INFO(f << ": " << c.error << " worst " << c.worst);
     CHECK(c.error.empty());
     CHECK(c.columns >= 38);
     if (all_rows) CHECK(c.rows == 1000);
-    CHECK(c.max_abs_diff <= 1e-9);
+    CHECK(c.max_abs_diff == 0.0);  // bitwise: the logs are exact (round-trip) numbers
     CHECK(c.ok);
     std::printf("%s/%s: %zu rows x %zu columns, max |diff| vs in-process %.3g\n", dir.c_str(), f,
                 c.rows, c.columns, c.max_abs_diff);
   }
 }
 
-std::vector<std::vector<std::string>> ReadCsv(const std::string& path,
-                                              std::vector<std::string>* names) {
-  std::ifstream f(path);
-  std::string line, cell;
-  std::vector<std::vector<std::string>> rows;
-  bool first = true;
-  while (std::getline(f, line)) {
-    std::vector<std::string> cells;
-    std::istringstream in(line);
-    while (std::getline(in, cell, ',')) cells.push_back(cell);
-    if (first) {
-      *names = cells;
-      first = false;
-    } else {
-      rows.push_back(cells);
+// The first `rows` rows of every column `part` shares with `whole` are bitwise equal.
+void RequirePrefixEqual(const LogTable& whole, const LogTable& part, size_t rows) {
+  REQUIRE(whole.rows() >= rows);
+  REQUIRE(part.rows() >= rows);
+  size_t shared = 0;
+  for (size_t j = 0; j < part.names.size(); ++j) {
+    const int i = whole.index(part.names[j]);
+    if (i < 0) continue;
+    ++shared;
+    for (size_t r = 0; r < rows; ++r) {
+      INFO(part.names[j] << " row " << r);
+      CHECK(whole.columns[static_cast<size_t>(i)][r] == part.columns[j][r]);
     }
   }
-  return rows;
-}
-
-size_t Col(const std::vector<std::string>& names, const std::string& n) {
-  for (size_t i = 0; i < names.size(); ++i)
-    if (names[i] == n) return i;
-  FAIL("no column " << n);
-  return 0;
+  CHECK(shared >= 38);
 }
 
 void SplitEqualsInProcess(const std::string& kind) {
@@ -161,32 +156,24 @@ void ControllerVanishes(const std::string& kind) {
       RunTwo(kind, kind + "-ctl-dies", {"--peer-timeout-ms", "1500"}, {"--die-at-tick", "300"});
   CHECK(r.controller_rc == 128 + SIGKILL);
   CHECK(r.plant_rc == rapr::split::kExitPeerLost);
-  std::vector<std::string> names;
-  auto rows = ReadCsv(r.dir + "/plant.csv", &names);
-  REQUIRE(rows.size() == 299 + 20);  // 299 ticks with the controller, 20 logged after the loss
-  const size_t mask = Col(names, "drives_fault_mask"), tau = Col(names, "tau_applied_q11_Nm");
-  const size_t sync = Col(names, "sync_seen");
+  const LogTable t = ReadLog(r.dir + "/plant.csv");
+  REQUIRE(t.rows() == 299 + 20);  // 299 ticks with the controller, 20 logged after the loss
+  const auto& mask = t.col("drive_state_fault_mask");
+  const auto& sync = t.col("sync_seen");
   for (size_t i = 0; i < 299; ++i) {
-    CHECK(rows[i][mask] == "0");
-    CHECK(rows[i][sync] == "1");
+    CHECK(mask[i] == 0);
+    CHECK(sync[i] == 1);
   }
   // Detected at the first cycle without SYNC (the drive's 0x1006 monitor: > 1.5 periods since
   // the last SYNC); from then on every drive is in fault and applies no torque.
-  for (size_t i = 299; i < rows.size(); ++i) {
+  for (size_t i = 299; i < t.rows(); ++i) {
     INFO("row " << i);
-    CHECK(rows[i][mask] == "511");
-    CHECK(rows[i][sync] == "0");
-    for (int k = 0; k < 9; ++k) CHECK(std::stod(rows[i][tau + k]) == 0.0);
+    CHECK(mask[i] == 511);
+    CHECK(sync[i] == 0);
+    for (int k = 0; k < 9; ++k) CHECK(t.col("tau_applied_q" + std::to_string(11 + 10 * (k / 3) + k % 3) + "_Nm")[i] == 0.0);
   }
   // Up to the loss the plant's log is the in-process run's.
-  rapr::split::LogComparison c = rapr::split::CompareLogs(Reference() + "/plant.csv",
-                                                          r.dir + "/plant.csv", 1e-9, false, false);
-  // Rows after the loss differ (no torque): only the prefix must match.
-  std::vector<std::string> rn;
-  auto ref = ReadCsv(Reference() + "/plant.csv", &rn);
-  for (size_t i = 0; i < 299; ++i)
-    CHECK(ref[i] == std::vector<std::string>(rows[i].begin(), rows[i].begin() + ref[i].size()));
-  (void)c;
+  RequirePrefixEqual(ReadLog(Reference()), t, 299);
 }
 
 void PlantVanishes(const std::string& kind) {
@@ -196,35 +183,35 @@ void PlantVanishes(const std::string& kind) {
       RunTwo(kind, kind + "-plant-dies", {"--die-at-tick", "300"}, {"--peer-timeout-ms", "1500"});
   CHECK(r.plant_rc == 128 + SIGKILL);
   CHECK(r.controller_rc == rapr::split::kExitPeerLost);
-  std::vector<std::string> names;
-  auto rows = ReadCsv(r.dir + "/controller.csv", &names);
+  const LogTable t = ReadLog(r.dir + "/controller.csv");
   // Ticks 1..300 ran (tick 300's feedback came from the plant's tick 299), then 20 without
   // feedback.
-  REQUIRE(rows.size() == 300 + 20);
-  const size_t st = Col(names, "master_state"), fresh = Col(names, "all_fresh");
+  REQUIRE(t.rows() == 300 + 20);
+  const auto& st = t.col("master_state");
+  const auto& fresh = t.col("all_fresh");
+  const double operational = static_cast<int>(rapr::drives::MasterState::kOperational);
+  const double safe_stop = static_cast<int>(rapr::drives::MasterState::kSafeStop);
   for (size_t i = 0; i < 300; ++i) {
-    CHECK(rows[i][st] == "operational");
-    CHECK(rows[i][fresh] == "1");
+    CHECK(st[i] == operational);
+    CHECK(fresh[i] == 1);
   }
   int first_safe = -1;
-  for (size_t i = 300; i < rows.size(); ++i) {
-    CHECK(rows[i][fresh] == "0");
-    if (first_safe < 0 && rows[i][st] != "operational") first_safe = static_cast<int>(i - 300) + 1;
+  for (size_t i = 300; i < t.rows(); ++i) {
+    CHECK(fresh[i] == 0);
+    if (first_safe < 0 && st[i] != operational) first_safe = static_cast<int>(i - 300) + 1;
   }
-  std::printf("%s: master left 'operational' %d cycle(s) after the plant vanished (%s)\n",
-              kind.c_str(), first_safe, rows.back()[st].c_str());
+  std::printf("%s: master left 'operational' %d cycle(s) after the plant vanished (state %g)\n",
+              kind.c_str(), first_safe, st.back());
   CHECK(first_safe >= 1);
   CHECK(first_safe <= 3);
-  CHECK(rows.back()[st] == "safe stop");
-  std::vector<std::string> rn;
-  auto ref = ReadCsv(Reference() + "/controller.csv", &rn);
-  for (size_t i = 0; i < 300; ++i)
-    CHECK(ref[i] == std::vector<std::string>(rows[i].begin(), rows[i].end() - 2));
+  CHECK(st.back() == safe_stop);
+  // Up to the loss the controller's log is the in-process run's (master_state and all_fresh too).
+  RequirePrefixEqual(ReadLog(Reference()), t, 300);
 }
 
 }  // namespace
 
-TEST_CASE("split pair (two threads, in-process buses) equals the in-process run to 1e-9",
+TEST_CASE("split pair (two threads, in-process buses) equals the in-process run bitwise",
           "[split]") {
   rapr::split::SplitOptions o;
   o.scenario_file = kScenario;
@@ -238,45 +225,42 @@ TEST_CASE("split pair (two threads, in-process buses) equals the in-process run 
   RequireEqualToReference(o.out_dir);
 }
 
-TEST_CASE(
-    "the full-precision reference is rapr run's log (same digits) and the comparison can fail",
-    "[split]") {
+TEST_CASE("rapr run's compact log is the exact reference rounded, and the comparison can fail",
+          "[split]") {
   rapr::sim::Scenario sc = rapr::sim::LoadScenario(kScenario, kSrc);
   rapr::sim::RunOptions ro;
   ro.out_dir = TempDir("runner");
   ro.progress = false;
   rapr::sim::RunResult rr = rapr::sim::RunScenario(sc, ro);
   REQUIRE(rr.completed);
-  for (const char* f : {"plant.csv", "controller.csv"}) {
-    auto c = rapr::split::CompareLogs(rr.log_path, Reference() + "/" + f, 0, true);
-    INFO(f << " " << c.error << " " << c.worst);
-    CHECK(c.ok);
-    CHECK(c.text_mismatches == 0);
-    CHECK(c.rows == 1000);
-  }
-  // A changed value is seen.
-  std::vector<std::string> names;
-  auto rows = ReadCsv(Reference() + "/controller.csv", &names);
+  // Compact: 4-9 significant digits per column (log_schema.cc), so not bitwise, but close.
+  auto c = rapr::split::CompareLogs(Reference(), rr.log_path, 1e-5, true);
+  INFO(c.error << " " << c.worst);
+  CHECK(c.ok);
+  CHECK(c.max_abs_diff > 0);
+  CHECK(c.rows == 1000);
+  // A changed value is seen, and named.
+  LogTable t = ReadLog(Reference());
   const std::string bad = TempDir("bad") + "/controller.csv";
   {
     std::ofstream out(bad);
-    for (size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
+    for (size_t i = 0; i < t.names.size(); ++i) out << (i ? "," : "") << t.names[i];
     out << "\n";
-    std::string& v = rows[500][Col(names, "tau_cmd_q22_Nm")];
+    t.columns[static_cast<size_t>(t.index("tau_cmd_q22_Nm"))][500] += 2e-9;
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", std::stod(v) + 2e-9);  // just above the tolerance
-    v = buf;
-    for (auto& r : rows) {
-      for (size_t i = 0; i < r.size(); ++i) out << (i ? "," : "") << r[i];
+    for (size_t r = 0; r < t.rows(); ++r) {
+      for (size_t i = 0; i < t.names.size(); ++i) {
+        std::snprintf(buf, sizeof buf, "%.17g", t.columns[i][r]);
+        out << (i ? "," : "") << buf;
+      }
       out << "\n";
     }
   }
-  auto c = rapr::split::CompareLogs(Reference() + "/controller.csv", bad, 1e-9, false);
-  CHECK_FALSE(c.ok);
-  CHECK(c.max_abs_diff > 0);
-  CHECK(c.worst.find("tau_cmd_q22_Nm at tick 501") != std::string::npos);
-  auto missing =
-      rapr::split::CompareLogs(Reference() + "/controller.csv", "/nonexistent.csv", 1e-9, false);
+  auto d = rapr::split::CompareLogs(Reference(), bad, 1e-9);
+  CHECK_FALSE(d.ok);
+  CHECK(d.max_abs_diff > 1e-9);
+  CHECK(d.worst.find("tau_cmd_q22_Nm at tick 501") != std::string::npos);
+  auto missing = rapr::split::CompareLogs(Reference(), "/nonexistent.csv", 1e-9);
   CHECK_FALSE(missing.ok);
   CHECK(missing.error.find("/nonexistent.csv: cannot read") != std::string::npos);
 }

@@ -1,12 +1,24 @@
-#include "plugin/mujoco/controller_side.h"
+#include "plugin/tick/controller_side.h"
 
-namespace rapr::plugin {
+namespace rapr::tick {
+
+std::array<drives::JointEncoder, 9> JointEncoders(const robot::RobotDescription& robot) {
+  std::array<drives::JointEncoder, 9> e;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) {
+      drives::JointEncoder& j = e[static_cast<size_t>(3 * i + k)];
+      j.belt_ratio = robot.actuation.belt_ratio;
+      j.zero_offset_rad = robot.legs[i].joints[k].encoder_zero_offset_rad;
+    }
+  return e;
+}
 
 ControllerSide::ControllerSide(const robot::RobotDescription& robot,
                                const control::ControllerConfig& config, double period_s,
                                double velocity_filter_hz)
-    : robot_(robot), controller_(std::make_unique<control::Controller>(robot, config)) {
-  encoder_.belt_ratio = robot.actuation.belt_ratio;
+    : robot_(robot),
+      controller_(std::make_unique<control::Controller>(robot, config)),
+      encoders_(JointEncoders(robot)) {
   velocity_.Configure(period_s, velocity_filter_hz);
   Reset();
 }
@@ -19,7 +31,7 @@ void ControllerSide::Reset() noexcept {
 
 void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target* target,
                           drives::JointCommand* cmd) noexcept {
-  for (int k = 0; k < 9; ++k) q_[k] = encoder_.ToJointAngle(fb.motor_position_counts[k]);
+  for (int k = 0; k < 9; ++k) q_[k] = encoders_[k].JointAngle(fb.motor_position_counts[k]);
   const std::array<double, 9>& qdot = velocity_.Update(q_);
   const robot::Vector9d qv = Eigen::Map<const robot::Vector9d>(q_.data());
   const robot::Vector9d qdv = Eigen::Map<const robot::Vector9d>(qdot.data());
@@ -39,4 +51,4 @@ void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target
   cmd->enable = true;
 }
 
-}  // namespace rapr::plugin
+}  // namespace rapr::tick

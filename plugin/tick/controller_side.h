@@ -1,18 +1,23 @@
 // The controller side of the tick, as on the real robot's controller PC: drive feedback in (encoder
-// counts), joint torque command out. Encoder counts -> joint angles, differentiated and filtered
-// velocities, the controller (FK pose, impedance law, distribution, saturation). No MuJoCo: the
-// in-process plugin (hil_plugin.h) and the split `rapr controller` process both run exactly this.
-// Tick() is noexcept and allocates nothing.
+// counts), joint torque command out. Encoder counts -> joint angles (drives/encoder.h's
+// JointEncoder with the controller's robot file: belt ratio and encoder zero offsets), filtered
+// differentiated velocities, the controller (FK pose, impedance law, distribution, saturation).
+// No MuJoCo: the in-process plugin (plugin/mujoco/hil_plugin.h) and the split `rapr controller`
+// process both run exactly this. Tick() is noexcept and allocates nothing.
 #pragma once
 
 #include <array>
 #include <memory>
 
+#include "drives/encoder.h"
 #include "drives/joint_io.h"
 #include "plugin/control/controller.h"
-#include "plugin/mujoco/encoder.h"
+#include "plugin/tick/velocity_estimator.h"
 
-namespace rapr::plugin {
+namespace rapr::tick {
+
+/// The nine joints' encoders as a robot file describes them (belt ratio, zero offsets).
+std::array<drives::JointEncoder, 9> JointEncoders(const robot::RobotDescription& robot);
 
 class ControllerSide {
  public:
@@ -29,7 +34,8 @@ class ControllerSide {
 
   control::Controller& controller() noexcept { return *controller_; }
   const control::Controller& controller() const noexcept { return *controller_; }
-  const EncoderModel& encoder() const noexcept { return encoder_; }
+  /// The encoders the controller assumes (its robot file's belt ratio and zero offsets).
+  const std::array<drives::JointEncoder, 9>& encoders() const noexcept { return encoders_; }
   /// Results of the last tick.
   const std::array<double, 9>& q_meas_rad() const noexcept { return q_; }
   const std::array<double, 9>& qdot_est_rad_per_s() const noexcept { return velocity_.value(); }
@@ -39,7 +45,7 @@ class ControllerSide {
  private:
   robot::RobotDescription robot_;
   std::unique_ptr<control::Controller> controller_;
-  EncoderModel encoder_;
+  std::array<drives::JointEncoder, 9> encoders_;
   VelocityEstimator<9> velocity_;
   std::array<double, 9> q_{};
   control::Target target_, hold_target_;
@@ -47,4 +53,4 @@ class ControllerSide {
   control::ControllerOutput out_;
 };
 
-}  // namespace rapr::plugin
+}  // namespace rapr::tick

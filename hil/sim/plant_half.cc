@@ -1,0 +1,208 @@
+#include "hil/sim/plant_half.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "hil/sim/operator.h"
+#include "plugin/mujoco/plant_probe.h"
+#include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/scene/scene_generator.h"
+#include "plugin/tick/drive_config.h"
+
+namespace rapr::sim {
+
+namespace fs = std::filesystem;
+
+void ConfigurePlantModel(const Scenario& sc, const std::array<int, 9>& dof_adr, mjModel* m) {
+  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
+  m->opt.enableflags |= mjENBL_ENERGY;
+  for (int dof : dof_adr) {
+    m->dof_frictionloss[dof] *= sc.joint_friction_scale;
+    m->dof_damping[dof] *= sc.joint_friction_scale;
+  }
+}
+
+plugin::HilPlugin* PlantHalf::plugin() const noexcept { return plugin::Instance(plugin_); }
+
+std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& opt,
+                                             std::string* error) {
+  std::unique_ptr<PlantHalf> p(new PlantHalf());
+  p->sc_ = &sc;
+  try {
+    p->robot_ = robot::LoadRobotDescription(sc.plant_robot_file);
+  } catch (const robot::RobotFileError& e) {
+    *error = e.what();
+    return nullptr;
+  }
+  // The scene: the scenario's, or generated from the plant's robot file.
+  p->scene_file_ = sc.scene_file;
+  if (p->scene_file_.empty()) {
+    scene::SceneOptions so;
+    so.timestep_s = sc.period_us * 1e-6 / sc.substeps;
+    so.substeps = sc.substeps;
+    so.robot_file_relative = fs::absolute(sc.plant_robot_file).lexically_normal().string();
+    std::string xml;
+    try {
+      xml = scene::GenerateMjcf(p->robot_, so);
+    } catch (const std::exception& e) {
+      *error = sc.plant_robot_file + ": cannot generate the plant's scene: " + e.what();
+      return nullptr;
+    }
+    std::error_code ec;
+    fs::path dir = opt.scene_out_dir;
+    if (dir.empty()) dir = fs::temp_directory_path(ec) / ("rapr-plant-" + std::to_string(getpid()));
+    fs::create_directories(dir, ec);
+    p->scene_file_ = (dir / "plant_scene.xml").string();
+    std::ofstream f(p->scene_file_);
+    f << xml;
+    if (!f.good()) {
+      *error = p->scene_file_ + ": cannot write the generated plant scene";
+      return nullptr;
+    }
+  }
+  char err[1024] = "";
+  p->m_ = mj_loadXML(p->scene_file_.c_str(), nullptr, err, sizeof err);
+  if (!p->m_) {
+    *error = p->scene_file_ + ": MuJoCo could not load the scene: " + err;
+    return nullptr;
+  }
+  mjModel* m = p->m_;
+  // The plugin checks the timestep against the period: set it before the configuration is read.
+  m->opt.timestep = sc.period_us * 1e-6 / sc.substeps;
+  p->d_ = mj_makeData(m);
+  // The scene's own settings: the scenario's period, substeps and filter take precedence.
+  plugin::PluginConfig::Overrides ov;
+  ov.period_us = sc.period_us;
+  ov.substeps = sc.substeps;
+  ov.velocity_filter_hz = sc.velocity_filter_hz;
+  ov.robot_file = sc.robot_file;  // the controller's model
+  std::vector<std::string> disagree;
+  auto cfg = plugin::PluginConfig::FromModel(m, fs::path(p->scene_file_).parent_path().string(),
+                                             nullptr, error, &ov, &disagree);
+  if (!cfg) return nullptr;
+  for (const std::string& w : disagree)
+    p->warnings_.push_back(p->scene_file_ + ": the scenario's " + w + " (" + sc.file + ")");
+  // The robot's joints and motors (named after the plant's robot file).
+  const std::array<std::string, 9> names = robot::JointNames(p->robot_);
+  for (int k = 0; k < 9; ++k) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, names[k].c_str());
+    const int a = mj_name2id(m, mjOBJ_ACTUATOR, ("m_" + names[k]).c_str());
+    if (j < 0 || a < 0 || m->jnt_type[j] != mjJNT_HINGE) {
+      *error = p->scene_file_ + ": no hinge joint '" + names[k] + "' with a motor 'm_" + names[k] +
+               "' (names from " + sc.plant_robot_file + ")";
+      return nullptr;
+    }
+    p->qpos_adr_[k] = m->jnt_qposadr[j];
+    p->dof_adr_[k] = m->jnt_dofadr[j];
+    p->actuator_[k] = a;
+  }
+  p->platform_body_ = mj_name2id(m, mjOBJ_BODY, "platform");
+  if (p->platform_body_ < 0) {
+    *error = p->scene_file_ + ": no body named 'platform'";
+    return nullptr;
+  }
+  const int pj = m->body_jntadr[p->platform_body_];
+  if (pj >= 0 && m->jnt_type[pj] == mjJNT_FREE) p->platform_dof_ = m->jnt_dofadr[pj];
+  p->handle_body_ = mj_name2id(m, mjOBJ_BODY, "handle");
+  const int fs_id = mj_name2id(m, mjOBJ_SENSOR, "handle_force");
+  const int ts_id = mj_name2id(m, mjOBJ_SENSOR, "handle_torque");
+  p->force_adr_ = fs_id >= 0 ? m->sensor_adr[fs_id] : -1;
+  p->torque_adr_ = ts_id >= 0 ? m->sensor_adr[ts_id] : -1;
+  p->ft_site_ = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  if (opt.install_plugin) {
+    p->plugin_ = plugin::CreateInstalled(m, p->d_, *cfg, &sc.controller, error);
+    if (!p->plugin_) return nullptr;
+    // The plant's drives: the plant robot file's encoders and limits.
+    plugin::HilPlugin& P = *p->plugin();
+    try {
+      if (sc.drives == "canopen") {
+        // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
+        auto ds = std::make_unique<drives::CanopenDriveSystem>(
+            tick::CanopenConfigFor(p->robot_, sc.period_us));
+        if (!ds->booted()) {
+          *error = "the CANopen master did not bring the nine drives to Operation enabled: " +
+                   std::string(ds->master().error());
+          return nullptr;
+        }
+        P.SetDriveSystem(std::move(ds));
+      } else {
+        P.SetDriveSystem(std::make_unique<drives::IdealDriveSystem>(
+            tick::IdealDriveConfigFor(p->robot_, cfg->latency_cycles)));
+      }
+    } catch (const std::exception& e) {
+      *error = sc.plant_robot_file + ": the drives cannot be built: " + e.what();
+      return nullptr;
+    }
+    P.Reset(m, p->d_);
+  } else {
+    for (int k = 0; k < 9; ++k) p->d_->ctrl[p->actuator_[k]] = 0;
+  }
+  ConfigurePlantModel(sc, p->dof_adr_, m);
+  mj_kinematics(m, p->d_);  // body poses at qpos0 (mj_forward would run a tick via mjcb_control)
+  return p;
+}
+
+PlantHalf::~PlantHalf() {
+  if (plugin_) rapr_plugin_destroy(plugin_);
+  if (d_) mj_deleteData(d_);
+  if (m_) mj_deleteModel(m_);
+}
+
+void PlantHalf::BeginPhase(const Phase& ph) noexcept {
+  op_ = &ph.op;
+  handle_start_ = handle_body_ >= 0
+                      ? Vector3d(Eigen::Map<const Vector3d>(d_->xpos + 3 * handle_body_))
+                      : Vector3d::Zero();
+  R_grip_ = handle_body_ >= 0
+                ? Eigen::Matrix3d(Eigen::Map<const plugin::RowMajor3>(d_->xmat + 9 * handle_body_))
+                : Eigen::Matrix3d::Identity();
+}
+
+void PlantHalf::ApplyOperator(double tp, TickRow* row) noexcept {
+  ApplyOperatorWrench(m_, d_, *op_, handle_body_, handle_start_, R_grip_, tp, &row->op_force_N,
+                      &row->op_torque_Nm);
+}
+
+void PlantHalf::JointState(drives::PlantJointState* s) const noexcept {
+  for (int k = 0; k < 9; ++k) {
+    s->position_rad[k] = d_->qpos[qpos_adr_[k]];
+    s->velocity_rad_per_s[k] = d_->qvel[dof_adr_[k]];
+  }
+}
+
+bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noexcept {
+  // ctrl before mj_step = ctrl set in mjcb_control (read only in mj_fwdActuation).
+  if (applied)
+    for (int k = 0; k < 9; ++k) d_->ctrl[actuator_[k]] = applied->torque_Nm[k];
+  for (int k = 0; k < 9; ++k) row->q_true_rad[k] = d_->qpos[qpos_adr_[k]];
+  // The F/T sensors of the previous step (what the plugin's tick sees inside mj_step).
+  const Vector6d ft = plugin::SensorWrench(d_, force_adr_, torque_adr_);
+  row->time_s = d_->time;
+  mj_step(m_, d_);
+  // This step's kinematics (still in xpos / xmat after mj_step).
+  row->pose_true = plugin::BodyPose(d_, platform_body_);
+  row->V_WP_W = plugin::BodyTwist(m_, d_, platform_body_, /*at_com=*/false);
+  for (int s = 1; s < sc_->substeps; ++s) mj_step(m_, d_);
+  row->time_after_s = d_->time;
+  if (ft_site_ >= 0) {
+    // Signed as the force the operator puts through the handle, world frame.
+    Eigen::Map<const plugin::RowMajor3> Rs(d_->site_xmat + 9 * ft_site_);
+    row->ft_force_N = -(Rs * ft.head<3>());
+    row->ft_torque_Nm = -(Rs * ft.tail<3>());
+  }
+  row->closure_violation_m = plugin::ClosureViolation(d_);
+  if (platform_dof_ >= 0) {
+    Eigen::Map<const plugin::RowMajor3> Rp(d_->xmat + 9 * platform_body_);
+    row->A_WP_W.head<3>() = Eigen::Map<const Vector3d>(d_->qacc + platform_dof_);
+    row->A_WP_W.tail<3>() = Rp * Eigen::Map<const Vector3d>(d_->qacc + platform_dof_ + 3);
+  }
+  row->kinetic_energy_J = d_->energy[1];
+  if (handle_body_ >= 0) row->V_WH_W = plugin::BodyTwist(m_, d_, handle_body_, /*at_com=*/true);
+  return std::isfinite(d_->qpos[0]) && std::isfinite(d_->qvel[0]);
+}
+
+}  // namespace rapr::sim
