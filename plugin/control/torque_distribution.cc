@@ -22,24 +22,18 @@ bool TorqueDistribution::SetWeightDiagonal(const Vector9d& w) noexcept {
 
 bool TorqueDistribution::Distribute(const Matrix96d& J, const Vector6d& u, const Vector9d& tau0,
                                     Vector9d* tau, Matrix9d* N_J) const noexcept {
+  // (J^T)^+ = W^-1 J (J^T W^-1 J)^-1 and N_J = I9 - (J^T)^+ J^T, both through one factorisation
+  // of J^T W^-1 J:  tau = (J^T)^+ u + N_J tau0 = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0).
+  // (Algebraically identical to (18); the form saves a second solve. N_J is only formed on
+  // request.)
   const Matrix96d WiJ = W_inv_ * J;
   Eigen::LLT<Matrix6d> llt(J.transpose() * WiJ);
   if (llt.info() != Eigen::Success) {
     tau->setZero();
     return false;
   }
-  *tau = WiJ * llt.solve(u);
-  // N_J tau0 = tau0 - J (J^T J)^-1 J^T tau0; J^T J is only factorised when it is needed.
-  const bool need_null = N_J != nullptr || !tau0.isZero(0.0);
-  if (need_null) {
-    Eigen::LLT<Matrix6d> llt2(J.transpose() * J);
-    if (llt2.info() != Eigen::Success) {
-      tau->setZero();
-      return false;
-    }
-    *tau += tau0 - J * llt2.solve(J.transpose() * tau0);
-    if (N_J) *N_J = Matrix9d::Identity() - J * llt2.solve(J.transpose());
-  }
+  *tau = tau0 + WiJ * llt.solve(u - J.transpose() * tau0);
+  if (N_J) *N_J = Matrix9d::Identity() - WiJ * llt.solve(J.transpose());
   if (!tau->allFinite()) {
     tau->setZero();
     return false;

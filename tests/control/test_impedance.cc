@@ -1,6 +1,7 @@
 // The impedance law (17) with K~ of (21), and the torque distribution (18).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <random>
 
 #include "plugin/control/impedance.h"
@@ -122,9 +123,10 @@ TEST_CASE("torque distribution: J^T tau = u for random SPD W, J^T N_J tau0 = 0",
     CHECK((st.J.transpose() * tau - u).norm() <= 1e-10);
     CHECK((st.J.transpose() * N * tau0).norm() <= 1e-10);
     CHECK((st.J.transpose() * N).norm() <= 1e-10);
-    // N_J is the orthogonal projector onto ker J^T.
+    // N_J is the W-weighted projector: idempotent, rank 3, W N_J symmetric.
     CHECK((N * N - N).norm() <= 1e-10);
-    CHECK((N - N.transpose()).norm() <= 1e-10);
+    const Matrix9d WN = W * N;
+    CHECK((WN - WN.transpose()).norm() <= 1e-9 * (1 + WN.norm()));
     CHECK_THAT(N.trace(), Catch::Matchers::WithinAbs(3.0, 1e-9));
     // The prestress is the projection: tau - tau(tau0 = 0) = N tau0.
     REQUIRE(dist.Distribute(st.J, u, Vector9d::Zero(), &tau_p));
@@ -172,4 +174,59 @@ TEST_CASE("torque distribution: J^T tau = u for random SPD W, J^T N_J tau0 = 0",
   Vector9d w = Vector9d::Ones();
   w[3] = 0;
   CHECK_FALSE(dist.SetWeightDiagonal(w));
+}
+
+// (18) written out as the paper writes it, term by term with explicit inverses:
+//   (J^T)^+ = W^-1 J (J^T W^-1 J)^-1,  N_J = I9 - (J^T)^+ J^T,  tau = (J^T)^+ u + N_J tau0.
+TEST_CASE("torque distribution equals (18) written out, W != I and tau0 != 0", "[distribution]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> ud(-5, 5), uw(0.1, 10.0);
+  double max_unweighted_gap = 0;  // how far the unweighted projector I - J (J^T J)^-1 J^T lands
+  for (int n = 0; n < 60; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    KinematicState st;
+    kin.Evaluate(x, q, &st);
+    REQUIRE(st.valid);
+    const Matrix96d& J = st.J;
+    Vector9d tau0;
+    for (int k = 0; k < 9; ++k) tau0[k] = ud(rng);
+    const Vector6d u = rapr::test::RandomTwist(rng, 20, 2);
+    // Half the samples with a full SPD W, half with a diagonal one.
+    TorqueDistribution dist;
+    Matrix9d W;
+    if (n % 2 == 0) {
+      W = RandomSpd<9>(rng);
+      REQUIRE(dist.SetWeight(W));
+    } else {
+      Vector9d w;
+      for (int k = 0; k < 9; ++k) w[k] = uw(rng);
+      W = w.asDiagonal();
+      REQUIRE(dist.SetWeightDiagonal(w));
+    }
+    const Matrix9d W_inv = W.inverse();
+    const Matrix96d JT_pinv = W_inv * J * (J.transpose() * W_inv * J).inverse();
+    const Matrix9d N18 = Matrix9d::Identity() - JT_pinv * J.transpose();
+    const Vector9d tau18 = JT_pinv * u + N18 * tau0;
+
+    Vector9d tau;
+    Matrix9d N;
+    REQUIRE(dist.Distribute(J, u, tau0, &tau, &N));
+    INFO("sample " << n);
+    CHECK((N - N18).norm() <= 1e-9 * (1 + N18.norm()));
+    CHECK((tau - tau18).norm() <= 1e-9 * (1 + tau18.norm()));
+    // Without N_J requested the same tau.
+    Vector9d tau_only;
+    REQUIRE(dist.Distribute(J, u, tau0, &tau_only));
+    CHECK((tau_only - tau).norm() <= 1e-12 * (1 + tau.norm()));
+
+    const Matrix9d N_unweighted =
+        Matrix9d::Identity() - J * (J.transpose() * J).inverse() * J.transpose();
+    max_unweighted_gap = std::max(max_unweighted_gap, (N_unweighted * tau0 - N18 * tau0).norm());
+  }
+  // The test distinguishes the two projectors: with W != I they differ by far more than the
+  // tolerance above.
+  CHECK(max_unweighted_gap > 1e-3);
 }
