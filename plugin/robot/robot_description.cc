@@ -4,6 +4,8 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -43,6 +45,13 @@ class Reader {
   }
 
   Reader Child(const std::string& k) { return Reader(Get(k), file_, Key(k)); }
+
+  /// True when the (optional) key is present and not null; marks it as seen.
+  bool Has(const std::string& k) {
+    seen_.insert(k);
+    YAML::Node n = node_[k];
+    return n.IsDefined() && !n.IsNull();
+  }
 
   double Number(const std::string& k) { return AsNumber(Get(k), Key(k)); }
 
@@ -185,6 +194,19 @@ CrankJoint ReadJoint(Reader r) {
            "must be [lower, upper] with lower < upper and a span of at most 2 pi");
   j.limit_lower_rad = lim[0];
   j.limit_upper_rad = lim[1];
+  if (r.Has("friction")) {
+    Reader f = r.Child("friction");
+    if (f.Has("coulomb_Nm")) j.coulomb_friction_Nm = f.NonNegative("coulomb_Nm");
+    if (f.Has("viscous_Nms_per_rad"))
+      j.viscous_friction_Nms_per_rad = f.NonNegative("viscous_Nms_per_rad");
+    f.RejectUnknown();
+  }
+  if (r.Has("encoder_zero_offset_rad")) {
+    j.encoder_zero_offset_rad = r.Number("encoder_zero_offset_rad");
+    if (!(std::abs(j.encoder_zero_offset_rad) <= M_PI))
+      r.Fail(r.Key("encoder_zero_offset_rad"), r.node()["encoder_zero_offset_rad"],
+             "must be within [-pi, pi] rad");
+  }
   r.RejectUnknown();
   return j;
 }
@@ -260,6 +282,21 @@ RobotDescription Read(const YAML::Node& root, const std::string& file) {
     d.friction.viscous_Nms_per_rad = f.NonNegative("viscous_Nms_per_rad");
     f.RejectUnknown();
   }
+  if (top.Has("payload")) {
+    Reader p = top.Child("payload");
+    auto& P = d.payload;
+    P.present = true;
+    P.mass_kg = p.Positive("mass_kg");
+    P.com_B_m = p.Vector<3>("com_body_m");
+    P.inertia_about_com_B_kgm2 = p.SymmetricPositiveMatrix("inertia_about_com_body_kgm2");
+    Eigen::SelfAdjointEigenSolver<Matrix3d> es(P.inertia_about_com_B_kgm2);
+    const Vector3d e = es.eigenvalues();
+    const double tol = 1e-12 * e.sum();
+    if (e[0] + e[1] < e[2] - tol)
+      p.Fail(p.Key("inertia_about_com_body_kgm2"), p.node()["inertia_about_com_body_kgm2"],
+             "not a physical inertia: principal moments violate the triangle inequality");
+    p.RejectUnknown();
+  }
   {
     Reader l = top.Child("links");
     auto& L = d.links;
@@ -326,6 +363,21 @@ std::array<std::string, 9> JointNames(const RobotDescription& d) {
   return names;
 }
 
+FrictionDescription JointFriction(const RobotDescription& d, int leg, int k) {
+  const CrankJoint& j = d.legs[leg].joints[k];
+  FrictionDescription f = d.friction;
+  if (j.coulomb_friction_Nm) f.coulomb_Nm = *j.coulomb_friction_Nm;
+  if (j.viscous_friction_Nms_per_rad) f.viscous_Nms_per_rad = *j.viscous_friction_Nms_per_rad;
+  return f;
+}
+
+bool HasPerJointFriction(const RobotDescription& d) {
+  for (const auto& leg : d.legs)
+    for (const auto& j : leg.joints)
+      if (j.coulomb_friction_Nm || j.viscous_friction_Nms_per_rad) return true;
+  return false;
+}
+
 RobotDescription ParseRobotDescription(const std::string& yaml_text, const std::string& name) {
   YAML::Node root;
   try {
@@ -343,6 +395,114 @@ RobotDescription LoadRobotDescription(const std::string& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ParseRobotDescription(ss.str(), path);
+}
+
+namespace {
+// The shortest of %.15g .. %.17g that reads back as the same double.
+std::string N(double v) {
+  if (v == 0.0) v = 0.0;
+  char buf[40];
+  for (int prec = 15; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+std::string V3(const Vector3d& v) {
+  return "[" + N(v.x()) + ", " + N(v.y()) + ", " + N(v.z()) + "]";
+}
+template <size_t K>
+std::string A(const std::array<double, K>& a) {
+  std::string s = "[";
+  for (size_t i = 0; i < K; ++i) s += (i ? ", " : "") + N(a[i]);
+  return s + "]";
+}
+std::string M3(const Matrix3d& m) {
+  return "[" + V3(m.row(0).transpose()) + ", " + V3(m.row(1).transpose()) + ", " +
+         V3(m.row(2).transpose()) + "]";
+}
+}  // namespace
+
+std::string WriteRobotDescription(const RobotDescription& d, const std::string& header) {
+  std::ostringstream o;
+  std::istringstream hs(header);
+  for (std::string line; std::getline(hs, line);) o << "# " << line << "\n";
+  o << "environment:\n  gravity_vector_mps2: " << V3(d.gravity_W_mps2) << "\n\n";
+  const auto& P = d.platform;
+  o << "platform:\n  spherical_joint_centres_body_m: [" << V3(P.u_B_m[0]) << ", " << V3(P.u_B_m[1])
+    << ", " << V3(P.u_B_m[2]) << "]\n  mass_kg: " << N(P.mass_kg)
+    << "\n  inertia_about_com_body_kgm2: " << M3(P.inertia_about_com_B_kgm2)
+    << "\n  spherical_joint_max_angle_deg: " << N(P.spherical_joint_max_angle_deg) << "\n\n";
+  const auto& a = d.actuation;
+  o << "actuation:\n  joint_side_inertia_kgm2: " << N(a.joint_side_inertia_kgm2)
+    << "\n  joint_torque_limit_Nm: " << N(a.joint_torque_limit_Nm)
+    << "\n  rotor_inertia_kgm2: " << N(a.rotor_inertia_kgm2)
+    << "\n  belt_ratio_unitless: " << N(a.belt_ratio)
+    << "\n  pulley_inertia_joint_side_kgm2: " << N(a.pulley_inertia_joint_side_kgm2)
+    << "\n  motor_rated_torque_Nm: " << N(a.motor_rated_torque_Nm)
+    << "\n  motor_peak_torque_Nm: " << N(a.motor_peak_torque_Nm)
+    << "\n  joint_rated_torque_Nm: " << N(a.joint_rated_torque_Nm)
+    << "\n  joint_peak_torque_Nm: " << N(a.joint_peak_torque_Nm) << "\n\n";
+  o << "friction:\n  coulomb_Nm: " << N(d.friction.coulomb_Nm)
+    << "\n  viscous_Nms_per_rad: " << N(d.friction.viscous_Nms_per_rad) << "\n\n";
+  if (d.payload.present)
+    o << "payload:\n  mass_kg: " << N(d.payload.mass_kg)
+      << "\n  com_body_m: " << V3(d.payload.com_B_m)
+      << "\n  inertia_about_com_body_kgm2: " << M3(d.payload.inertia_about_com_B_kgm2) << "\n\n";
+  const auto& L = d.links;
+  o << "links:\n  crank_mass_kg: " << A(L.crank_mass_kg)
+    << "\n  crank_com_fraction_unitless: " << A(L.crank_com_fraction)
+    << "\n  crank_inertia_about_axis_kgm2: " << A(L.crank_inertia_about_axis_kgm2)
+    << "\n  distal_link_mass_kg: " << N(L.distal_link_mass_kg)
+    << "\n  distal_link_inertia_perp_com_kgm2: " << N(L.distal_link_inertia_perp_com_kgm2)
+    << "\n  distal_link_com_fraction_from_u_joint_unitless: "
+    << N(L.distal_link_com_fraction_from_u_joint) << "\n  rod_mass_kg: " << A(L.rod_mass_kg)
+    << "\n  rod_com_fraction_from_crank_unitless: " << A(L.rod_com_fraction_from_crank)
+    << "\n  rod_inertia_perp_com_kgm2: " << A(L.rod_inertia_perp_com_kgm2) << "\n\nlegs:\n";
+  for (const auto& leg : d.legs) {
+    o << "  - name: " << leg.name << "\n    actuated_joints:\n";
+    for (const auto& j : leg.joints) {
+      o << "      - name: " << j.name << "\n        pivot_position_m: " << V3(j.pivot_W_m)
+        << "\n        axis_unit_vector_unitless: " << V3(j.axis_W)
+        << "\n        crank_vector_at_zero_m: " << V3(j.crank_at_zero_W_m)
+        << "\n        ik_branch_sign_unitless: " << j.ik_branch_sign << "\n        limits_rad: ["
+        << N(j.limit_lower_rad) << ", " << N(j.limit_upper_rad) << "]\n";
+      if (j.coulomb_friction_Nm || j.viscous_friction_Nms_per_rad) {
+        o << "        friction: {";
+        if (j.coulomb_friction_Nm) o << "coulomb_Nm: " << N(*j.coulomb_friction_Nm);
+        if (j.coulomb_friction_Nm && j.viscous_friction_Nms_per_rad) o << ", ";
+        if (j.viscous_friction_Nms_per_rad)
+          o << "viscous_Nms_per_rad: " << N(*j.viscous_friction_Nms_per_rad);
+        o << "}\n";
+      }
+      if (j.encoder_zero_offset_rad != 0)
+        o << "        encoder_zero_offset_rad: " << N(j.encoder_zero_offset_rad) << "\n";
+    }
+    o << "    distal_link_length_m: " << N(leg.distal_link_length_m)
+      << "\n    rod_attachment_distance_from_u_joint_m: " << A(leg.rod_attachment_m)
+      << "\n    rod_length_m: " << A(leg.rod_length_m)
+      << "\n    fk_assembly_mode_sign_unitless: " << leg.fk_assembly_mode_sign
+      << "\n    spherical_joint_neutral_axis_body_unitless: "
+      << V3(leg.spherical_joint_neutral_axis_B) << "\n";
+  }
+  const Eigen::Vector4d q = d.home.quaternion_wxyz();
+  o << "\nhome:\n  position_m: " << V3(d.home.p_WP_W) << "\n  quaternion_wxyz_unitless: ["
+    << N(q[0]) << ", " << N(q[1]) << ", " << N(q[2]) << ", " << N(q[3]) << "]\n\n";
+  const auto& g = d.gains;
+  o << "control:\n  K_translational_N_per_m: " << N(g.K_translational_N_per_m)
+    << "\n  K_rotational_Nm: " << N(g.K_rotational_Nm)
+    << "\n  D_translational_Ns_per_m: " << N(g.D_translational_Ns_per_m)
+    << "\n  D_rotational_Nms_per_rad: " << N(g.D_rotational_Nms_per_rad) << "\n\n";
+  const auto& w = d.workspace;
+  o << "workspace_criteria:\n  characteristic_length_m: " << N(w.characteristic_length_m)
+    << "\n  min_inverse_condition_JlJp_homogenized_unitless: "
+    << N(w.min_inverse_condition_JlJp_homogenized)
+    << "\n  min_transmission_sine_unitless: " << N(w.min_transmission_sine)
+    << "\n  min_interleg_link_distance_m: " << N(w.min_interleg_link_distance_m)
+    << "\n  min_link_platform_distance_m: " << N(w.min_link_platform_distance_m)
+    << "\n  u_joint_max_lateral_deg: " << N(w.u_joint_max_lateral_deg)
+    << "\n  rod_spherical_joint_max_deg: " << N(w.rod_spherical_joint_max_deg) << "\n";
+  return o.str();
 }
 
 }  // namespace rapr::robot

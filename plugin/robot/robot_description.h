@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -21,6 +22,13 @@ struct CrankJoint {
   int ik_branch_sign = -1;                         ///< sigma in q = atan2(b, a) + sigma acos(...)
   double limit_lower_rad = -M_PI;
   double limit_upper_rad = M_PI;
+  /// Per-joint friction overrides (`friction: {coulomb_Nm, viscous_Nms_per_rad}` in the joint's
+  /// entry); absent = the robot file's scalar `friction` block. Read through JointFriction().
+  std::optional<double> coulomb_friction_Nm;
+  std::optional<double> viscous_friction_Nms_per_rad;
+  /// The joint angle at which the motor encoder reads count 0 (`encoder_zero_offset_rad`, default
+  /// 0). Stored only: the drives / controller side decide how to use it.
+  double encoder_zero_offset_rad = 0;
 };
 
 /// One RU/2-RUS leg. Joint 0 is the RU chain (tip = universal joint B), 1 and 2 the RUS chains.
@@ -54,6 +62,16 @@ struct ActuationDescription {
 struct FrictionDescription {
   double coulomb_Nm = 0;           ///< plant only (MuJoCo frictionloss)
   double viscous_Nms_per_rad = 0;  ///< plant only (MuJoCo damping)
+};
+
+/// An optional rigid payload (tool) fixed to the platform (`payload:` block). Its mass, COM and
+/// inertia come on top of the platform's; the platform frame stays where it is (origin P = the
+/// platform's own COM), so a payload with an off-axis COM moves the combined COM away from P.
+struct PayloadDescription {
+  bool present = false;
+  double mass_kg = 0;
+  Vector3d com_B_m = Vector3d::Zero();                   ///< COM in the platform (body) frame
+  Matrix3d inertia_about_com_B_kgm2 = Matrix3d::Zero();  ///< about its own COM, body axes
 };
 
 /// Moving-link masses (in g, not in M or C; see README) and inertias.
@@ -90,7 +108,8 @@ struct RobotDescription {
   Vector3d gravity_W_mps2 = Vector3d(0, 0, -9.81);
   PlatformDescription platform;
   ActuationDescription actuation;
-  FrictionDescription friction;
+  FrictionDescription friction;  ///< default of every joint; see CrankJoint's overrides
+  PayloadDescription payload;
   LinksDescription links;
   std::array<LegDescription, 3> legs;
   Pose home;
@@ -114,14 +133,30 @@ class RobotFileError : public std::runtime_error {
 /// names the scene's hinges carry and the motors' (m_<name>), and the log's column names.
 std::array<std::string, 9> JointNames(const RobotDescription& d);
 
+/// The friction of actuated joint k (0..2) of leg `leg` (0..2): the joint's override where the
+/// file gives one, else the scalar `friction` block.
+FrictionDescription JointFriction(const RobotDescription& d, int leg, int k);
+
+/// True when some joint overrides the scalar friction block.
+bool HasPerJointFriction(const RobotDescription& d);
+
 /// Loads and validates a robot file.
 /// @throws RobotFileError on a missing file, malformed YAML, a missing or unknown key, a wrong
 /// length,
 ///         a non-unit axis, a crank vector not perpendicular to its axis, a non-positive length,
-///         mass or inertia, or an inverted joint-limit range.
+///         mass or inertia, or an inverted joint-limit range; also on a negative per-joint
+///         friction, an encoder offset outside [-pi, pi], or a payload with a non-positive mass or
+///         an inertia that is not symmetric positive definite or violates the triangle inequality
+///         of principal moments.
 RobotDescription LoadRobotDescription(const std::string& path);
 
 /// The same from YAML text (`name` is used in error messages in place of the file name).
 RobotDescription ParseRobotDescription(const std::string& yaml_text, const std::string& name);
+
+/// A robot file of `d` in the schema above (every key; per-joint friction and encoder offsets only
+/// where set, the payload only when present; no `design` block). Numbers with 17 significant
+/// digits, so ParseRobotDescription(WriteRobotDescription(d)) gives d back. `header` (optional) is
+/// written as `# ` comment lines at the top.
+std::string WriteRobotDescription(const RobotDescription& d, const std::string& header = "");
 
 }  // namespace rapr::robot

@@ -179,9 +179,16 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
         throw SceneError("scene: " + ln + " crank " + std::to_string(k + 1) +
                          ": links.crank_inertia_about_axis_kgm2 is below m (f l)^2");
       w.Open("<body name=\"" + ln + "_crank" + std::to_string(k + 1) + "\" pos=\"" + Vec(A) + "\">");
+      // Per-joint friction only where the robot file overrides the scalar block (class default):
+      // a file without overrides gives the same bytes as before.
+      std::string friction_attrs;
+      if (J.viscous_friction_Nms_per_rad)
+        friction_attrs += " damping=\"" + Num(*J.viscous_friction_Nms_per_rad) + "\"";
+      if (J.coulomb_friction_Nm)
+        friction_attrs += " frictionloss=\"" + Num(*J.coulomb_friction_Nm) + "\"";
       w.Line("<joint name=\"" + J.name + "\" class=\"crank\" pos=\"0 0 0\" axis=\"" + Vec(J.axis_W) +
              "\" ref=\"" + Num(q_home[3 * i + k]) + "\" range=\"" + Num(J.limit_lower_rad) + " " +
-             Num(J.limit_upper_rad) + "\"/>");
+             Num(J.limit_upper_rad) + "\"" + friction_attrs + "/>");
       Inertial(w, f * c, m, BarInertia(c / len, perp, o.axial_inertia_fraction * perp),
                ln + " crank " + std::to_string(k + 1));
       w.Line("<geom class=\"crank\" fromto=\"0 0 0 " + Vec(c) + "\"/>");
@@ -251,6 +258,16 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
            Num(0.5 * o.handle_height_m) + "\" rgba=\"0.1 0.1 0.1 1\"/>");
     w.Line("<site name=\"handle_ft\" pos=\"0 0 0\" size=\"0.015\" rgba=\"0.9 0.1 0.1 1\"/>");
     w.Close("</body>");
+    if (d.payload.present) {
+      // The tool: a rigid body welded to the platform (no joint), its frame at its COM with the
+      // platform's axes, so its inertial is the robot file's values unchanged.
+      const auto& P = d.payload;
+      w.Open("<body name=\"payload\" pos=\"" + Vec(P.com_B_m) + "\">");
+      Inertial(w, Vector3d::Zero(), P.mass_kg, P.inertia_about_com_B_kgm2, "the payload");
+      w.Line("<geom type=\"box\" size=\"0.015 0.015 0.015\" rgba=\"0.8 0.2 0.6 1\"/>");
+      w.Line("<site name=\"payload_com\" pos=\"0 0 0\" size=\"0.008\"/>");
+      w.Close("</body>");
+    }
     w.Close("</body>");
   }
   w.Close("</worldbody>");

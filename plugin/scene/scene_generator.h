@@ -9,11 +9,14 @@
 // numeric `rapr_q_home` (9 values, joint order).
 //
 // Naming contract (the plugin relies on it; keep it stable):
-//   hinges     q11 q12 q13 q21 ... q33 (actuated cranks, YAML limits, armature, damping, frictionloss)
+//   hinges     q11 q12 q13 q21 ... q33 (actuated cranks, YAML limits, armature, damping, frictionloss;
+//              per-joint damping/frictionloss attributes only where the robot file overrides them)
 //   actuators  m_q11 ... m_q33, in that order, <motor> on the joint (gear 1), ctrlrange = +-peak torque
 //   bodies     leg<i>_crank<k>, leg<i>_distal (U joint at B: leg<i>_ub1 // crank axis, leg<i>_ub2),
 //              leg<i>_rod2, leg<i>_rod3 (U joint at C_j: leg<i>_uc<j>_1 // crank axis, leg<i>_uc<j>_2),
 //              platform (freejoint `platform_free`, site `platform_com` at P), handle (site handle_ft)
+//              payload (only when the robot file has a `payload` block: child of platform, no joint,
+//              frame at the payload's COM, site payload_com)
 //   equalities leg<i>_rod<j>_closure (rod -> distal link at E_j), leg<i>_platform_closure (distal
 //              link -> platform at S_i); all `connect`
 //   sensors    handle_force, handle_torque (site handle_ft; validation only)
@@ -61,7 +64,8 @@ class SceneError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The MJCF text of the scene. Deterministic: same description and options, same bytes (numbers are
+/// The MJCF text of the scene (this is the function to call for a plant generated at run time
+/// from any robot file, e.g. an as-built one). Deterministic: same description and options, same bytes (numbers are
 /// printed with %.12g).
 /// @throws SceneError when the home pose has no IK solution within the limits, or options are invalid.
 std::string GenerateMjcf(const robot::RobotDescription& description, const SceneOptions& options);

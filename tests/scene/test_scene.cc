@@ -2,6 +2,7 @@
 // platform pose == the model's FK, closures stay stiff under a 2g motion, bad MJCF gives an error.
 #include <catch2/catch.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -558,4 +559,41 @@ TEST_CASE("the generator rejects an unreachable home pose and bad options", "[sc
   o = scene::SceneOptions{};
   o.handle_mass_kg = 10;
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
+}
+
+TEST_CASE("an as-built robot file gives per-joint friction and a payload body; nominal bytes unchanged",
+          "[scene]") {
+  const auto D = robot::LoadRobotDescription(kSource + "/scenes/robot/asbuilt/rapr9_asbuilt.yaml");
+  REQUIRE(D.payload.present);
+  REQUIRE(robot::HasPerJointFriction(D));
+  const std::string xml = scene::GenerateMjcf(D, scene::SceneOptions{});
+  Sim s(xml);
+  for (int k = 0; k < 9; ++k) {
+    INFO(kJointNames[k]);
+    const auto f = robot::JointFriction(D, k / 3, k % 3);
+    CHECK(s.m->dof_damping[s.dadr[k]] == Approx(f.viscous_Nms_per_rad));
+    CHECK(s.m->dof_frictionloss[s.dadr[k]] == Approx(f.coulomb_Nm));
+    CHECK(s.m->dof_armature[s.dadr[k]] == Approx(D.actuation.joint_side_inertia_kgm2));
+  }
+  // The payload is a body under the platform (welded: no joint) with the file's mass, COM, inertia.
+  const int pb = mj_name2id(s.m, mjOBJ_BODY, "payload");
+  REQUIRE(pb >= 0);
+  CHECK(s.m->body_parentid[pb] == s.platform);
+  CHECK(s.m->body_jntnum[pb] == 0);
+  CHECK(s.m->body_mass[pb] == Approx(D.payload.mass_kg));
+  CHECK(s.m->body_pos[3 * pb] == Approx(D.payload.com_B_m.x()));
+  CHECK(s.m->body_pos[3 * pb + 1] == Approx(D.payload.com_B_m.y()));
+  CHECK(s.m->body_pos[3 * pb + 2] == Approx(D.payload.com_B_m.z()));
+  CHECK(s.m->body_ipos[3 * pb] == Approx(0).margin(1e-12));
+  const auto ev = Eigen::SelfAdjointEigenSolver<robot::Matrix3d>(D.payload.inertia_about_com_B_kgm2)
+                      .eigenvalues();
+  const Vector3d mj_inertia(s.m->body_inertia[3 * pb], s.m->body_inertia[3 * pb + 1],
+                            s.m->body_inertia[3 * pb + 2]);
+  CHECK(mj_inertia.sum() == Approx(ev.sum()));
+  // The platform subtree weighs platform + payload (the handle is part of the platform's mass).
+  CHECK(s.m->body_subtreemass[s.platform] == Approx(D.platform.mass_kg + D.payload.mass_kg));
+  // Nominal: no per-joint attributes, no payload body (so scenes/rapr9.xml did not change).
+  const std::string nominal = scene::GenerateMjcf(Desc(), scene::SceneOptions{});
+  CHECK(nominal.find("name=\"payload\"") == std::string::npos);
+  CHECK(xml.find("name=\"payload\"") != std::string::npos);
 }
