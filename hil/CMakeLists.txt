@@ -1,5 +1,5 @@
 # hil/: transports, time, scenarios, logging, fitting, rendering and the `rapr` command line.
-foreach(sub time bus sim split cli)
+foreach(sub time bus sim split render cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
