@@ -49,7 +49,8 @@ mjvGeom SegmentMarker(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double
 
 mjvGeom VerticalCylinderMarker(double cx, double cy, double r, double z0, double z1,
                                const Rgba& rgba) {
-  const mjtNum size[3] = {r, r, 0.5 * (z1 - z0)}, pos[3] = {cx, cy, 0.5 * (z0 + z1)};
+  // MuJoCo draws a cylinder of radius size[0] and half-length size[1] (as a model geom's size).
+  const mjtNum size[3] = {r, 0.5 * (z1 - z0), 0}, pos[3] = {cx, cy, 0.5 * (z0 + z1)};
   mjvGeom g = Init(mjGEOM_CYLINDER, size, pos, nullptr, rgba);
   g.emission = 0.1f;
   return g;
