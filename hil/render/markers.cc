@@ -1,5 +1,8 @@
 #include "hil/render/markers.h"
 
+#include <Eigen/Geometry>
+#include <cmath>
+
 namespace rapr::render {
 namespace {
 
@@ -45,6 +48,29 @@ mjvGeom ArrowMarker(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double w
 mjvGeom SegmentMarker(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double w,
                       const Rgba& rgba) {
   return Connector(mjGEOM_CAPSULE, a, b, w, rgba);
+}
+
+mjvGeom LineMarker(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double w_mm,
+                   const Rgba& rgba) {
+  // A box along the segment: its z axis from a to b (mjv_makeConnector does not take boxes).
+  Eigen::Vector3d d = b - a;
+  const double len = d.norm();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  if (len > 1e-12) {
+    Eigen::Vector3d z = d / len;
+    Eigen::Vector3d x = std::abs(z.z()) < 0.9 ? Eigen::Vector3d::UnitZ().cross(z).normalized()
+                                              : Eigen::Vector3d::UnitX().cross(z).normalized();
+    R.col(0) = x;
+    R.col(1) = z.cross(x);
+    R.col(2) = z;
+  }
+  const double h = 0.0005 * w_mm;
+  const Eigen::Vector3d c = 0.5 * (a + b);
+  const mjtNum size[3] = {h, h, 0.5 * len}, pos[3] = {c.x(), c.y(), c.z()};
+  mjtNum mat[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) mat[3 * i + j] = R(i, j);  // row-major
+  return Init(mjGEOM_BOX, size, pos, mat, rgba);
 }
 
 mjvGeom VerticalCylinderMarker(double cx, double cy, double r, double z0, double z1,

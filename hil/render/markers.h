@@ -21,6 +21,10 @@ mjvGeom ArrowMarker(const Eigen::Vector3d& from_W_m, const Eigen::Vector3d& to_W
 /// A capsule segment from `a` to `b` of radius `width_m` (path traces).
 mjvGeom SegmentMarker(const Eigen::Vector3d& a_W_m, const Eigen::Vector3d& b_W_m, double width_m,
                       const Rgba& rgba);
+/// A thin box from `a` to `b`, `width_mm` thick (cheap to draw: for long traces; MuJoCo 2.2's
+/// mjGEOM_LINE did not show in the offscreen renders).
+mjvGeom LineMarker(const Eigen::Vector3d& a_W_m, const Eigen::Vector3d& b_W_m, double width_mm,
+                   const Rgba& rgba);
 /// A vertical cylinder (axis z) of `radius_m` from z0 to z1 about (cx, cy).
 mjvGeom VerticalCylinderMarker(double cx_m, double cy_m, double radius_m, double z0_m, double z1_m,
                                const Rgba& rgba);

@@ -5,6 +5,7 @@
 #include <GL/osmesa.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
@@ -78,6 +79,14 @@ void InitGl() {
   s.ok = true;
 }
 
+// MuJoCo's default mju_error waits for Enter on stdin ("Press Enter to exit"): headless, that is a
+// hang. Print the message and exit with the internal-error code instead.
+void MjErrorExit(const char* msg) {
+  std::fprintf(stderr, "rapr: MuJoCo error: %s\n", msg ? msg : "?");
+  std::fflush(stderr);
+  std::_Exit(3);
+}
+
 }  // namespace
 
 void EnsureGlContext() {
@@ -101,6 +110,7 @@ Renderer::Renderer(mjModel* m, int width, int height, int samples)
     throw RenderError("image size " + std::to_string(width) + "x" + std::to_string(height) +
                       " outside 16..8192");
   EnsureGlContext();
+  if (!mju_user_error) mju_user_error = MjErrorExit;
   m_->vis.global.offwidth = width;
   m_->vis.global.offheight = height;
   m_->vis.quality.offsamples = samples;

@@ -37,7 +37,9 @@ WallTrace WallTraceFromLog(const sim::LogTable& log, const WallGeometry& wall) {
   return tr;
 }
 
-std::vector<mjvGeom> WallMarkers(const WallTrace& tr, double arrow_every_s, double m_per_N) {
+std::vector<mjvGeom> WallMarkers(const WallTrace& tr, double arrow_every_s, double m_per_N,
+                                 double lift_m) {
+  const Eigen::Vector3d up(0, 0, lift_m);
   std::vector<mjvGeom> g;
   const double cx = tr.wall.centre_xy_m.x(), cy = tr.wall.centre_xy_m.y();
   g.push_back(
@@ -47,8 +49,8 @@ std::vector<mjvGeom> WallMarkers(const WallTrace& tr, double arrow_every_s, doub
   const size_t stride = std::max<size_t>(1, tr.p_W_m.size() / 1200);
   for (size_t i = stride; i < tr.p_W_m.size(); i += stride) {
     bool out = tr.penetration_m[i] > 0;
-    g.push_back(SegmentMarker(tr.p_W_m[i - stride], tr.p_W_m[i], 0.003,
-                              out ? Rgba{0.95f, 0.15f, 0.1f, 1} : Rgba{0.1f, 0.75f, 0.2f, 1}));
+    g.push_back(LineMarker(tr.p_W_m[i - stride] + up, tr.p_W_m[i] + up, 3,
+                           out ? Rgba{0.95f, 0.15f, 0.1f, 1} : Rgba{0.1f, 0.75f, 0.2f, 1}));
   }
   double next = tr.t_s.front();
   for (size_t i = 0; i < tr.t_s.size(); ++i) {
@@ -57,9 +59,10 @@ std::vector<mjvGeom> WallMarkers(const WallTrace& tr, double arrow_every_s, doub
     Eigen::Vector3d f = tr.force_W_N[i];
     f.z() = 0;  // the horizontal force the wall acts against
     if (f.norm() < 0.2) continue;
-    g.push_back(ArrowMarker(tr.p_W_m[i], tr.p_W_m[i] + m_per_N * f, 0.004, {1.0f, 0.85f, 0.1f, 1}));
+    g.push_back(ArrowMarker(tr.p_W_m[i] + up, tr.p_W_m[i] + up + m_per_N * f, 0.004,
+                            {1.0f, 0.85f, 0.1f, 1}));
   }
-  g.push_back(SphereMarker(tr.p_W_m[tr.deepest], 0.01, {0.9f, 0.1f, 0.9f, 1}));
+  g.push_back(SphereMarker(tr.p_W_m[tr.deepest] + up, 0.01, {0.9f, 0.1f, 0.9f, 1}));
   return g;
 }
 
@@ -86,7 +89,6 @@ std::vector<WrittenImage> WriteWallImages(RobotScene& rs, Plotter& plotter,
   const size_t row = tr.rows[tr.deepest];
   PlaceFromLogRow(rs, log, row);
   Renderer& R = rs.renderer();
-  std::vector<mjvGeom> markers = WallMarkers(tr);
   char buf[200];
   std::snprintf(buf, sizeof buf, "deepest penetration %.1f mm at t = %.2f s (magenta)",
                 tr.penetration_m[tr.deepest] * 1000, tr.t_s[tr.deepest]);
@@ -118,10 +120,12 @@ std::vector<WrittenImage> WriteWallImages(RobotScene& rs, Plotter& plotter,
     const char* file;
     CameraSpec cam;
     const char* caption;
-  } views[] = {{"wall_top.png", WallTopCamera(tr.wall), "virtual wall, top view"},
-               {"wall_side.png", WallSideCamera(tr.wall), "virtual wall, side view (from -y)"}};
+    double lift_m;
+  } views[] = {{"wall_top.png", WallTopCamera(tr.wall),
+                "virtual wall, top view (path drawn 6 cm above the platform)", 0.06},
+               {"wall_side.png", WallSideCamera(tr.wall), "virtual wall, side view (from -y)", 0}};
   for (const auto& v : views) {
-    Image img = R.Render(rs.data(), v.cam, markers, labels);
+    Image img = R.Render(rs.data(), v.cam, WallMarkers(tr, 0.25, 0.01, v.lift_m), labels);
     WritePng((fs::path(dir) / v.file).string(), img);
     out.push_back({v.file, std::string(v.caption) +
                                ": cylinder (transparent blue), path green inside / red outside, "

@@ -32,8 +32,9 @@ struct WallTrace {
 WallTrace WallTraceFromLog(const sim::LogTable& log, const WallGeometry& wall);
 
 /// The markers of the wall images: cylinder, path, arrows every `arrow_every_s`, deepest point.
+/// `lift_m` raises the path, arrows and marker above the platform (top views: nothing hides them).
 std::vector<mjvGeom> WallMarkers(const WallTrace& trace, double arrow_every_s = 0.25,
-                                 double arrow_m_per_N = 0.01);
+                                 double arrow_m_per_N = 0.01, double lift_m = 0);
 
 /// The two cameras of the wall images.
 CameraSpec WallTopCamera(const WallGeometry& wall);

@@ -281,7 +281,7 @@ TEST_CASE("wall: silhouette of the cylinder in the top view, golden wall trace o
   Renderer& R = rs.renderer();
   mjvOption saved = R.option();
   R.option().flags[mjVIS_TRANSPARENT] = 1;
-  Image img = R.Render(rs.data(), top, WallMarkers(tr));
+  Image img = R.Render(rs.data(), top, WallMarkers(tr, 0.25, 0.01, 0.06));
   R.option() = saved;
   CheckGolden("wall_trace_top", img);
 }
