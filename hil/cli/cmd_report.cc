@@ -27,7 +27,8 @@ CommandRegistrar reg(61, [](CLI::App& app, int* exit_code) {
   sub->add_option("--width", *width, "Image width (px)")->check(CLI::Range(64, 4096));
   sub->add_option("--height", *height, "Image height (px)")->check(CLI::Range(64, 4096));
   sub->callback([=]() {
-    *exit_code = render::ReportCommand(*dir, *out, SourceDir(), *junit, *video, *width, *height);
+    *exit_code =
+        render::ReportCommand(*dir, *out, SourceDir(), *junit, true, *video, *width, *height);
   });
 });
 

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "hil/cli/command_registry.h"
+#include "hil/render/report.h"
 #include "hil/sim/runner.h"
 
 namespace rapr::cli {
@@ -22,6 +23,8 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
   auto quiet = std::make_shared<bool>(false);
   auto list = std::make_shared<bool>(false);
   auto realtime = std::make_shared<bool>(false);
+  auto report = std::make_shared<bool>(false), video = std::make_shared<bool>(false);
+  auto junit = std::make_shared<std::string>();
   sub->add_option("scenario", *file, "Scenario file (scenes/scenarios/*.yaml)");
   sub->add_option("--out", *out, "Output folder (default runs/<scenario name>)");
   sub->add_flag("--quiet", *quiet, "No progress output");
@@ -29,6 +32,9 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
   sub->add_flag("--realtime", *realtime,
                 "Pace the ticks to absolute 2 kHz wall-clock deadlines (SCHED_FIFO, mlockall when "
                 "permitted) and report jitter, deadline misses and tick latency");
+  sub->add_flag("--report", *report, "Also write DIR/report.html (rapr report)");
+  sub->add_flag("--video", *video, "Also write DIR/run.mp4 through ffmpeg (implies --report)");
+  sub->add_option("--junit", *junit, "Also write the assertions as JUnit XML to FILE");
   sub->callback([=]() {
     if (*list) {
       for (const auto& m : sim::KnownMetrics()) std::cout << m << "\n";
@@ -80,6 +86,11 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     }
     std::cout << (r.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED") << "\n";
     *exit_code = r.assertions_hold ? kExitOk : kExitFailed;
+    if (*report || *video || !junit->empty()) {  // hil/render; its failure is an environment error
+      int rc =
+          render::ReportCommand(opt.out_dir, "", SourceDir(), *junit, *report || *video, *video);
+      if (rc != 0 && *exit_code == kExitOk) *exit_code = rc;
+    }
   });
 });
 

@@ -571,12 +571,13 @@ ReportResult Report::Run() {
 ReportResult WriteReport(const ReportOptions& options) { return Report(options).Run(); }
 
 int ReportCommand(const std::string& dir, const std::string& out, const std::string& source_dir,
-                  const std::string& junit, bool video, int width, int height) {
+                  const std::string& junit, bool write_html, bool video, int width, int height) {
   try {
     if (!junit.empty()) {
       WriteJUnit(dir, junit);
       std::cout << "junit: " << junit << "\n";
     }
+    if (!write_html) return 0;
     ReportOptions o;
     o.run_dir = dir;
     o.html_path = out;

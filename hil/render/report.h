@@ -39,12 +39,12 @@ ReportResult WriteReport(const ReportOptions& options);
 void WriteJUnit(const std::string& run_dir, const std::string& junit_path);
 
 /// What `rapr report` and `rapr run --report/--junit/--video` do: JUnit first (when asked), then
-/// the report; prints what was written to stdout and problems to stderr.
+/// the report (when `write_html`); prints what was written to stdout and problems to stderr.
 /// @return exit code: 0 written, 2 bad input (malformed log or scenario), 3 environment (no
 /// OSMesa, no ffmpeg for --video, unwritable folder). Never throws.
 int ReportCommand(const std::string& run_dir, const std::string& html_path,
-                  const std::string& source_dir, const std::string& junit_path, bool video,
-                  int width = 640, int height = 480);
+                  const std::string& source_dir, const std::string& junit_path, bool write_html,
+                  bool video, int width = 640, int height = 480);
 
 /// Is `program` runnable (found on PATH or an executable path)?
 bool ProgramAvailable(const std::string& program);
