@@ -1,6 +1,6 @@
 // `rapr run SCENARIO.yaml [--out DIR]`: one scenario headless, in lockstep, as fast as possible.
-// Exit code: 0 the assertions held, 1 some failed (or the run faulted), 2 bad input, 130
-// interrupted.
+// Exit codes (hil/exit_codes.h): 0 the assertions held, 1 some failed (or the run faulted), 2 bad
+// input, 3 the log could not be written, 130 interrupted.
 #include <csignal>
 #include <iomanip>
 #include <iostream>
@@ -25,6 +25,10 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
   auto realtime = std::make_shared<bool>(false);
   auto report = std::make_shared<bool>(false), video = std::make_shared<bool>(false);
   auto junit = std::make_shared<std::string>();
+  auto plant_robot = std::make_shared<std::string>();
+  auto log_every = std::make_shared<int>(1), qpos_every = std::make_shared<int>(0);
+  auto log_format = std::make_shared<std::string>("csv");
+  auto log_exact = std::make_shared<bool>(false);
   sub->add_option("scenario", *file, "Scenario file (scenes/scenarios/*.yaml)");
   sub->add_option("--out", *out, "Output folder (default runs/<scenario name>)");
   sub->add_flag("--quiet", *quiet, "No progress output");
@@ -35,6 +39,22 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
   sub->add_flag("--report", *report, "Also write DIR/report.html (rapr report)");
   sub->add_flag("--video", *video, "Also write DIR/run.mp4 through ffmpeg (implies --report)");
   sub->add_option("--junit", *junit, "Also write the assertions as JUnit XML to FILE");
+  sub->add_option("--plant-robot", *plant_robot,
+                  "The plant's robot file (an as-built robot): the MuJoCo plant is generated from "
+                  "it; the controller keeps the scenario's");
+  sub->add_option("--log-every", *log_every,
+                  "Write every N-th tick to the log (the metrics see every tick)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--log-format", *log_format,
+                  "csv, or csv.zst (zstd-compressed CSV: pandas reads it as is)")
+      ->check(CLI::IsMember({"csv", "csv.zst"}))
+      ->capture_default_str();
+  sub->add_flag("--log-exact", *log_exact,
+                "Exact (round-trip) numbers in the log instead of 4-9 significant digits per column");
+  sub->add_option("--log-qpos-every", *qpos_every,
+                  "Also log MuJoCo's full qpos every N ticks (qpos.csv, for replay in a renderer)")
+      ->check(CLI::NonNegativeNumber);
   sub->callback([=]() {
     if (*list) {
       for (const auto& m : sim::KnownMetrics()) std::cout << m << "\n";
@@ -46,10 +66,15 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     sim::Scenario sc;
     try {
       sc = sim::LoadScenario(*file, SourceDir());
+      if (!plant_robot->empty()) sim::SetPlantRobotFile(&sc, *plant_robot, SourceDir());
     } catch (const sim::ScenarioError& e) {
       throw Exit{kExitBadInput, e.what()};
     }
     sim::RunOptions opt;
+    opt.log_every_n_ticks = *log_every;
+    opt.log_zstd = *log_format == "csv.zst";
+    opt.log_precision = *log_exact ? sim::LogPrecision::kExact : sim::LogPrecision::kCompact;
+    opt.log_qpos_every_n_ticks = *qpos_every;
     opt.out_dir = out->empty() ? "runs/" + sc.name : *out;
     opt.progress = !*quiet;
     opt.stop = &g_stop;
@@ -77,6 +102,11 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
       std::cerr << "rapr: interrupted at t = " << r.sim_time_s
                 << " s; the log is complete up to tick " << r.ticks << ": " << r.log_path << "\n";
       *exit_code = kExitInterrupted;
+      return;
+    }
+    if (!r.log_error.empty()) {
+      std::cerr << "rapr: " << r.log_error << "\n";
+      *exit_code = kExitInternal;
       return;
     }
     if (!r.error.empty()) {

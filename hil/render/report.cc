@@ -533,15 +533,17 @@ ReportResult Report::Run() {
   log_ = sim::ReadLog(o_.run_dir);
   Tick("log");
   if (log_.rows() == 0) throw RenderError(log_.path + ": the log has no rows");
-  if (fs::exists(dir / "qpos.csv")) {
-    qpos_ = sim::ReadLog((dir / "qpos.csv").string());
+  if (const std::string qp = sim::ResolveLogPath(o_.run_dir, "qpos"); fs::exists(qp)) {
+    qpos_ = sim::ReadLog(qp);
     have_qpos_ = qpos_.rows() > 0 && qpos_.has("qpos_0");
   }
   res_.replayed_qpos = have_qpos_;
   std::string scene = side_.value("scene_file", std::string());
   if (scene.empty() || !fs::exists(scene)) scene = o_.source_dir + "/scenes/rapr9.xml";
-  rs_ = std::make_unique<RobotScene>(scene, side_.value("robot_file", std::string()), o_.width,
-                                     o_.height);
+  // The plant's robot (an as-built plant may differ from the controller's model).
+  rs_ = std::make_unique<RobotScene>(
+      scene, side_.value("plant_robot_file", side_.value("robot_file", std::string())), o_.width,
+      o_.height);
   renderer_ = Renderer::GlRendererString();
   Tick("scene + GL context");
   KeyFrames();

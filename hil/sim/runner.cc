@@ -138,7 +138,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   if (sr.failed) res.error = sr.error;
   if (opt.write_log) {
     std::string le;
-    if (!log.Close(&le) && res.error.empty()) res.error = le;
+    if (!log.Close(&le)) {
+      res.log_error = le;
+      if (res.error.empty()) res.error = le;
+    }
   }
   res.wall_time_s = sr.wall_time_s;
   res.sim_time_s = sr.sim_time_s;

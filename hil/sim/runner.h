@@ -39,7 +39,8 @@ struct RunOptions {
 struct RunResult {
   bool completed = false;  ///< false: interrupted or failed
   bool interrupted = false;
-  std::string error;  ///< set when the run could not start, faulted, or its log could not be written
+  std::string error;      ///< set when the run could not start, faulted, or its log could not be written
+  std::string log_error;  ///< the log could not be written (full disk, ...): rows before it stay
   std::map<std::string, double> metrics;
   struct Check {
     std::string metric;

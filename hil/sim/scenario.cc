@@ -213,6 +213,23 @@ OperatorSpec ReadOperator(const Node& n) {
 
 }  // namespace
 
+void SetPlantRobotFile(Scenario* s, const std::string& path, const std::string& source_dir) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(path)) throw ScenarioError(path, "", 0, "plant robot file not found");
+  try {
+    robot::LoadRobotDescription(path);
+  } catch (const robot::RobotFileError& e) {
+    throw ScenarioError(path, "", 0, e.what());
+  }
+  s->plant_robot_file = fs::absolute(path).lexically_normal().string();
+  const std::string default_robot =
+      (fs::path(source_dir) / "scenes/robot/rapr9.yaml").lexically_normal().string();
+  if (!s->scene_given)
+    s->scene_file = s->plant_robot_file == default_robot
+                        ? (fs::path(source_dir) / "scenes/rapr9.xml").lexically_normal().string()
+                        : "";
+}
+
 Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   YAML::Node root;
   try {
@@ -242,6 +259,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   s.robot_file = resolve("robot", "scenes/robot/rapr9.yaml");
   s.plant_robot_file = s.robot_file;
   const bool scene_given = top.Has("scene");
+  s.scene_given = scene_given;
   s.scene_file = resolve("scene", "scenes/rapr9.xml");
   if (top.Has("period_us")) s.period_us = static_cast<int>(top["period_us"].Positive());
   if (top.Has("substeps")) {

@@ -76,6 +76,7 @@ struct Scenario {
   /// The plant's MJCF (resolved): `scene`, else scenes/rapr9.xml for the default robot file; empty
   /// when the scene is generated from plant_robot_file at the start of the run.
   std::string scene_file;
+  bool scene_given = false;  ///< the file names its `scene` (else it follows the plant robot file)
   int period_us = 500;
   int substeps = 1;
   uint64_t seed = 1;
@@ -96,6 +97,11 @@ struct Scenario {
 
 /// The metric names assertions may use (see metrics.h).
 const std::vector<std::string>& KnownMetrics();
+
+/// Replaces the plant's robot file (`rapr run --plant-robot FILE`): validated; the plant's scene is
+/// then generated from it unless the scenario names its `scene`.
+/// @throws ScenarioError naming the file when it cannot be loaded.
+void SetPlantRobotFile(Scenario* scenario, const std::string& path, const std::string& source_dir);
 
 /// Loads and validates a scenario; `source_dir` is the repository root (for default robot/scene).
 /// @throws ScenarioError

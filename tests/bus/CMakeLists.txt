@@ -9,9 +9,9 @@ add_executable(test_bus ${_src})
 target_compile_definitions(test_bus PRIVATE RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_bus PRIVATE rapr::bus Catch2::Catch2 rapr::warnings)
 
-catch_discover_tests(test_bus TEST_SPEC "~[dds]~[vcan]~[guest]" TEST_PREFIX "bus." PROPERTIES LABELS "unit")
+catch_discover_tests(test_bus EXTRA_ARGS -w NoTests TEST_SPEC "~[dds]~[vcan]~[guest]" TEST_PREFIX "bus." PROPERTIES LABELS "unit")
 if(RAPR_WITH_DDS)
-  catch_discover_tests(test_bus TEST_SPEC "[dds]" TEST_PREFIX "bus.dds." PROPERTIES LABELS "dds"
+  catch_discover_tests(test_bus EXTRA_ARGS -w NoTests TEST_SPEC "[dds]" TEST_PREFIX "bus.dds." PROPERTIES LABELS "dds"
                        ENVIRONMENT "CYCLONEDDS_URI=file://${RAPR_DDS_LOOPBACK_XML}" RUN_SERIAL TRUE)
 endif()
 

@@ -24,7 +24,7 @@ TEST_CASE("inproc: bulk frames arrive in order, complete and unchanged", "[inpro
   CHECK(a.Receive(Span<TimedFrame>(buf, 4)) == 0);
 }
 
-TEST_CASE("inproc: every other endpoint receives; a full queue drops and counts", "[inproc]") {
+TEST_CASE("inproc: every other endpoint receives, a full queue drops and counts", "[inproc]") {
   InProcessBus::Options o;
   o.queue_capacity = 8;
   InProcessBus bus("leg1", o);

@@ -5,7 +5,7 @@ target_link_libraries(drives_tests PRIVATE rapr::drives_tools rapr::tick Catch2:
 target_compile_definitions(drives_tests PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(main.cc PROPERTIES COMPILE_OPTIONS "-Wno-mismatched-new-delete")
 target_compile_definitions(drives_tests PRIVATE RAPR_DRIVES_DIR="${PROJECT_SOURCE_DIR}/drives")
-catch_discover_tests(drives_tests PROPERTIES LABELS "unit")
+catch_discover_tests(drives_tests EXTRA_ARGS -w NoTests PROPERTIES LABELS "unit")
 # The conformance suite (hidden from the unit run): in the test binary and through `rapr conform`.
 add_test(NAME drives_conformance COMMAND drives_tests "[conformance]")
 set_tests_properties(drives_conformance PROPERTIES LABELS "conformance")

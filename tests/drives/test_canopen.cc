@@ -30,7 +30,7 @@ TEST_CASE("frames: FD padding and default COB-IDs", "[canopen]") {
   CHECK(CobId(FunctionCode::kHeartbeat, 9) == 0x709);
 }
 
-TEST_CASE("boot-up frame, then pre-operational; NMT commands", "[canopen][nmt]") {
+TEST_CASE("boot-up frame, then pre-operational, NMT commands", "[canopen][nmt]") {
   NodeHarness h(3);
   h.Boot();
   const Frame* b = h.Last(0x703);

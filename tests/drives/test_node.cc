@@ -218,7 +218,7 @@ TEST_CASE("SYNC loss in operation -> fault 0x8100", "[drive][fault]") {
   CHECK(h.SawEmcy(kEmcyCommunication));
 }
 
-TEST_CASE("CSV and CSP loops follow; following error -> 0x8611", "[drive][csv][csp]") {
+TEST_CASE("CSV and CSP loops follow, following error -> 0x8611", "[drive][csv][csp]") {
   NodeHarness h(1);
   h.Boot();
   REQUIRE(h.DownloadU32(0x6060, 0, 9, 1) == 0);

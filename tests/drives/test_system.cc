@@ -107,7 +107,7 @@ TEST_CASE("command latency: one cycle (SYNC first), zero with rpdo_before_sync",
   }
 }
 
-TEST_CASE("enable false disables operation; true enables again", "[system]") {
+TEST_CASE("enable false disables operation, true enables again", "[system]") {
   CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;
@@ -138,7 +138,7 @@ TEST_CASE("identity mismatch: the master refuses, with a clear error", "[system]
   CHECK(s.drive(4).nmt_state() == NmtState::kPreOperational);
 }
 
-TEST_CASE("drive fault -> quick stop of all drives, safe state, logged; recovery", "[system]") {
+TEST_CASE("drive fault -> quick stop of all drives, safe state, logged, recovery", "[system]") {
   CanopenDriveSystem s(RobotConfig());
   REQUIRE(s.booted());
   JointCommand cmd;

@@ -4,4 +4,4 @@ add_executable(test_fit test_least_squares.cc test_regressor.cc test_dynamics_fi
 target_link_libraries(test_fit PRIVATE rapr::fit rapr::robot rapr::test_common Catch2::Catch2WithMain
                                        rapr::warnings)
 target_compile_definitions(test_fit PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-catch_discover_tests(test_fit TEST_PREFIX "fit." PROPERTIES LABELS "fit;unit")
+catch_discover_tests(test_fit EXTRA_ARGS -w NoTests TEST_PREFIX "fit." PROPERTIES LABELS "fit;unit")

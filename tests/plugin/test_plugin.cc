@@ -100,7 +100,7 @@ TEST_CASE("plugin: bad configuration returns null with a reason", "[plugin]") {
   mj_deleteModel(m);
 }
 
-TEST_CASE("plugin: a YAML file overrides the <custom> config; its unknown keys are refused",
+TEST_CASE("plugin: a YAML file overrides the <custom> config, its unknown keys are refused",
           "[plugin]") {
   Sim s;
   std::string err;

@@ -5,7 +5,7 @@ target_link_libraries(test_render PRIVATE rapr::render rapr::sim Catch2::Catch2W
 target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_render PRIVATE RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}"
                                                RAPR_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-catch_discover_tests(test_render PROPERTIES LABELS "image")
+catch_discover_tests(test_render EXTRA_ARGS -w NoTests PROPERTIES LABELS "image")
 
 if(TARGET rapr)
   set(_R $<TARGET_FILE:rapr>)

@@ -10,7 +10,7 @@ target_compile_definitions(test_robot PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_
 add_dependencies(test_robot rapr)
 
 # Everything but the copy-equality check, which needs ../shared (see below).
-catch_discover_tests(test_robot TEST_SPEC "~[shared]" TEST_PREFIX "robot." PROPERTIES LABELS "unit")
+catch_discover_tests(test_robot EXTRA_ARGS -w NoTests TEST_SPEC "~[shared]" TEST_PREFIX "robot." PROPERTIES LABELS "unit")
 
 # scenes/robot/rapr9.yaml must equal ../shared/robot/rapr9.yaml when ../shared exists. Without it the
 # test is registered but DISABLED (ctest lists it as "Not Run (Disabled)"), never silently passed.

@@ -3,7 +3,7 @@
 add_executable(test_scene test_scene.cc)
 target_link_libraries(test_scene PRIVATE rapr::scene rapr::control Catch2::Catch2WithMain rapr::warnings)
 target_compile_definitions(test_scene PRIVATE RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
-catch_discover_tests(test_scene PROPERTIES LABELS "unit")
+catch_discover_tests(test_scene EXTRA_ARGS -w NoTests PROPERTIES LABELS "unit")
 
 # `rapr scene`: the committed scene is up to date; a different file is reported; a bad robot file is named.
 if(TARGET rapr)

@@ -561,7 +561,7 @@ TEST_CASE("the generator rejects an unreachable home pose and bad options", "[sc
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
 }
 
-TEST_CASE("an as-built robot file gives per-joint friction and a payload body; nominal bytes unchanged",
+TEST_CASE("an as-built robot file gives per-joint friction and a payload body, nominal bytes unchanged",
           "[scene]") {
   const auto D = robot::LoadRobotDescription(kSource + "/scenes/robot/asbuilt/rapr9_asbuilt.yaml");
   REQUIRE(D.payload.present);

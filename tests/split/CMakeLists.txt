@@ -9,9 +9,9 @@ target_link_libraries(test_split PRIVATE rapr::split Catch2::Catch2 rapr::warnin
 target_compile_definitions(test_split PRIVATE RAPR_EXE="$<TARGET_FILE:rapr>"
                                               RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_split rapr)
-catch_discover_tests(test_split TEST_SPEC "~[dds]~[vcan]" TEST_PREFIX "split." PROPERTIES LABELS "unit")
+catch_discover_tests(test_split EXTRA_ARGS -w NoTests TEST_SPEC "~[dds]~[vcan]" TEST_PREFIX "split." PROPERTIES LABELS "unit")
 if(RAPR_WITH_DDS)
-  catch_discover_tests(test_split TEST_SPEC "[dds]" TEST_PREFIX "split.dds." PROPERTIES LABELS "dds"
+  catch_discover_tests(test_split EXTRA_ARGS -w NoTests TEST_SPEC "[dds]" TEST_PREFIX "split.dds." PROPERTIES LABELS "dds"
                        ENVIRONMENT "CYCLONEDDS_URI=file://${RAPR_DDS_LOOPBACK_XML}" RUN_SERIAL TRUE)
 endif()
 # One QEMU boot runs every [vcan] case (plant and controller as two processes over vcan0..vcan2).

@@ -295,7 +295,7 @@ TEST_CASE("dds: a vanished plant -> master quick stop within 3 cycles, controlle
 }
 #endif
 
-TEST_CASE("vcan: plant and controller over vcan0..2 equal the in-process run; vanished peers",
+TEST_CASE("vcan: plant and controller over vcan0..2 equal the in-process run, vanished peers",
           "[vcan]") {
   SplitEqualsInProcess("socketcan");
   ControllerVanishes("socketcan");
