@@ -12,8 +12,6 @@ endif()
 
 option(RAPR_BUILD_TESTS "Build the Catch2 test binaries" ON)
 option(RAPR_WITH_DDS "Build the Cyclone DDS transport" ON)
-option(RAPR_WITH_RENDER "Build the OSMesa offscreen renderer" ON)
-option(RAPR_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 # ---- Dependencies: Debian 12 packages only (scripts/setup.sh installs them) ----
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -28,9 +26,8 @@ if(RAPR_WITH_DDS)
 endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-if(RAPR_WITH_RENDER)
-  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-endif()
+# OSMesa: the renderer's headers (the library itself is loaded at run time: hil/render).
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 # Warnings for our own targets.
 add_library(rapr_warnings INTERFACE)

@@ -15,8 +15,8 @@ uint64_t Session::phase_ticks(size_t pi) const noexcept {
   return static_cast<uint64_t>(std::llround(sc_.phases[pi].duration_s / (sc_.period_us * 1e-6)));
 }
 
-uint64_t Session::total_ticks() const noexcept {
-  return static_cast<uint64_t>(std::llround(sc_.duration_s() / (sc_.period_us * 1e-6)));
+uint64_t Session::TotalTicks(const Scenario& sc) noexcept {
+  return static_cast<uint64_t>(std::llround(sc.duration_s() / (sc.period_us * 1e-6)));
 }
 
 SessionResult Session::Run(const SessionOptions& opt) {

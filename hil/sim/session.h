@@ -105,7 +105,8 @@ class Session {
   size_t phase() const noexcept { return phase_; }
   uint64_t tick() const noexcept { return tick_; }
   /// Ticks of the whole scenario, and of phase `pi`.
-  uint64_t total_ticks() const noexcept;
+  uint64_t total_ticks() const noexcept { return TotalTicks(sc_); }
+  static uint64_t TotalTicks(const Scenario& scenario) noexcept;
   uint64_t phase_ticks(size_t pi) const noexcept;
 
  private:

@@ -85,7 +85,7 @@ class ControllerDriver final : public sim::TickDriver {
   void EndPhase(size_t) override { ctrl_->EndPhase(); }
 
   sim::TickStatus Tick(sim::TickRow* row) noexcept override {
-    if (lost_ && ++lost_cycles_ > opt_.loss_cycles) return sim::TickStatus::kEnd;
+    if (loss_.Exhausted(opt_.loss_cycles)) return sim::TickStatus::kEnd;
     const uint64_t done = row->tick - 1;  // ticks before this one
     if (static_cast<int64_t>(row->tick) == opt_.die_at_tick) ::raise(SIGKILL);
     const int64_t period_ns = int64_t{sc_.period_us} * 1000;
@@ -101,7 +101,7 @@ class ControllerDriver final : public sim::TickDriver {
       ++res_->rt.cycles;
     }
     pending_send_ = false;
-    if (!lost_) {
+    if (!loss_.lost) {
       uint8_t flags = 0;
       const int64_t timeout = (pacer_ && done > 0)
                                   ? (sync_sent_ns_ + period_ns * 9 / 10) - rt::MonotonicNs()
@@ -109,46 +109,39 @@ class ControllerDriver final : public sim::TickDriver {
       const WaitResult w = bus_->WaitCycle(cycle_, timeout, &flags, OnFrame());
       if (w == WaitResult::kOk && pacer_ && done > 0)
         res_->rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns_);
+      char why[96] = "";
       if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
-        lost_ = true;
-        std::snprintf(why_, sizeof why_, "the plant aborted");
+        std::snprintf(why, sizeof why, "the plant aborted");
       } else if (w == WaitResult::kSequence) {
-        lost_ = true;
-        std::snprintf(why_, sizeof why_, "cycle sequence broken");
+        std::snprintf(why, sizeof why, "cycle sequence broken");
       } else if (w == WaitResult::kTimeout) {
         if (pacer_ && done > 0) {
           ++res_->rt.deadline_misses;
-          if (++consecutive_missing_ >= opt_.loss_cycles) {
-            lost_ = true;
-            std::snprintf(why_, sizeof why_, "no TPDO for %d cycles", consecutive_missing_);
-          }
+          if (++consecutive_missing_ >= opt_.loss_cycles)
+            std::snprintf(why, sizeof why, "no TPDO for %d cycles", consecutive_missing_);
         } else {
-          lost_ = true;
-          std::snprintf(why_, sizeof why_, "no TPDO/marker within %d ms", opt_.peer_timeout_ms);
+          std::snprintf(why, sizeof why, "no TPDO/marker within %d ms", opt_.peer_timeout_ms);
         }
       } else {
         consecutive_missing_ = 0;
       }
-      if (lost_) {
-        lost_cycles_ = 1;
-        loss_detected_tick_ = static_cast<int64_t>(done);
+      if (why[0]) {
+        loss_.Declare(static_cast<int64_t>(done), why);
         if (!opt_.quiet)
           std::fprintf(
               stderr,
               "controller: plant lost after tick %llu (%s): master cycles on without feedback\n",
-              static_cast<unsigned long long>(done), why_);
+              static_cast<unsigned long long>(done), why);
       }
     } else {
       bus_->Drain(OnFrame());
     }
     drives::JointFeedback fb;
     ms_->ReadFeedback(&fb);
-    if (lost_ && safe_stop_cycles_ < 0 &&
-        ms_->master().state() == drives::MasterState::kSafeStop)
-      safe_stop_cycles_ = lost_cycles_;
+    if (ms_->master().state() == drives::MasterState::kSafeStop) loss_.MarkSafe();
     // The controller (not after a loss: safe state, zero torque; the master quick-stops).
     drives::JointCommand cmd;
-    if (!lost_) {
+    if (!loss_.lost) {
       ctrl_->Tick(fb, t_sim_, &cmd);
     } else {
       cmd.torque_Nm.fill(0);
@@ -156,17 +149,17 @@ class ControllerDriver final : public sim::TickDriver {
     }
     row->time_s = t_sim_;
     ctrl_->AfterTick(row->phase_time_s, fb.fault_mask, row);
-    if (lost_) row->controller_flags = 0;
+    if (loss_.lost) row->controller_flags = 0;
     row->tau_cmd_Nm = cmd.torque_Nm;
     row->master_state = static_cast<int>(ms_->master().state());
     row->all_fresh = fb.all_fresh;
     // Joint -> motor torque, SYNC + RPDOs.
     ms_->WriteCommand(cmd, period_us_, bus_->router());
     ++cycle_;
-    if (pacer_ && !lost_) {
+    if (pacer_ && !loss_.lost) {
       pending_send_ = true;
     } else {
-      bus_->SendMarkers(cycle_, lost_ ? kMarkerAbort : kMarkerStep, 0);
+      bus_->SendMarkers(cycle_, loss_.lost ? kMarkerAbort : kMarkerStep, 0);
     }
     for (int s = 0; s < sc_.substeps; ++s) t_sim_ += dt_;  // d->time of the in-process run
     return sim::TickStatus::kOk;
@@ -188,11 +181,8 @@ class ControllerDriver final : public sim::TickDriver {
     return w == WaitResult::kOk;
   }
 
-  bool lost() const { return lost_; }
+  const detail::PeerLoss& loss() const { return loss_; }
   uint32_t cycle() const { return cycle_; }
-  int safe_stop_cycles() const { return safe_stop_cycles_; }
-  int64_t loss_detected_tick() const { return loss_detected_tick_; }
-  const char* why() const { return why_; }
 
  private:
   const SplitOptions& opt_;
@@ -209,21 +199,14 @@ class ControllerDriver final : public sim::TickDriver {
   bool pending_send_ = false;  // real time: this cycle's frames wait for the deadline
   int consecutive_missing_ = 0;
   uint32_t cycle_ = 0;
-  bool lost_ = false;
-  int lost_cycles_ = 0, safe_stop_cycles_ = -1;
-  int64_t loss_detected_tick_ = -1;
-  char why_[96] = "";
+  detail::PeerLoss loss_;
 };
 
 }  // namespace
 
 SplitResult RunController(const SplitOptions& opt) {
   SplitResult res;
-  auto fail = [&](int code, const std::string& msg) {
-    res.exit_code = code;
-    res.message = msg;
-    return res;
-  };
+  auto fail = [&](int code, const std::string& msg) { return detail::Fail(&res, code, msg); };
   sim::Scenario sc;
   const std::string bad = detail::LoadScenario(opt.scenario_file, opt.source_dir, &sc);
   if (!bad.empty()) return fail(kExitBadInput, bad);
@@ -245,22 +228,16 @@ SplitResult RunController(const SplitOptions& opt) {
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }
-  std::string e;
   sim::RunLog log;
-  sim::RunLogOptions lo;
-  lo.dir = opt.out_dir;
-  lo.stem = "controller";
-  lo.writer.sides = sim::LogSides::kController;
-  lo.writer.precision = sim::LogPrecision::kExact;
-  if (!log.Open(lo, robot::JointNames(robot), 0, &e)) return fail(kExitInternal, e);
-  res.log_path = log.path();
+  std::string e = detail::OpenSideLog(opt, "controller", sim::LogSides::kController,
+                                      robot::JointNames(robot), 0, &log, &res);
+  if (!e.empty()) return fail(kExitInternal, e);
 
   if (!opt.quiet)
     std::fprintf(stderr, "controller: %s, %d bus(es), looking for the plant...\n", sc.name.c_str(),
                  bus->num_buses());
-  if (!bus->WaitForPeers(opt.start_timeout_ms) || !bus->Handshake(opt.start_timeout_ms))
-    return fail(kExitInternal, "controller: no plant answered on every bus within " +
-                       std::to_string(opt.start_timeout_ms) + " ms");
+  if (const std::string m = detail::MeetPeer(opt, bus.get(), "controller", "plant"); !m.empty())
+    return fail(kExitInternal, m);
   sim::ControllerHalf ctrl(sc, side.get(), robot.home);
   ControllerDriver driver(opt, sc, &ctrl, master.get(), bus.get(), dc.period_us, &res);
   std::string why;
@@ -270,30 +247,24 @@ SplitResult RunController(const SplitOptions& opt) {
     std::fprintf(stderr, "controller: nine drives in Operation enabled after %u cycles\n",
                  driver.cycle());
 
-  sim::Session session(sc, &driver);
-  if (opt.realtime) driver.StartRealtime(session.total_ticks());
-  session.AddObserver(&log);
-  const sim::SessionResult sr = session.Run(sim::SessionOptions{});
-  res.ticks = sr.ticks;
+  if (opt.realtime) driver.StartRealtime(sim::Session::TotalTicks(sc));
   std::string le;
-  const bool log_ok = log.Close(&le);
-  res.peer_lost = driver.lost();
-  res.loss_detected_tick = driver.loss_detected_tick();
-  res.safe_stop_cycles = driver.safe_stop_cycles();
-  if (driver.lost()) {
+  detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
+  const detail::PeerLoss& loss = driver.loss();
+  if (loss.lost) {
     char buf[640];
     std::snprintf(
         buf, sizeof buf,
         "controller: plant lost after tick %lld (%s); safe stop: master %s (%s) %d cycle(s) "
         "after the loss, quick stop sent to every drive",
-        static_cast<long long>(driver.loss_detected_tick()), driver.why(),
+        static_cast<long long>(loss.detected_tick), loss.why,
         drives::MasterStateName(master->master().state()), master->master().error(),
-        driver.safe_stop_cycles());
+        loss.safe_stop_cycles);
     res.message = buf;
     res.exit_code = kExitPeerLost;
     return res;
   }
-  if (!log_ok) return fail(kExitInternal, le);
+  if (!le.empty()) return fail(kExitInternal, le);
   const bool last = driver.Finish();
   res.message = "controller: " + std::to_string(res.ticks) + " ticks, boot " +
                 std::to_string(res.boot_cycles) + " cycles, master " +

@@ -75,8 +75,8 @@ class PlantDriver final : public sim::TickDriver {
   void BeginPhase(size_t, const sim::Phase& phase) override { plant_->BeginPhase(phase); }
 
   sim::TickStatus Tick(sim::TickRow* row) noexcept override {
-    if (lost_ && ++lost_cycles_ > opt_.loss_cycles) return sim::TickStatus::kEnd;
-    if (!lost_) {
+    if (loss_.Exhausted(opt_.loss_cycles)) return sim::TickStatus::kEnd;
+    if (!loss_.lost) {
       if (static_cast<int64_t>(row->tick) == opt_.die_at_tick) ::raise(SIGKILL);
       uint8_t flags = 0;
       sync_seen_ = false;
@@ -87,22 +87,19 @@ class PlantDriver final : public sim::TickDriver {
         return sim::TickStatus::kEnd;
       }
       if (w != WaitResult::kOk || (flags & kMarkerAbort)) {
-        lost_ = true;
-        lost_cycles_ = 1;
-        loss_detected_tick_ = static_cast<int64_t>(row->tick) - 1;
-        why_ = w == WaitResult::kTimeout    ? "no SYNC/marker within the timeout"
-               : w == WaitResult::kSequence ? "cycle sequence broken"
-                                            : "controller aborted";
+        loss_.Declare(static_cast<int64_t>(row->tick) - 1,
+                      w == WaitResult::kTimeout    ? "no SYNC/marker within the timeout"
+                      : w == WaitResult::kSequence ? "cycle sequence broken"
+                                                   : "controller aborted");
         if (!opt_.quiet)
           std::fprintf(stderr,
                        "plant: controller lost after tick %lld (%s): drives run on without SYNC\n",
-                       static_cast<long long>(loss_detected_tick_), why_);
+                       static_cast<long long>(loss_.detected_tick), loss_.why);
       }
       Deliver();
     }
     bank_->Process(period_us_, tx_, &applied_);
-    if (lost_ && safe_stop_cycles_ < 0 && bank_->fault_mask() == 0x1FF)
-      safe_stop_cycles_ = lost_cycles_;
+    if (bank_->fault_mask() == 0x1FF) loss_.MarkSafe();
     plant_->ApplyOperator(row->phase_time_s, row);
     const bool ok = plant_->Step(&applied_, row);
     row->tau_applied_Nm = applied_.torque_Nm;
@@ -115,7 +112,7 @@ class PlantDriver final : public sim::TickDriver {
                     plant_->time_s());
       return sim::TickStatus::kFailed;
     }
-    if (!lost_) {
+    if (!loss_.lost) {
       SampleAndSend();
     } else {
       // Without SYNC no TPDO is due; EMCYs from Process go out.
@@ -128,13 +125,9 @@ class PlantDriver final : public sim::TickDriver {
   std::string error() const override { return error_; }
   sim::PlantHalf* plant() noexcept override { return plant_; }
 
-  bool lost() const { return lost_; }
+  const detail::PeerLoss& loss() const { return loss_; }
   bool ended() const { return ended_; }
   uint32_t cycle() const { return cycle_; }
-  int lost_cycles() const { return lost_cycles_; }
-  int safe_stop_cycles() const { return safe_stop_cycles_; }
-  int64_t loss_detected_tick() const { return loss_detected_tick_; }
-  const char* why() const { return why_; }
   const drives::PlantJointTorque& applied() const { return applied_; }
 
  private:
@@ -163,10 +156,8 @@ class PlantDriver final : public sim::TickDriver {
   drives::PlantJointTorque applied_;
   int64_t timeout_ns_ = 0;
   uint32_t cycle_ = 0;
-  bool sync_seen_ = false, lost_ = false, ended_ = false;
-  int lost_cycles_ = 0, safe_stop_cycles_ = -1;
-  int64_t loss_detected_tick_ = -1;
-  const char* why_ = "";
+  bool sync_seen_ = false, ended_ = false;
+  detail::PeerLoss loss_;
   char error_[128] = "";
 };
 
@@ -174,11 +165,7 @@ class PlantDriver final : public sim::TickDriver {
 
 SplitResult RunPlant(const SplitOptions& opt) {
   SplitResult res;
-  auto fail = [&](int code, const std::string& msg) {
-    res.exit_code = code;
-    res.message = msg;
-    return res;
-  };
+  auto fail = [&](int code, const std::string& msg) { return detail::Fail(&res, code, msg); };
   sim::Scenario sc;
   const std::string bad = detail::LoadScenario(opt.scenario_file, opt.source_dir, &sc);
   if (!bad.empty()) return fail(kExitBadInput, bad);
@@ -198,47 +185,36 @@ SplitResult RunPlant(const SplitOptions& opt) {
     return fail(kExitInternal, ex.what());
   }
   sim::RunLog log;
-  sim::RunLogOptions lo;
-  lo.dir = opt.out_dir;
-  lo.stem = "plant";
-  lo.writer.sides = sim::LogSides::kPlant;
-  lo.writer.precision = sim::LogPrecision::kExact;
-  if (!log.Open(lo, robot::JointNames(plant->robot()), plant->model()->nq, &e)) return fail(kExitInternal, e);
-  res.log_path = log.path();
+  e = detail::OpenSideLog(opt, "plant", sim::LogSides::kPlant, robot::JointNames(plant->robot()),
+                          plant->model()->nq, &log, &res);
+  if (!e.empty()) return fail(kExitInternal, e);
 
   if (!opt.quiet)
     std::fprintf(stderr, "plant: %s, %d bus(es), waiting for a master...\n", sc.name.c_str(),
                  bus->num_buses());
-  if (!bus->WaitForPeers(opt.start_timeout_ms) || !bus->Handshake(opt.start_timeout_ms))
-    return fail(kExitInternal, "plant: no controller answered on every bus within " +
-                       std::to_string(opt.start_timeout_ms) + " ms");
+  if (const std::string m = detail::MeetPeer(opt, bus.get(), "plant", "controller"); !m.empty())
+    return fail(kExitInternal, m);
   PlantDriver driver(opt, sc, plant.get(), bank.get(), bus.get(), dc.period_us);
   std::string why;
   if (const int rc = driver.Boot(&why)) return fail(rc, why);
   res.boot_cycles = driver.cycle();
   if (!opt.quiet) std::fprintf(stderr, "plant: booted in %u cycles, stepping\n", driver.cycle());
 
-  sim::Session session(sc, &driver);
-  session.AddObserver(&log);
-  const sim::SessionResult sr = session.Run(sim::SessionOptions{});
-  res.ticks = sr.ticks;
   std::string le;
-  const bool log_ok = log.Close(&le);
-  res.peer_lost = driver.lost();
-  res.loss_detected_tick = driver.loss_detected_tick();
-  res.safe_stop_cycles = driver.safe_stop_cycles();
+  const sim::SessionResult sr = detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
   if (sr.failed) return fail(kExitFailed, sr.error);
-  if (!log_ok) return fail(kExitInternal, le);
-  if (driver.lost()) {
+  if (!le.empty()) return fail(kExitInternal, le);
+  const detail::PeerLoss& loss = driver.loss();
+  if (loss.lost) {
     char buf[640];
     std::snprintf(
         buf, sizeof buf,
         "plant: controller lost after tick %lld (%s); safe stop: drives in fault mask 0x%03X, "
         "EMCY 0x%04X (node 1), applied torque %.3g N·m; all drives in fault %d cycle(s) after the "
         "loss (%d logged)",
-        static_cast<long long>(driver.loss_detected_tick()), driver.why(), bank->fault_mask(),
-        bank->drive(0).error_code(), driver.applied().torque_Nm[0], driver.safe_stop_cycles(),
-        std::min(driver.lost_cycles(), opt.loss_cycles));
+        static_cast<long long>(loss.detected_tick), loss.why, bank->fault_mask(),
+        bank->drive(0).error_code(), driver.applied().torque_Nm[0], loss.safe_stop_cycles,
+        std::min(loss.cycles, opt.loss_cycles));
     res.message = buf;
     res.exit_code = kExitPeerLost;
     return res;

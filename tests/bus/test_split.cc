@@ -92,6 +92,8 @@ TEST_CASE("split: the drives-side process (run by the split tests)", "[.split-dr
   REQUIRE(WaitPeers(buses));
   std::printf("SPLIT_DRIVES_READY\n");
   std::fflush(stdout);
+  // Tell the parent the sockets are open (no discovery on CAN: it waits for this file).
+  if (const char* ready = std::getenv("RAPR_SPLIT_READY_FILE")) std::fclose(std::fopen(ready, "w"));
   std::vector<std::unique_ptr<TransportPort>> ports;
   for (auto& b : buses) ports.push_back(std::make_unique<TransportPort>(*b));
   int stopped = 0;
@@ -128,6 +130,9 @@ void RunSplit(const std::string& kind, int cycles) {
   const std::string partition = "rapr-split-" + std::to_string(::getpid());
   ::setenv("RAPR_SPLIT_KIND", kind.c_str(), 1);
   ::setenv("RAPR_SPLIT_PARTITION", partition.c_str(), 1);
+  const std::string ready = "/tmp/" + partition + ".ready";
+  ::unlink(ready.c_str());
+  ::setenv("RAPR_SPLIT_READY_FILE", ready.c_str(), 1);
   char self[4096];
   const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
   REQUIRE(n > 0);
@@ -138,8 +143,12 @@ void RunSplit(const std::string& kind, int cycles) {
   REQUIRE(::posix_spawn(&child, self, nullptr, nullptr, argv, environ) == 0);
   auto buses = MakeBuses(kind, partition, true);
   REQUIRE(WaitPeers(buses));
-  if (kind == "socketcan")
-    ::usleep(300000);  // let the child open its sockets (no discovery on CAN)
+  if (kind == "socketcan") {
+    // No discovery on CAN: wait until the child has opened its sockets (it creates the file then;
+    // a fixed sleep lost the first cycle when the guest was slow).
+    for (int i = 0; i < 3000 && ::access(ready.c_str(), F_OK) != 0; ++i) ::usleep(10000);
+    REQUIRE(::access(ready.c_str(), F_OK) == 0);
+  }
   std::string failure;
   uint64_t checked = 0;
   for (int c = 0; c < cycles && failure.empty(); ++c) {
