@@ -35,7 +35,9 @@ bool CsvSink::Open(const std::string& path, const std::vector<std::string>& name
   const bool zst = path.size() > 4 && path.compare(path.size() - 4, 4, ".zst") == 0;
   if (zst) {
     ZSTD_CCtx* c = ZSTD_createCCtx();
-    ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, 3);
+    // Level 1, by measurement (rapr bench log): as small as level 3 with 200-row flushes, ~30 %
+    // cheaper per tick.
+    ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, 1);
     zstd_ = c;
     zbuf_.resize(ZSTD_CStreamOutSize());
   }

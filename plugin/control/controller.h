@@ -72,9 +72,18 @@ struct ControllerOutput {
   Vector9d tau_unsaturated_Nm = Vector9d::Zero();  ///< eq. (18) before saturation
   double saturation_scale = 1;                     ///< max_k |tau_k| / limit_k before saturation
   robot::Pose pose;                                ///< estimated pose (FK of the measured q)
-  Vector6d twist = Vector6d::Zero();               ///< estimated twist
+  Vector6d twist = Vector6d::Zero();               ///< estimated twist [v; ω], W
+  /// Task-space wrench command, [f_W N; n_P_W N·m] (force at P, torque about P, base frame): eq.
+  /// (17) u = M ṫ* + C t* + g + D (t* − t) + K̃ ζ with the gains and target of the active mode —
+  /// collaborative: K = 0, D = collaborative_D, the target the present pose at rest (u = g − D t);
+  /// virtual wall outside the wall: task gains toward the nearest wall point. The joint torque is
+  /// (18) of this u.
   Vector6d u = Vector6d::Zero();
+  /// Configuration error ζ = [p* − p (m); μ (unitless)], μ the vector part of the unit error
+  /// quaternion (η, μ) of Rᵀ R* (impedance.h); zero when no task-mode spring acts.
   Vector6d zeta = Vector6d::Zero();
+  /// Scalar part η ≥ 0 of that error quaternion (1 = no orientation error; cos of half the
+  /// angle).
   double eta = 1;
   ControlMode active_mode = ControlMode::kTask;  ///< wall mode: which law acted this tick
   uint32_t flags = kFlagNone;
