@@ -156,6 +156,10 @@ int BenchModel(int scale) {
   std::vector<Matrix6d> spd(kStates);
   for (int k = 0; k < kStates; ++k) spd[k] = terms[k].M;
 
+  std::vector<Eigen::LLT<Matrix6d>> jtj_llts(kStates);
+  for (int k = 0; k < kStates; ++k) jtj_llts[k].compute(states[k].JtJ);
+  Eigen::LLT<Matrix6d> llt_kin;
+
   // Outputs kept alive so nothing is optimised away.
   Pose pose_out;
   KinematicState st_out;
@@ -170,20 +174,20 @@ int BenchModel(int scale) {
   uint32_t fault_flags = 0;
 
   enum { kKin, kDyn, kImp, kDist, kTick, kLlt, kProd, kCount };
-  Measured m[kCount] = {{"kinematics: FK (2)-(3), J_l, K_l, J_p, J, twist", {}},
+  Measured m[kCount] = {{"kinematics: FK (2)-(3), J_l, K_l, J_p, J, J^T J, twist", {}},
                         {"dynamics: J_dot, M, C, g (11)-(16)", {}},
                         {"impedance law (17), K~ (21)", {}},
-                        {"torque distribution (18)", {}},
+                        {"torque distribution (18), LLT of J^T J reused", {}},
                         {"full tick: Controller::StepFromJoints", {}},
                         {"baseline: 6x6 LLT factor + solve", {}},
                         {"baseline: 9x6 matrix times 6-vector", {}}};
 
   auto run = [&](int which, int k) {
     switch (which) {
-      case kKin:
-        kin.ForwardKinematics(qs[k], &pose_out);
-        kin.Evaluate(pose_out, qs[k], &st_out);
-        tw_out = kin.TwistFromJointVelocity(st_out, qds[k]);
+      case kKin:  // as the tick does it: FK and Jacobians in one pass, twist through LLT(J^T J)
+        kin.EvaluateFromJoints(qs[k], &st_out);
+        llt_kin.compute(st_out.JtJ);
+        tw_out = llt_kin.solve(st_out.J.transpose() * qds[k]);
         break;
       case kDyn:
         kin.JacobianDerivative(states[k], twists[k], &jdot_out);
@@ -192,8 +196,8 @@ int BenchModel(int scale) {
       case kImp:
         rapr::control::ComputeImpedance(poses[k], twists[k], target, gains, terms[k], &imp_out);
         break;
-      case kDist:
-        dist.Distribute(states[k].J, us[k], cfg.tau0_Nm, &tau_out);
+      case kDist:  // as the tick: the LLT of J^T J comes from the twist estimate (W = I)
+        dist.Distribute(states[k].J, jtj_llts[k], us[k], cfg.tau0_Nm, &tau_out);
         break;
       case kTick:
         ctl.StepFromJoints(qs[k], qds[k], target, &ctl_out);

@@ -47,6 +47,8 @@ void Controller::SetConfig(const ControllerConfig& config) {
     throw std::invalid_argument("controller: virtual wall radius_m must be > 0");
   config_ = config;
   dist_ = dist;
+  collaborative_gains_.K.setZero();
+  collaborative_gains_.D = config_.collaborative_D;
 }
 
 void Controller::Fault(uint32_t cause, ControllerOutput* out) noexcept {
@@ -60,12 +62,16 @@ void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const T
                                 ControllerOutput* out) noexcept {
   out->flags = kFlagNone;
   if (!q.allFinite() || !qdot.allFinite()) return Fault(kFlagNotFinite, out);
-  robot::Pose pose;
-  if (!kin_.ForwardKinematics(q, &pose)) return Fault(kFlagFkFailed, out);
-  kin_.Evaluate(pose, q, &state_);
+  // FK and the Jacobians in one pass (crank tips shared), then the twist by least squares through
+  // the Cholesky factor of J^T J, which the distribution reuses when W = I.
+  if (!kin_.EvaluateFromJoints(q, &state_)) return Fault(kFlagFkFailed, out);
   if (!state_.valid) return Fault(kFlagSolveFailed, out);
-  Vector6d twist = kin_.TwistFromJointVelocity(state_, qdot);
-  StepEvaluated(pose, twist, target, out);
+  JtJ_llt_.compute(state_.JtJ);
+  if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
+  Vector6d rhs;
+  rhs.noalias() = state_.J.transpose() * qdot;
+  const Vector6d twist = JtJ_llt_.solve(rhs);
+  StepEvaluated(state_.pose, twist, target, out);
 }
 
 void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, const Vector9d& q,
@@ -75,6 +81,8 @@ void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, co
     return Fault(kFlagNotFinite, out);
   kin_.Evaluate(pose, q, &state_);
   if (!state_.valid) return Fault(kFlagSolveFailed, out);
+  JtJ_llt_.compute(state_.JtJ);
+  if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
   StepEvaluated(pose, twist, target, out);
 }
 
@@ -88,9 +96,10 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
   kin_.JacobianDerivative(state_, twist, &Jdot_);
   dynm_.Compute(state_, twist, Jdot_, config_.dynamics, &dyn_);
 
-  // Mode: which gains and which target act this tick.
-  Target t = target;
-  ImpedanceGains gains = config_.task_gains;
+  // Mode: which gains and which target act this tick (copied only when the mode changes them).
+  const Target* tp = &target;
+  const ImpedanceGains* gp = &config_.task_gains;
+  Target t;
   ControlMode active = config_.mode;
   if (config_.mode == ControlMode::kVirtualWall) {
     Eigen::Vector2d r = pose.p_WP_W.head<2>() - config_.wall.centre_xy_m;
@@ -98,6 +107,7 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
     if (rho > config_.wall.radius_m) {
       out->flags |= kFlagOutsideWall;
       active = ControlMode::kTask;
+      t = target;
       t.pose.R_WB = pose.R_WB;
       t.pose.p_WP_W = pose.p_WP_W;
       t.pose.p_WP_W.head<2>() = config_.wall.centre_xy_m + r * (config_.wall.radius_m / rho);
@@ -106,20 +116,22 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
     }
     t.twist.setZero();
     t.accel.setZero();
+    tp = &t;
   }
   if (active == ControlMode::kCollaborative) {
-    gains.K.setZero();
-    gains.D = config_.collaborative_D;
+    t = target;
     t.pose = pose;
     t.twist.setZero();
     t.accel.setZero();
+    tp = &t;
+    gp = &collaborative_gains_;
   }
   out->active_mode = active;
-  ComputeImpedance(pose, twist, t, gains, dyn_, &imp_);
+  ComputeImpedance(pose, twist, *tp, *gp, dyn_, &imp_);
   out->u = imp_.u;
   out->zeta = imp_.zeta;
   out->eta = imp_.eta;
-  if (!dist_.Distribute(state_.J, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
+  if (!dist_.Distribute(state_.J, JtJ_llt_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
     return Fault(kFlagSolveFailed, out);
 
   // Saturation.

@@ -122,6 +122,8 @@ class Controller {
   KinematicState state_;
   robot::DynamicsTerms dyn_;
   Matrix96d Jdot_ = Matrix96d::Zero();
+  Eigen::LLT<Matrix6d> JtJ_llt_;        // of state_.JtJ: the twist estimate and, W = I, (18)
+  ImpedanceGains collaborative_gains_;  // K = 0, D = config_.collaborative_D
   ImpedanceOutput imp_;
 };
 

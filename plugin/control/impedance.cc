@@ -12,10 +12,13 @@ void OrientationError(const Matrix3d& R, const Matrix3d& R_target, double* eta,
 }
 
 Matrix6d KTilde(const Matrix3d& R, double eta, const Vector3d& mu, const Matrix6d& K) noexcept {
-  Matrix6d T = Matrix6d::Zero();
-  T.topLeftCorner<3, 3>().setIdentity();
-  T.bottomRightCorner<3, 3>() = 0.5 * R * (eta * Matrix3d::Identity() + robot::Skew(mu));
-  return T * K;
+  // T = blockdiag(I3, 1/2 R (eta I + [mu]x)), so T K is K's top rows and the 3x3 block times K's
+  // bottom rows (no 6x6 product with the zero blocks).
+  const Matrix3d T_r = 0.5 * R * (eta * Matrix3d::Identity() + robot::Skew(mu));
+  Matrix6d Kt;
+  Kt.topRows<3>() = K.topRows<3>();
+  Kt.bottomRows<3>().noalias() = T_r.lazyProduct(K.bottomRows<3>());
+  return Kt;
 }
 
 void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,

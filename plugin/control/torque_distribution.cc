@@ -6,39 +6,85 @@ namespace rapr::control {
 
 TorqueDistribution::TorqueDistribution() = default;
 
+namespace {
+bool IsDiagonal(const Matrix9d& A) {
+  for (int c = 0; c < 9; ++c)
+    for (int r = 0; r < 9; ++r)
+      if (r != c && A(r, c) != 0.0) return false;
+  return true;
+}
+}  // namespace
+
 bool TorqueDistribution::SetWeight(const Matrix9d& W) noexcept {
   if (!W.allFinite() || (W - W.transpose()).norm() > 1e-12 * (1.0 + W.norm())) return false;
   Eigen::LLT<Matrix9d> llt(W);
   if (llt.info() != Eigen::Success) return false;
   W_inv_ = llt.solve(Matrix9d::Identity());
+  W_inv_diagonal_ = W_inv_.diagonal();
+  kind_ = W_inv_ == Matrix9d::Identity() ? WeightKind::kIdentity
+          : IsDiagonal(W_inv_)           ? WeightKind::kDiagonal
+                                         : WeightKind::kFull;
   return true;
 }
 
 bool TorqueDistribution::SetWeightDiagonal(const Vector9d& w) noexcept {
   if (!w.allFinite() || !(w.minCoeff() > 0)) return false;
   W_inv_ = w.cwiseInverse().asDiagonal();
+  W_inv_diagonal_ = W_inv_.diagonal();
+  kind_ = W_inv_ == Matrix9d::Identity() ? WeightKind::kIdentity : WeightKind::kDiagonal;
   return true;
 }
 
-bool TorqueDistribution::Distribute(const Matrix96d& J, const Vector6d& u, const Vector9d& tau0,
-                                    Vector9d* tau, Matrix9d* N_J) const noexcept {
-  // (J^T)^+ = W^-1 J (J^T W^-1 J)^-1 and N_J = I9 - (J^T)^+ J^T, both through one factorisation
-  // of J^T W^-1 J:  tau = (J^T)^+ u + N_J tau0 = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0).
-  // (Algebraically identical to (18); the form saves a second solve. N_J is only formed on
-  // request.)
-  const Matrix96d WiJ = W_inv_ * J;
-  Eigen::LLT<Matrix6d> llt(J.transpose() * WiJ);
+void TorqueDistribution::WeightedJ(const Matrix96d& J, Matrix96d* WiJ) const noexcept {
+  switch (kind_) {
+    case WeightKind::kIdentity:
+      *WiJ = J;
+      break;
+    case WeightKind::kDiagonal:
+      *WiJ = W_inv_diagonal_.asDiagonal() * J;
+      break;
+    case WeightKind::kFull:
+      WiJ->noalias() = W_inv_.lazyProduct(J);
+      break;
+  }
+}
+
+bool TorqueDistribution::Finish(const Matrix96d& J, const Matrix96d& WiJ,
+                                const Eigen::LLT<Matrix6d>& llt, const Vector6d& u,
+                                const Vector9d& tau0, Vector9d* tau, Matrix9d* N_J) noexcept {
   if (llt.info() != Eigen::Success) {
     tau->setZero();
     return false;
   }
-  *tau = tau0 + WiJ * llt.solve(u - J.transpose() * tau0);
+  // (J^T)^+ = W^-1 J (J^T W^-1 J)^-1 and N_J = I9 - (J^T)^+ J^T, both through one factorisation
+  // of J^T W^-1 J:  tau = (J^T)^+ u + N_J tau0 = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0).
+  // (Algebraically identical to (18); the form saves a second solve. N_J is only formed on
+  // request.)
+  Vector6d rhs = u;
+  rhs.noalias() -= J.transpose() * tau0;
+  *tau = tau0;
+  tau->noalias() += WiJ * llt.solve(rhs);
   if (N_J) *N_J = Matrix9d::Identity() - WiJ * llt.solve(J.transpose());
   if (!tau->allFinite()) {
     tau->setZero();
     return false;
   }
   return true;
+}
+
+bool TorqueDistribution::Distribute(const Matrix96d& J, const Vector6d& u, const Vector9d& tau0,
+                                    Vector9d* tau, Matrix9d* N_J) const noexcept {
+  Matrix96d WiJ;
+  WeightedJ(J, &WiJ);
+  const Eigen::LLT<Matrix6d> llt(robot::TransposeTimes(J, WiJ));
+  return Finish(J, WiJ, llt, u, tau0, tau, N_J);
+}
+
+bool TorqueDistribution::Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6d>& JtJ_llt,
+                                    const Vector6d& u, const Vector9d& tau0,
+                                    Vector9d* tau) const noexcept {
+  if (kind_ != WeightKind::kIdentity) return Distribute(J, u, tau0, tau);
+  return Finish(J, J, JtJ_llt, u, tau0, tau, nullptr);
 }
 
 }  // namespace rapr::control

@@ -8,6 +8,10 @@
 // noexcept, no allocation.
 #pragma once
 
+#include <cstdint>
+
+#include <Eigen/Cholesky>
+
 #include "plugin/robot/types.h"
 
 namespace rapr::control {
@@ -34,8 +38,28 @@ class TorqueDistribution {
   bool Distribute(const Matrix96d& J, const Vector6d& u, const Vector9d& tau0, Vector9d* tau,
                   Matrix9d* N_J = nullptr) const noexcept;
 
+  /// The same tau, given the Cholesky factorisation of J^T J at this J (the controller has it from
+  /// the twist estimate): with W = I it is J^T W^-1 J and is reused; any other W factorises its
+  /// own.
+  /// @return as Distribute (false as well when `JtJ_llt` failed and W = I).
+  bool Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6d>& JtJ_llt, const Vector6d& u,
+                  const Vector9d& tau0, Vector9d* tau) const noexcept;
+
+  /// True when W = I exactly (then J^T W^-1 J = J^T J).
+  bool weight_is_identity() const noexcept { return kind_ == WeightKind::kIdentity; }
+
  private:
+  enum class WeightKind : uint8_t { kIdentity, kDiagonal, kFull };
+  // W^-1 J without a 9x9 product where W^-1 is the identity or diagonal.
+  void WeightedJ(const Matrix96d& J, Matrix96d* WiJ) const noexcept;
+  // tau = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0), from the factorisation of J^T W^-1 J.
+  static bool Finish(const Matrix96d& J, const Matrix96d& WiJ, const Eigen::LLT<Matrix6d>& llt,
+                     const Vector6d& u, const Vector9d& tau0, Vector9d* tau,
+                     Matrix9d* N_J) noexcept;
+
   Matrix9d W_inv_ = Matrix9d::Identity();
+  Vector9d W_inv_diagonal_ = Vector9d::Ones();
+  WeightKind kind_ = WeightKind::kIdentity;
 };
 
 }  // namespace rapr::control

@@ -44,10 +44,9 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
   out->M.setZero();
   out->M.topLeftCorner<3, 3>() = d_.platform.mass_kg * Matrix3d::Identity();
   out->M.bottomRightCorner<3, 3>() = I_W;
-  out->M.noalias() += Im * st.J.transpose() * st.J;
-  out->C.setZero();
-  out->C.bottomRightCorner<3, 3>() = Skew(w) * I_W;
-  out->C.noalias() += Im * st.J.transpose() * Jdot;
+  out->M += Im * st.JtJ;  // J^T J is the kinematic state's (formed once per tick)
+  out->C = Im * TransposeTimes(st.J, Jdot);
+  out->C.bottomRightCorner<3, 3>().noalias() += Skew(w) * I_W;
   if (options.include_link_inertia) out->M += LinkInertia(st);
   out->g.setZero();
   out->g.head<3>() = -d_.platform.mass_kg * d_.gravity_W_mps2;

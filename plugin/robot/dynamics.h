@@ -32,7 +32,8 @@ class RobotDynamics {
  public:
   explicit RobotDynamics(const RobotDescription& description) : d_(description) {}
 
-  /// M, C, g at `state` with twist `twist` and the J_dot of that twist.
+  /// M, C, g at `state` (as RobotKinematics::Evaluate fills it, J^T J included) with twist `twist`
+  /// and the J_dot of that twist.
   void Compute(const KinematicState& state, const Vector6d& twist, const Matrix96d& Jdot,
                const DynamicsOptions& options, DynamicsTerms* out) const noexcept;
 

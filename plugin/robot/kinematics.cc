@@ -1,5 +1,6 @@
 #include "plugin/robot/kinematics.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
 
@@ -19,12 +20,45 @@ const char* ToString(IkStatus s) noexcept {
   return "?";
 }
 
+namespace {
+// Eq. (3): the frame of a triangle a b c: x towards a (from `centre`), z its normal (a b c
+// counter-clockwise), y = z x x.
+Matrix3d TriangleFrame(const Vector3d& a, const Vector3d& b, const Vector3d& c,
+                       const Vector3d& centre) {
+  Matrix3d F;
+  Vector3d z = (b - a).cross(c - a).normalized();
+  Vector3d x = (a - centre);
+  x = (x - z * z.dot(x)).normalized();
+  F.col(0) = x;
+  F.col(1) = z.cross(x);
+  F.col(2) = z;
+  return F;
+}
+
+// X = K^-1 B for a lower-triangular 3x3 K (K_li, eq. 6), by forward substitution (fixed size, no
+// temporaries: Eigen's triangularView solve takes its blocked dynamic-size path here).
+template <typename Rhs, typename Dst>
+void SolveLower3(const Matrix3d& K, const Rhs& B, Dst&& X) {
+  X.row(0) = B.row(0) / K(0, 0);
+  X.row(1) = (B.row(1) - K(1, 0) * X.row(0)) / K(1, 1);
+  X.row(2) = (B.row(2) - K(2, 0) * X.row(0) - K(2, 1) * X.row(1)) / K(2, 2);
+}
+}  // namespace
+
 RobotKinematics::RobotKinematics(const RobotDescription& description) : d_(description) {
   for (int i = 0; i < kNumLegs; ++i)
     for (int k = 0; k < 3; ++k) {
       const CrankJoint& j = d_.legs[i].joints[k];
       axis_x_c0_[i][k] = j.axis_W.cross(j.crank_at_zero_W_m);
     }
+  const auto& u = d_.platform.u_B_m;
+  u_bar_B_m_.setZero();
+  for (int i = 0; i < 3; ++i) u_bar_B_m_ += u[i] / 3.0;
+  frame_u_T_ = TriangleFrame(u[0], u[1], u[2], u_bar_B_m_).transpose();
+}
+
+void RobotKinematics::CrankTips(int leg, const Vector3d& q, Tips* tips) const noexcept {
+  for (int k = 0; k < 3; ++k) (*tips)[k] = CrankTip(leg, k, q[k]);
 }
 
 Vector3d RobotKinematics::CrankTip(int leg, int k, double q) const noexcept {
@@ -82,12 +116,18 @@ IkStatus RobotKinematics::LegInverse(int leg, const Vector3d& s, Vector3d* q) co
 
 bool RobotKinematics::LegForward(int leg, const Vector3d& q, Vector3d* s) const noexcept {
   if (!q.allFinite()) return false;
+  Tips tips;
+  CrankTips(leg, q, &tips);
+  return LegForwardFromTips(leg, tips, s);
+}
+
+bool RobotKinematics::LegForwardFromTips(int leg, const Tips& tips, Vector3d* s) const noexcept {
   const LegDescription& L = d_.legs[leg];
-  Vector3d B = CrankTip(leg, 0, q[0]);
+  const Vector3d& B = tips[0];
   Vector3d b[2];
   double h[2];
   for (int j = 0; j < 2; ++j) {
-    b[j] = B - CrankTip(leg, j + 1, q[j + 1]);
+    b[j] = B - tips[j + 1];
     double e = L.rod_attachment_m[j];
     h[j] = (L.rod_length_m[j] * L.rod_length_m[j] - b[j].squaredNorm() - e * e) / (2 * e);
   }
@@ -126,28 +166,19 @@ bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
   std::array<Vector3d, 3> s;
   for (int i = 0; i < kNumLegs; ++i)
     if (!LegForward(i, q.segment<3>(3 * i), &s[i])) return false;
+  return PoseFromCentres(s, pose, fit_residual_m);
+}
+
+bool RobotKinematics::PoseFromCentres(const std::array<Vector3d, 3>& s, Pose* pose,
+                                      double* fit_residual_m) const noexcept {
   // Eqs. (2)-(3): the platform frame from the triangle S_1 S_2 S_3: origin at the centroid's image,
   // x towards S_1, z normal to the triangle (S_i counter-clockwise), y = z x x; the same frame
-  // built from the u_i gives R = F_s F_u^T. Exact when the S_i are consistent (closed form, no
-  // SVD).
-  Vector3d u_bar = Vector3d::Zero(), s_bar = Vector3d::Zero();
-  for (int i = 0; i < 3; ++i) {
-    u_bar += d_.platform.u_B_m[i] / 3.0;
-    s_bar += s[i] / 3.0;
-  }
-  auto frame = [](const Vector3d& a, const Vector3d& b, const Vector3d& c, const Vector3d& centre) {
-    Matrix3d F;
-    Vector3d z = (b - a).cross(c - a).normalized();
-    Vector3d x = (a - centre);
-    x = (x - z * z.dot(x)).normalized();
-    F.col(0) = x;
-    F.col(1) = z.cross(x);
-    F.col(2) = z;
-    return F;
-  };
-  const auto& u = d_.platform.u_B_m;
-  pose->R_WB = frame(s[0], s[1], s[2], s_bar) * frame(u[0], u[1], u[2], u_bar).transpose();
-  pose->p_WP_W = s_bar - pose->R_WB * u_bar;
+  // built from the u_i (constant, F_u^T kept from the constructor) gives R = F_s F_u^T. Exact when
+  // the S_i are consistent (closed form, no SVD).
+  Vector3d s_bar = Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) s_bar += s[i] / 3.0;
+  pose->R_WB = TriangleFrame(s[0], s[1], s[2], s_bar) * frame_u_T_;
+  pose->p_WP_W = s_bar - pose->R_WB * u_bar_B_m_;
   if (fit_residual_m) {
     double sum = 0;
     for (int i = 0; i < 3; ++i)
@@ -157,12 +188,12 @@ bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
   return pose->p_WP_W.allFinite() && pose->R_WB.allFinite();
 }
 
-void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Vector3d& q,
+void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Tips& tips,
                                   LegState* ls) const noexcept {
   const LegDescription& L = d_.legs[i];
   ls->s_W_m = s;
   for (int k = 0; k < 3; ++k) {
-    ls->tip_W_m[k] = CrankTip(i, k, q[k]);
+    ls->tip_W_m[k] = tips[k];
     ls->tip_rate_W_m[k] = L.joints[k].axis_W.cross(ls->tip_W_m[k] - L.joints[k].pivot_W_m);
   }
   const Vector3d& B = ls->tip_W_m[0];
@@ -183,17 +214,44 @@ void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Vector3d& q,
 
 void RobotKinematics::Evaluate(const Pose& pose, const Vector9d& q,
                                KinematicState* st) const noexcept {
+  std::array<Tips, 3> tips;
+  for (int i = 0; i < kNumLegs; ++i) CrankTips(i, q.segment<3>(3 * i), &tips[i]);
+  EvaluateWithTips(pose, q, tips, st);
+}
+
+bool RobotKinematics::EvaluateFromJoints(const Vector9d& q, KinematicState* st,
+                                         double* fit_residual_m) const noexcept {
+  if (!q.allFinite()) return false;
+  std::array<Tips, 3> tips;
+  std::array<Vector3d, 3> s;
+  for (int i = 0; i < kNumLegs; ++i) {
+    CrankTips(i, q.segment<3>(3 * i), &tips[i]);
+    if (!LegForwardFromTips(i, tips[i], &s[i])) return false;
+  }
+  Pose pose;
+  if (!PoseFromCentres(s, &pose, fit_residual_m)) return false;
+  EvaluateWithTips(pose, q, tips, st);
+  return true;
+}
+
+void RobotKinematics::EvaluateWithTips(const Pose& pose, const Vector9d& q,
+                                       const std::array<Tips, 3>& tips,
+                                       KinematicState* st) const noexcept {
   st->pose = pose;
   st->q_rad = q;
   st->valid = true;
   for (int i = 0; i < kNumLegs; ++i) {
-    Vector3d r = pose.R_WB * d_.platform.u_B_m[i];
-    EvaluateLeg(i, pose.p_WP_W + r, q.segment<3>(3 * i), &st->legs[i]);
-    Matrix36d Jp;
-    Jp.leftCols<3>().setIdentity();
-    Jp.rightCols<3>() = -Skew(r);
-    st->Jp.middleRows<3>(3 * i) = Jp;
-    const Matrix3d& K = st->legs[i].Kl;
+    const Vector3d r = pose.R_WB * d_.platform.u_B_m[i];
+    LegState& ls = st->legs[i];
+    EvaluateLeg(i, pose.p_WP_W + r, tips[i], &ls);
+    // J_p block i = [I3, -[r]x] (eq. 5), so J_l J_p = [J_l, -J_l [r]x].
+    const Matrix3d Sr = Skew(r);
+    st->Jp.block<3, 3>(3 * i, 0).setIdentity();
+    st->Jp.block<3, 3>(3 * i, 3) = -Sr;
+    Matrix36d JlJp;
+    JlJp.leftCols<3>() = ls.Jl;
+    JlJp.rightCols<3>().noalias() = -ls.Jl.lazyProduct(Sr);
+    const Matrix3d& K = ls.Kl;
     double scale = K.cwiseAbs().maxCoeff();
     double det = K(0, 0) * K(1, 1) * K(2, 2);  // lower triangular
     if (!(std::abs(det) > 1e-12 * scale * scale * scale)) {
@@ -201,9 +259,10 @@ void RobotKinematics::Evaluate(const Pose& pose, const Vector9d& q,
       st->J.middleRows<3>(3 * i).setZero();
       continue;
     }
-    // K is lower triangular: forward substitution.
-    st->J.middleRows<3>(3 * i) = K.triangularView<Eigen::Lower>().solve(st->legs[i].Jl * Jp);
+    // K is lower triangular: forward substitution, leg by leg (J is block-row structured).
+    SolveLower3(K, JlJp, st->J.middleRows<3>(3 * i));
   }
+  st->JtJ = Gram(st->J);
   st->valid = st->valid && st->J.allFinite();
 }
 
@@ -213,9 +272,9 @@ void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6
   for (int i = 0; i < kNumLegs; ++i) {
     const LegDescription& L = d_.legs[i];
     const LegState& ls = st.legs[i];
-    const Matrix36d Jp = st.Jp.middleRows<3>(3 * i);
+    const Vector3d r = ls.s_W_m - st.pose.p_WP_W;  // R u_i
     const Eigen::Matrix<double, 3, 6> Ji = st.J.middleRows<3>(3 * i);
-    const Vector3d sdot = Jp * twist;
+    const Vector3d sdot = twist.head<3>() + w.cross(r);  // J_p t = v - [r]x w = v + w x r
     const Vector3d qdot = Ji * twist;
     Vector3d tipdot[3], ratedot[3];
     for (int k = 0; k < 3; ++k) {
@@ -235,18 +294,23 @@ void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6
       Kl_dot(j + 1, 0) = -(1 - lambda) * (udot.dot(ls.tip_rate_W_m[0]) + u.dot(ratedot[0]));
       Kl_dot(j + 1, j + 1) = udot.dot(ls.tip_rate_W_m[j + 1]) + u.dot(ratedot[j + 1]);
     }
-    const Vector3d r = ls.s_W_m - st.pose.p_WP_W;  // R u_i
-    Matrix36d Jp_dot = Matrix36d::Zero();
-    Jp_dot.rightCols<3>() = -Skew(w.cross(r));
-    Eigen::Matrix<double, 3, 6> rhs = Jl_dot * Jp + ls.Jl * Jp_dot - Kl_dot * Ji;
-    Jdot->middleRows<3>(3 * i) = ls.Kl.triangularView<Eigen::Lower>().solve(rhs);
+    const Matrix3d Jp_dot_w = -Skew(w.cross(r));  // right half of J_p_dot; the left half is 0
+    // J_l_dot J_p + J_l J_p_dot - K_dot J_i with J_p = [I, -[r]x], J_p_dot = [0, -[w x r]x].
+    Eigen::Matrix<double, 3, 6> rhs;
+    rhs.leftCols<3>() = Jl_dot;
+    rhs.rightCols<3>().noalias() = -Jl_dot.lazyProduct(Skew(r));
+    rhs.rightCols<3>().noalias() += ls.Jl.lazyProduct(Jp_dot_w);
+    rhs.noalias() -= Kl_dot.lazyProduct(Ji);
+    SolveLower3(ls.Kl, rhs, Jdot->middleRows<3>(3 * i));
   }
 }
 
 Vector6d RobotKinematics::TwistFromJointVelocity(const KinematicState& st,
                                                  const Vector9d& qdot) const noexcept {
-  Matrix6d JtJ = st.J.transpose() * st.J;
-  return JtJ.ldlt().solve(st.J.transpose() * qdot);
+  const Vector6d rhs = st.J.transpose() * qdot;
+  Eigen::LLT<Matrix6d> llt(st.JtJ);
+  if (llt.info() == Eigen::Success) return llt.solve(rhs);
+  return st.JtJ.ldlt().solve(rhs);
 }
 
 Matrix9d RobotKinematics::BlockJl(const KinematicState& st) noexcept {

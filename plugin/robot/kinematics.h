@@ -41,6 +41,7 @@ struct KinematicState {
   std::array<LegState, 3> legs;
   Matrix96d Jp = Matrix96d::Zero();  ///< eq. (5): s_dot = Jp t, block i = [I3, -[R u_i]x]
   Matrix96d J = Matrix96d::Zero();   ///< q_dot = J t, J = K_l^-1 J_l J_p
+  Matrix6d JtJ = Matrix6d::Zero();   ///< J^T J = sum_i J_i^T J_i (twist estimate, M, distribution)
   bool valid = false;                ///< false when some K_li could not be inverted (NaN, singular)
 };
 
@@ -71,15 +72,23 @@ class RobotKinematics {
   bool ForwardKinematics(const Vector9d& q_rad, Pose* pose,
                          double* fit_residual_m = nullptr) const noexcept;
 
-  /// Fills `state` (legs, J_l, K_l, J_p, J) at a pose and the joint angles that realise it.
+  /// Fills `state` (legs, J_l, K_l, J_p, J, J^T J) at a pose and the joint angles that realise it.
   /// The spherical-joint centres are taken as p + R u_i.
   void Evaluate(const Pose& pose, const Vector9d& q_rad, KinematicState* state) const noexcept;
+
+  /// ForwardKinematics(q) followed by Evaluate(pose, q) in one pass: the crank tips (one sincos
+  /// per joint) are computed once and shared. The result is bitwise the one of the two calls.
+  /// @return false when the FK has no solution (`state` is then unspecified); `state->valid` says
+  ///         whether the Jacobians could be formed.
+  bool EvaluateFromJoints(const Vector9d& q_rad, KinematicState* state,
+                          double* fit_residual_m = nullptr) const noexcept;
 
   /// J_dot for twist t at `state` (analytic): J_dot = K^-1 (J_l_dot J_p + J_l J_p_dot - K_dot J).
   void JacobianDerivative(const KinematicState& state, const Vector6d& twist,
                           Matrix96d* Jdot) const noexcept;
 
-  /// Least-squares twist from joint velocities: t = (J^T J)^-1 J^T q_dot.
+  /// Least-squares twist from joint velocities: t = (J^T J)^-1 J^T q_dot (Cholesky of
+  /// state.JtJ; LDLT when J^T J is not numerically positive definite).
   Vector6d TwistFromJointVelocity(const KinematicState& state, const Vector9d& qdot) const noexcept;
 
   /// Wraps q into [lower, lower + 2 pi); true when the result is within [lower, upper].
@@ -90,11 +99,21 @@ class RobotKinematics {
   static Matrix9d BlockKl(const KinematicState& state) noexcept;
 
  private:
-  void EvaluateLeg(int leg, const Vector3d& s_W_m, const Vector3d& q_rad,
-                   LegState* ls) const noexcept;
+  using Tips = std::array<Vector3d, 3>;
+  void CrankTips(int leg, const Vector3d& q_rad, Tips* tips) const noexcept;
+  bool LegForwardFromTips(int leg, const Tips& tips, Vector3d* s_W_m) const noexcept;
+  // FK of eqs. (2)-(3) from the three spherical-joint centres of the legs' FK.
+  bool PoseFromCentres(const std::array<Vector3d, 3>& s, Pose* pose,
+                       double* fit_residual_m) const noexcept;
+  void EvaluateLeg(int leg, const Vector3d& s_W_m, const Tips& tips, LegState* ls) const noexcept;
+  // Legs, J_p, J, J^T J once the legs' crank tips are known.
+  void EvaluateWithTips(const Pose& pose, const Vector9d& q_rad, const std::array<Tips, 3>& tips,
+                        KinematicState* state) const noexcept;
 
   RobotDescription d_;
   std::array<std::array<Vector3d, 3>, 3> axis_x_c0_;  // a_k x c0_k
+  Vector3d u_bar_B_m_ = Vector3d::Zero();             // centroid of the u_i
+  Matrix3d frame_u_T_ = Matrix3d::Identity();         // F_u^T of eq. (3), constant
 };
 
 }  // namespace rapr::robot

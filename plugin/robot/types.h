@@ -45,6 +45,24 @@ struct Pose {
   }
 };
 
+/// A^T B for two 9x6 matrices as 36 dot products of contiguous 9-columns (Eigen's product takes
+/// its unvectorised default traversal at this size). Fixed size, no allocation.
+inline Matrix6d TransposeTimes(const Matrix96d& A, const Matrix96d& B) noexcept {
+  Matrix6d P;
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r < 6; ++r) P(r, c) = A.col(r).dot(B.col(c));
+  return P;
+}
+
+/// A^T A for a 9x6 matrix: the 21 dot products of the upper triangle, mirrored (exactly
+/// symmetric).
+inline Matrix6d Gram(const Matrix96d& A) noexcept {
+  Matrix6d P;
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r <= c; ++r) P(r, c) = P(c, r) = A.col(r).dot(A.col(c));
+  return P;
+}
+
 /// [v]x, the matrix with [v]x w = v x w.
 inline Matrix3d Skew(const Vector3d& v) {
   Matrix3d S;

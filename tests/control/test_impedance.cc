@@ -230,3 +230,43 @@ TEST_CASE("torque distribution equals (18) written out, W != I and tau0 != 0", "
   // tolerance above.
   CHECK(max_unweighted_gap > 1e-3);
 }
+
+TEST_CASE("torque distribution reusing the factorised J^T J equals the plain one",
+          "[distribution]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> ud(-5, 5), uw(0.1, 10.0);
+  for (int n = 0; n < 30; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    KinematicState st;
+    kin.Evaluate(x, q, &st);
+    REQUIRE(st.valid);
+    const Eigen::LLT<Matrix6d> llt(st.JtJ);
+    Vector9d tau0;
+    for (int k = 0; k < 9; ++k) tau0[k] = ud(rng);
+    const Vector6d u = rapr::test::RandomTwist(rng, 20, 2);
+    Vector9d w;
+    for (int k = 0; k < 9; ++k) w[k] = uw(rng);
+    // W = I (the factorisation is reused), diagonal W and full W (each factorises its own).
+    for (int kind = 0; kind < 3; ++kind) {
+      TorqueDistribution dist;
+      if (kind == 1) REQUIRE(dist.SetWeightDiagonal(w));
+      if (kind == 2) REQUIRE(dist.SetWeight(RandomSpd<9>(rng)));
+      CHECK(dist.weight_is_identity() == (kind == 0));
+      Vector9d a, b;
+      REQUIRE(dist.Distribute(st.J, u, tau0, &a));
+      REQUIRE(dist.Distribute(st.J, llt, u, tau0, &b));
+      INFO("sample " << n << " kind " << kind);
+      CHECK((a - b).norm() <= 1e-12 * (1 + a.norm()));
+    }
+  }
+  // A failed factorisation with W = I is a failure, tau zero.
+  TorqueDistribution dist;
+  Eigen::LLT<Matrix6d> bad(-Matrix6d::Identity());
+  REQUIRE(bad.info() != Eigen::Success);
+  Vector9d tau = Vector9d::Ones();
+  CHECK_FALSE(dist.Distribute(Matrix96d::Ones(), bad, Vector6d::Ones(), Vector9d::Zero(), &tau));
+  CHECK(tau.isZero(0.0));
+}

@@ -398,3 +398,64 @@ TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank",
   CHECK(sr.legs[2].Jl_singular);
   CHECK_THAT(sr.legs[2].kernel_alignment_with_normal, WithinAbs(1.0, 1e-6));
 }
+
+TEST_CASE("EvaluateFromJoints is bitwise FK followed by Evaluate; J^T J is J's Gram matrix",
+          "[kinematics]") {
+  RobotKinematics kin(Rapr9());
+  std::mt19937 rng(4711);
+  for (int n = 0; n < 100; ++n) {
+    Pose x;
+    Vector9d q;
+    REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+    Pose y;
+    double res_a = -1, res_b = -2;
+    REQUIRE(kin.ForwardKinematics(q, &y, &res_a));
+    KinematicState a, b;
+    kin.Evaluate(y, q, &a);
+    REQUIRE(kin.EvaluateFromJoints(q, &b, &res_b));
+    INFO("sample " << n);
+    CHECK(res_a == res_b);
+    CHECK(a.pose.p_WP_W == b.pose.p_WP_W);
+    CHECK(a.pose.R_WB == b.pose.R_WB);
+    CHECK(a.J == b.J);
+    CHECK(a.Jp == b.Jp);
+    CHECK(a.JtJ == b.JtJ);
+    CHECK(a.valid == b.valid);
+    for (int i = 0; i < 3; ++i) {
+      CHECK(a.legs[i].Jl == b.legs[i].Jl);
+      CHECK(a.legs[i].Kl == b.legs[i].Kl);
+      CHECK(a.legs[i].s_W_m == b.legs[i].s_W_m);
+    }
+    // J^T J, and J against K_l^-1 J_l J_p assembled from the full block matrices.
+    const Matrix6d JtJ = b.J.transpose() * b.J;
+    CHECK((b.JtJ - JtJ).norm() <= 1e-13 * JtJ.norm());
+    CHECK(b.JtJ == b.JtJ.transpose());
+    const Matrix96d J_full =
+        RobotKinematics::BlockKl(b).inverse() * RobotKinematics::BlockJl(b) * b.Jp;
+    CHECK((b.J - J_full).norm() <= 1e-10 * (1 + J_full.norm()));
+    // The twist by least squares through the factorised J^T J.
+    const Vector6d t = rapr::test::RandomTwist(rng);
+    const Vector9d qdot = b.J * t;
+    CHECK((kin.TwistFromJointVelocity(b, qdot) - t).norm() <= 1e-10 * (1 + t.norm()));
+  }
+  // Non-finite angles: no FK.
+  KinematicState st;
+  Vector9d q = Vector9d::Zero();
+  q[4] = std::nan("");
+  CHECK_FALSE(kin.EvaluateFromJoints(q, &st));
+}
+
+TEST_CASE("TransposeTimes and Gram are A^T B and A^T A", "[kinematics]") {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-2, 2);
+  Matrix96d A, B;
+  for (int c = 0; c < 6; ++c)
+    for (int r = 0; r < 9; ++r) {
+      A(r, c) = u(rng);
+      B(r, c) = u(rng);
+    }
+  const Matrix6d AtB = A.transpose() * B, AtA = A.transpose() * A;
+  CHECK((TransposeTimes(A, B) - AtB).norm() <= 1e-13 * AtB.norm());
+  CHECK((Gram(A) - AtA).norm() <= 1e-13 * AtA.norm());
+  CHECK(Gram(A) == Gram(A).transpose());
+}
