@@ -88,18 +88,13 @@ void DdsTransport::Open() {
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   dds_qset_ignorelocal(q, DDS_IGNORELOCAL_PARTICIPANT);
   dds_entity_t w = dds_create_writer(pub, t, q, nullptr);
-  dds_entity_t r = dds_create_reader(sub, t, q, nullptr);
-  dds_delete_qos(q);
-  if (w < 0 || r < 0) {
-    dds_delete(p);
-    Fail("create writer/reader on " + topic_name_, options_, w < 0 ? w : r);
+  dds_listener_t* listener = nullptr;
+  if (callback_) {
+    callback_frames_.assign(options_.batch, TimedFrame{});
+    listener = dds_create_listener(this);
+    dds_lset_data_available(listener, &DdsTransport::OnDataAvailable);
   }
-  dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
-  dds_entity_t ws = dds_create_waitset(p);
-  if (rc < 0 || ws < 0 || dds_waitset_attach(ws, rc, 0) != DDS_RETCODE_OK) {
-    dds_delete(p);
-    Fail("create waitset on " + topic_name_, options_, rc < 0 ? rc : ws);
-  }
+  // The sample buffers must exist before the reader can call the listener.
   const size_t b = options_.batch;
   samples_.assign(b * sizeof(CanFrameSample), 0);
   sample_ptrs_.resize(b);
@@ -107,6 +102,24 @@ void DdsTransport::Open() {
   infos_.assign(b * sizeof(dds_sample_info_t), 0);
   std::random_device rd;
   sender_id_ = rd() | 1u;
+  // A listener may write from Cyclone's thread as soon as the reader exists.
+  participant_ = p;
+  writer_ = w;
+  dds_entity_t r = w < 0 ? w : dds_create_reader(sub, t, q, listener);
+  if (listener) dds_delete_listener(listener);
+  dds_delete_qos(q);
+  if (w < 0 || r < 0) {
+    dds_delete(p);
+    participant_ = writer_ = 0;
+    Fail("create writer/reader on " + topic_name_, options_, w < 0 ? w : r);
+  }
+  dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
+  dds_entity_t ws = dds_create_waitset(p);
+  if (rc < 0 || ws < 0 || dds_waitset_attach(ws, rc, 0) != DDS_RETCODE_OK) {
+    dds_delete(p);
+    participant_ = writer_ = 0;
+    Fail("create waitset on " + topic_name_, options_, rc < 0 ? rc : ws);
+  }
   participant_ = p;
   topic_ = t;
   writer_ = w;
@@ -159,14 +172,28 @@ size_t DdsTransport::Send(Span<const TimedFrame> frames) noexcept {
   return n;
 }
 
+void DdsTransport::OnDataAvailable(int32_t reader, void* arg) noexcept {
+  auto* self = static_cast<DdsTransport*>(arg);
+  for (;;) {
+    const size_t n = self->TakeFrames(
+        reader, Span<TimedFrame>(self->callback_frames_.data(), self->options_.batch));
+    if (n) self->callback_(self->callback_ctx_, self->callback_frames_.data(), n);
+    if (n < self->options_.batch) break;
+  }
+}
+
 size_t DdsTransport::Receive(Span<TimedFrame> out) noexcept {
-  if (participant_ <= 0) return 0;
+  if (participant_ <= 0 || callback_) return 0;
+  return TakeFrames(reader_, out);
+}
+
+size_t DdsTransport::TakeFrames(int32_t reader, Span<TimedFrame> out) noexcept {
   size_t got = 0;
   auto* infos = reinterpret_cast<dds_sample_info_t*>(infos_.data());
   while (got < out.size()) {
     const size_t want = std::min(options_.batch, out.size() - got);
     const dds_return_t n =
-        dds_take(reader_, sample_ptrs_.data(), infos, want, static_cast<uint32_t>(want));
+        dds_take(reader, sample_ptrs_.data(), infos, want, static_cast<uint32_t>(want));
     if (n < 0) {
       std::snprintf(last_error_, sizeof last_error_, "%s: dds_take: %s", name_.c_str(),
                     dds_strretcode(n));

@@ -31,6 +31,18 @@ class DdsTransport final : public Transport {
   size_t Receive(Span<TimedFrame> out) noexcept override;
   bool WaitReadable(int64_t timeout_ns) noexcept override;
 
+  /// Frames delivered in Cyclone's receive thread, without the hop to an application thread (a DDS
+  /// listener on data-available, as `ddsperf ... listener` answers): `fn(ctx, frames, n)` is called
+  /// there with the accepted frames (filters applied) from a buffer preallocated at Open. Set it
+  /// before Open; while it is set, Receive returns nothing and WaitReadable does not wake. `fn` may
+  /// call Send (Cyclone permits a write from a listener); the endpoint must then not be used from
+  /// another thread at the same time. noexcept, no allocation in our code.
+  using FrameCallback = void (*)(void* ctx, const TimedFrame* frames, size_t n);
+  void SetReceiveCallback(FrameCallback fn, void* ctx) noexcept {
+    callback_ = fn;
+    callback_ctx_ = ctx;
+  }
+
   /// Waits until at least `peers` other endpoints' readers match our writer and their writers match
   /// our reader (DDS discovery), up to `timeout_ms`. Returns true when matched. Not for the cycle
   /// path.
@@ -47,6 +59,12 @@ class DdsTransport final : public Transport {
   std::vector<unsigned char> samples_;  // batch * sizeof(CanFrame_), opaque here
   std::vector<void*> sample_ptrs_;
   std::vector<unsigned char> infos_;  // batch * sizeof(dds_sample_info_t)
+  FrameCallback callback_ = nullptr;
+  void* callback_ctx_ = nullptr;
+  std::vector<TimedFrame> callback_frames_;  // batch, preallocated at Open
+  static void OnDataAvailable(int32_t reader, void* self) noexcept;
+  // Takes up to out.size() frames that pass the filters (the body of Receive).
+  size_t TakeFrames(int32_t reader, Span<TimedFrame> out) noexcept;
 };
 
 /// The decoded observer samples (rapr_msgs::msg::dds_::DriveCommand_ / DriveState_).

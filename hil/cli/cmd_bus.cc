@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -15,8 +16,8 @@
 #include <thread>
 #include <vector>
 
-#include "hil/bus/bus_spec.h"
 #include "hil/bus/bus_config.h"
+#include "hil/bus/bus_spec.h"
 #include "hil/bus/can_timing.h"
 #include "hil/bus/inproc_transport.h"
 #include "hil/bus/socketcan_transport.h"
@@ -116,7 +117,8 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     }
     if (o->config.empty())
       for (auto& b : buses) {
-        b.rates = BitRates{static_cast<uint32_t>(o->nominal_bps), static_cast<uint32_t>(o->data_bps)};
+        b.rates =
+            BitRates{static_cast<uint32_t>(o->nominal_bps), static_cast<uint32_t>(o->data_bps)};
         b.fd = !o->classic;
         b.brs = !o->classic && !o->no_brs;
       }
@@ -133,11 +135,13 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     }
     if (o->config.empty()) {
       std::printf(
-          "# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f bit/s\n",
+          "# worst-case bit stuffing (Linux can/length.h), %s, nominal %.0f bit/s, data %.0f "
+          "bit/s\n",
           o->classic ? "classic CAN" : (o->no_brs ? "CAN FD without BRS" : "CAN FD with BRS"),
           o->nominal_bps, o->data_bps);
     } else {
-      std::printf("# worst-case bit stuffing (Linux can/length.h), buses from %s:\n", o->config.c_str());
+      std::printf("# worst-case bit stuffing (Linux can/length.h), buses from %s:\n",
+                  o->config.c_str());
       for (const BusTopology& b : buses)
         std::printf("#   %s: %s, nominal %u bit/s, data %u bit/s, %zu drives\n", b.name.c_str(),
                     b.fd ? (b.brs ? "CAN FD with BRS" : "CAN FD without BRS") : "classic CAN",
@@ -328,6 +332,49 @@ int DdsResponder(const DdsOptions& o) {
   }
 }
 
+// The same responder answering from Cyclone's receive thread (DdsTransport::SetReceiveCallback,
+// a data-available listener: no hop to an application thread, as `ddsperf pong listener`).
+struct ListenerResponder {
+  DdsTransport* d = nullptr;
+  int rpdos = 0;
+  uint32_t cycle = 0;
+  std::atomic<int> done{0};  // 1 stop frame seen, 3 a reply timed out
+};
+void OnResponderFrames(void* ctx, const TimedFrame* in, size_t n) {
+  auto* r = static_cast<ListenerResponder*>(ctx);
+  for (size_t i = 0; i < n; ++i) {
+    const uint16_t id = in[i].frame.cob_id();
+    if (id == 0x7FF) {
+      r->done = 1;
+    } else if (id == 0x7E0) {
+      TimedFrame e = in[i];
+      e.frame.can_id = 0x7E1;
+      while (r->d->Send(Span<const TimedFrame>(&e, 1)) != 1) std::this_thread::yield();
+    } else if (id == 0x080) {
+      r->cycle = static_cast<uint32_t>(in[i].time_ns);
+      r->rpdos = 0;
+    } else if (id >= 0x201 && id <= 0x209 && ++r->rpdos == 9) {
+      if (!SendReplies(*r->d, r->cycle, Clock::now() + std::chrono::seconds(10))) r->done = 3;
+    }
+  }
+}
+int DdsListenerResponder(const DdsOptions& o) {
+  DdsTransport d("bench", "drives", {}, o);
+  ListenerResponder r;
+  r.d = &d;
+  d.SetReceiveCallback(&OnResponderFrames, &r);
+  d.Open();
+  if (!d.WaitForPeers(1, 20000)) return 2;
+  const auto deadline = Clock::now() + std::chrono::seconds(120);
+  while (r.done == 0) {
+    if (Clock::now() > deadline) return 4;
+    ::usleep(2000);
+  }
+  const int rc = r.done == 1 ? 0 : 3;
+  d.Close();  // waits for a running listener
+  return rc;
+}
+
 struct PingPong {
   bool ok = false;
   double median_us = 0, p90_us = 0;
@@ -451,62 +498,77 @@ int BenchTransports(int scale) {
         "  (dds: CYCLONEDDS_URI=%s; the drives side is a second process with its own "
         "participant)\n",
         uri);
-    DdsOptions o;
-    o.domain_id = 0;
-    o.partition = "rapr-bench-" + std::to_string(::getpid());
-    const pid_t child = Spawn([&] { return DdsResponder(o); });
-    Result r;
-    PingPong pp;
-    {
-      DdsTransport m("bench", "master", {}, o);
-      m.Open();
-      if (!m.WaitForPeers(1, 20000)) {
-        r.note = "no DDS peer matched within 20 s";
-      } else {
-        const auto deadline = Clock::now() + std::chrono::seconds(60);
-        const int cycles = 5000 * scale, warm = 200;
-        Clock::time_point t0;
-        r.ok = true;
-        for (int c = 0; c < warm + cycles && r.ok; ++c) {
-          if (c == warm) t0 = Clock::now();
-          TimedFrame in[32];
-          r.ok = SendCommands(m, c, deadline) && ReceiveN(m, 9, deadline, true);
-          (void)in;
-        }
-        if (r.ok) {
-          const double s = Seconds(t0, Clock::now());
-          r.cycles = cycles;
-          r.us_per_cycle = 1e6 * s / cycles;
-          r.frames_per_s = 19.0 * cycles / s;
-          r.note = "= the transport's whole share: no plant compute in this loop";
+    auto run_pair = [&](bool listener, Result* r_out, PingPong* pp_out) {
+      DdsOptions o;
+      o.domain_id = 0;
+      o.partition = "rapr-bench-" + std::to_string(::getpid()) + (listener ? "-l" : "-w");
+      const pid_t child =
+          Spawn([&] { return listener ? DdsListenerResponder(o) : DdsResponder(o); });
+      Result& r = *r_out;
+      PingPong& pp = *pp_out;
+      {
+        DdsTransport m("bench", "master", {}, o);
+        m.Open();
+        if (!m.WaitForPeers(1, 20000)) {
+          r.note = "no DDS peer matched within 20 s";
         } else {
-          r.note = "a cycle timed out";
+          const auto deadline = Clock::now() + std::chrono::seconds(60);
+          const int cycles = 5000 * scale, warm = 200;
+          Clock::time_point t0;
+          r.ok = true;
+          for (int c = 0; c < warm + cycles && r.ok; ++c) {
+            if (c == warm) t0 = Clock::now();
+            TimedFrame in[32];
+            r.ok = SendCommands(m, c, deadline) && ReceiveN(m, 9, deadline, true);
+            (void)in;
+          }
+          if (r.ok) {
+            const double s = Seconds(t0, Clock::now());
+            r.cycles = cycles;
+            r.us_per_cycle = 1e6 * s / cycles;
+            r.frames_per_s = 19.0 * cycles / s;
+            r.note = "= the transport's whole share: no plant compute in this loop";
+          } else {
+            r.note = "a cycle timed out";
+          }
+          pp = DdsPingPong(m, 2000 * scale);
         }
-        pp = DdsPingPong(m, 2000 * scale);
+        TimedFrame stop = Make(0x7FF, 0, 0);
+        m.Send(Span<const TimedFrame>(&stop, 1));
+        const int crc = ReapChild(child, 10);
+        if (crc != 0 && r.ok) r.note += " (responder exit " + std::to_string(crc) + ")";
       }
-      TimedFrame stop = Make(0x7FF, 0, 0);
-      m.Send(Span<const TimedFrame>(&stop, 1));
-      const int crc = ReapChild(child, 10);
-      if (crc != 0 && r.ok) r.note += " (responder exit " + std::to_string(crc) + ")";
-    }
+    };
+    Result r, rl;
+    PingPong pp, ppl;
+    run_pair(false, &r, &pp);
+    run_pair(true, &rl, &ppl);
     PrintRow("dds (two processes, loopback)", r, base.us_per_cycle);
+    PrintRow("dds, drives side in the listener", rl, base.us_per_cycle);
     std::string why, why_ws;
     const double ddsperf = DdsperfMedianUs(7, 3, "listener", &why);
     ::usleep(300000);  // let the first pong exit
     const double ddsperf_ws = DdsperfMedianUs(8, 3, "waitset", &why_ws);
-    if (pp.ok)
-      std::printf("  %-34s median %8.1f us  p90 %8.1f us (one 64-byte frame there and back)\n",
-                  "dds frame ping-pong", pp.median_us, pp.p90_us);
-    else
-      std::printf("  %-34s not measured: no echo\n", "dds frame ping-pong");
+    auto print_pp = [](const char* label, const PingPong& p) {
+      if (p.ok)
+        std::printf("  %-34s median %8.1f us  p90 %8.1f us (one 64-byte frame there and back)\n",
+                    label, p.median_us, p.p90_us);
+      else
+        std::printf("  %-34s not measured: no echo\n", label);
+    };
+    print_pp("dds frame ping-pong (waitset)", pp);
+    print_pp("dds ping-pong, echo in listener", ppl);
     auto print_ddsperf = [&](const char* label, double v, const std::string& w) {
       if (v > 0)
         std::printf("  %-34s median %8.1f us  (ddsperf ping size 88 / pong, same run)\n", label, v);
       else
         std::printf("  %-34s not measured: %s\n", label, w.c_str());
-      if (pp.ok && v > 0)
-        std::printf("  %-34s %.2fx (target <= 2x)\n",
-                    (std::string("dds ping-pong / ") + label).c_str(), pp.median_us / v);
+      for (const auto* p : {&pp, &ppl})
+        if (p->ok && v > 0)
+          std::printf(
+              "  %-34s %.2fx (target <= 2x)\n",
+              (std::string(p == &pp ? "waitset" : "echo in listener") + " / " + label).c_str(),
+              p->median_us / v);
     };
     print_ddsperf("ddsperf listener", ddsperf, why);
     print_ddsperf("ddsperf waitset", ddsperf_ws, why_ws);

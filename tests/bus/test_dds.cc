@@ -179,3 +179,60 @@ TEST_CASE("dds: a bad configuration is a clear error", "[dds]") {
   REQUIRE_THROWS_WITH(t.Open(), Catch::Contains("dds:") && Catch::Contains("domain 100000"));
   REQUIRE_THROWS_WITH(DdsTransport("", "x"), Catch::Contains("empty bus name"));
 }
+
+namespace {
+struct Echo {
+  DdsTransport* d = nullptr;
+  std::atomic<uint64_t> seen{0};
+  std::atomic<uint64_t> bad{0};
+};
+void EchoFrames(void* ctx, const TimedFrame* in, size_t n) {
+  auto* e = static_cast<Echo*>(ctx);
+  for (size_t i = 0; i < n; ++i) {
+    if (in[i].frame.cob_id() != 0x7E0) {
+      ++e->bad;  // the filter below lets only 0x7E0 through
+      continue;
+    }
+    TimedFrame f = in[i];
+    f.frame.can_id = 0x7E1;
+    while (e->d->Send(Span<const TimedFrame>(&f, 1)) != 1) std::this_thread::yield();
+    ++e->seen;
+  }
+}
+}  // namespace
+
+TEST_CASE("dds: the receive callback answers from Cyclone's thread, filters applied, in order",
+          "[dds]") {
+  Echo echo;
+  ReceiveConfig only_ping;
+  only_ping.filters = {{0x7E0, 0x7FF}};
+  DdsTransport m("leg2", "master", {}, Opts("cb")), d("leg2", "drives", only_ping, Opts("cb"));
+  echo.d = &d;
+  d.SetReceiveCallback(&EchoFrames, &echo);
+  m.Open();
+  d.Open();
+  REQUIRE(m.WaitForPeers(1, 10000));
+  REQUIRE(d.WaitForPeers(1, 10000));
+  constexpr int kRounds = 2000;
+  int in_order = 0;
+  for (int i = 0; i < kRounds; ++i) {
+    TimedFrame ping = MakeFrame(0x7E0, 8, false, i), other = MakeFrame(0x123, 2, false, i);
+    REQUIRE(m.Send(Span<const TimedFrame>(&other, 1)) == 1);  // filtered out on the drives side
+    REQUIRE(m.Send(Span<const TimedFrame>(&ping, 1)) == 1);
+    TimedFrame back;
+    size_t got = 0;
+    for (int w = 0; w < 1000 && got == 0; ++w) {
+      got = m.Receive(Span<TimedFrame>(&back, 1));
+      if (!got) m.WaitReadable(10'000'000);
+    }
+    REQUIRE(got == 1);
+    in_order += back.frame.cob_id() == 0x7E1 && back.time_ns == ping.time_ns;
+  }
+  CHECK(in_order == kRounds);
+  CHECK(echo.seen == static_cast<uint64_t>(kRounds));
+  CHECK(echo.bad == 0);
+  // With the callback set, Receive on that endpoint returns nothing.
+  TimedFrame x;
+  CHECK(d.Receive(Span<TimedFrame>(&x, 1)) == 0);
+  d.Close();
+}
