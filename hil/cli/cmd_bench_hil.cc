@@ -1,7 +1,7 @@
 // `rapr bench hil`: the scene's bare mj_step cost against the full HIL tick (encoders, controller,
-// ideal drives, mj_step), measured in the same run in interleaved batches; the ratio, the real-time
-// factor and MuJoCo heap allocations per tick (the C++ side is proven allocation-free in
-// test_plugin).
+// drives, mj_step), measured in the same run in interleaved batches, once with the ideal drives and
+// once with the nine emulated CANopen drives and the master; the ratio, the real-time factor and
+// MuJoCo heap allocations per tick (the C++ side is proven allocation-free in test_plugin).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -9,7 +9,9 @@
 #include <iostream>
 #include <vector>
 
+#include "drives/canopen_drive_system.h"
 #include "hil/cli/command_registry.h"
+#include "hil/sim/hil_session.h"
 #include "plugin/mujoco/rapr_plugin.h"
 
 namespace rapr::cli {
@@ -44,50 +46,75 @@ int BenchHil(int scale) {
     return kExitInternal;
   }
   auto cb = mjcb_control;
-  // Warm up the HIL run, then give the bare run the same (gravity-holding) torques, held constant.
-  for (int k = 0; k < 500; ++k) mj_step(m, d_hil);
-  mjcb_control = nullptr;
-  for (int k = 0; k < m->nu; ++k) d_base->ctrl[k] = d_hil->ctrl[k];
-  for (int k = 0; k < 500; ++k) mj_step(m, d_base);
-  mjcb_control = cb;
-
-  const int batch = 2000, batches = 9 * scale;
-  std::vector<double> bare_us, hil_us;
-  long hil_allocs = 0;
-  for (int b = 0; b < batches; ++b) {
-    mjcb_control = nullptr;
-    auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < batch; ++k) mj_step(m, d_base);
-    auto t1 = std::chrono::steady_clock::now();
-    bare_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
-    mjcb_control = cb;
-    g_mallocs = 0;
-    mju_user_malloc = CountingMalloc;
-    mju_user_free = std::free;
-    t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < batch; ++k) mj_step(m, d_hil);
-    t1 = std::chrono::steady_clock::now();
-    mju_user_malloc = nullptr;
-    mju_user_free = nullptr;
-    hil_allocs += g_mallocs;
-    hil_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
-    // Keep the bare run near the robot's pose: restart it from the HIL state every batch.
-    mj_copyData(d_base, m, d_hil);
-  }
-  double bare = Median(bare_us), hil = Median(hil_us);
-  double period_us = cfg->period_us;
+  plugin::HilPlugin& P = *plugin::Instance(p);
+  const double period_us = cfg->period_us;
   std::cout << std::fixed << std::setprecision(2);
   std::cout << "  scene " << scene << ", dt = " << m->opt.timestep * 1e3 << " ms, " << m->nv
-            << " dofs, " << batches << " x " << batch << " steps, interleaved\n";
-  std::cout << "  bare mj_step (baseline)      " << std::setw(8) << bare << " us\n";
-  std::cout << "  HIL tick (plugin + mj_step)  " << std::setw(8) << hil << " us\n";
-  std::cout << "  ratio HIL / bare             " << std::setw(8) << hil / bare
-            << "   (target <= 1.15)\n";
-  std::cout << "  plugin share of the tick     " << std::setw(8) << (hil - bare) << " us\n";
-  std::cout << "  real-time factor             " << std::setw(8)
-            << period_us / (hil * cfg->substeps) << "   (2 kHz period " << period_us << " us)\n";
-  std::cout << "  MuJoCo heap allocations/tick " << std::setw(8)
-            << static_cast<double>(hil_allocs) / (batches * batch) << "\n";
+            << " dofs, interleaved batches of bare mj_step and HIL tick\n";
+
+  // One phase: the HIL tick with the plugin's current drives against the bare mj_step, interleaved.
+  auto phase = [&](const char* drives_name) {
+    // Warm up the HIL run, then give the bare run the same (gravity-holding) torques, held
+    // constant.
+    for (int k = 0; k < 500; ++k) mj_step(m, d_hil);
+    mjcb_control = nullptr;
+    mj_copyData(d_base, m, d_hil);
+    for (int k = 0; k < m->nu; ++k) d_base->ctrl[k] = d_hil->ctrl[k];
+    for (int k = 0; k < 500; ++k) mj_step(m, d_base);
+    mjcb_control = cb;
+
+    const int batch = 2000, batches = 9 * scale;
+    std::vector<double> bare_us, hil_us;
+    long hil_allocs = 0;
+    for (int b = 0; b < batches; ++b) {
+      mjcb_control = nullptr;
+      auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < batch; ++k) mj_step(m, d_base);
+      auto t1 = std::chrono::steady_clock::now();
+      bare_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
+      mjcb_control = cb;
+      g_mallocs = 0;
+      mju_user_malloc = CountingMalloc;
+      mju_user_free = std::free;
+      t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < batch; ++k) mj_step(m, d_hil);
+      t1 = std::chrono::steady_clock::now();
+      mju_user_malloc = nullptr;
+      mju_user_free = nullptr;
+      hil_allocs += g_mallocs;
+      hil_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
+      // Keep the bare run near the robot's pose: restart it from the HIL state every batch.
+      mj_copyData(d_base, m, d_hil);
+    }
+    double bare = Median(bare_us), hil = Median(hil_us);
+    std::cout << "  -- drives: " << drives_name << " (" << batches << " x " << batch
+              << " steps each)\n";
+    std::cout << "  bare mj_step (baseline)      " << std::setw(8) << bare << " us\n";
+    std::cout << "  HIL tick (plugin + mj_step)  " << std::setw(8) << hil << " us\n";
+    std::cout << "  ratio HIL / bare             " << std::setw(8) << hil / bare
+              << "   (target <= 1.15)\n";
+    std::cout << "  plugin share of the tick     " << std::setw(8) << (hil - bare) << " us\n";
+    std::cout << "  real-time factor             " << std::setw(8)
+              << period_us / (hil * cfg->substeps) << "   (2 kHz period " << period_us << " us)\n";
+    std::cout << "  MuJoCo heap allocations/tick " << std::setw(8)
+              << static_cast<double>(hil_allocs) / (batches * batch) << "\n";
+  };
+  phase("ideal");
+  // The realistic configuration: nine emulated SGD7S drives and the CANopen master on the
+  // in-memory CAN FD bus (as `drives: canopen` in a scenario), booted before timing.
+  {
+    auto ds = std::make_unique<drives::CanopenDriveSystem>(
+        sim::CanopenConfigFor(P.robot(), static_cast<int>(period_us)));
+    if (!ds->booted()) {
+      std::cerr << "bench hil: the CANopen master did not bring the nine drives to Operation "
+                   "enabled\n";
+      return kExitInternal;
+    }
+    P.SetDriveSystem(std::move(ds));
+    mj_resetData(m, d_hil);
+    P.Reset(m, d_hil);
+    phase("canopen (nine SGD7S drives + master, in-memory CAN FD bus)");
+  }
   rapr_plugin_destroy(p);
   mj_deleteData(d_base);
   mj_deleteData(d_hil);
@@ -95,7 +122,9 @@ int BenchHil(int scale) {
   return kExitOk;
 }
 
-BenchRegistrar reg("hil", "bare mj_step vs the full HIL tick, ratio and real-time factor",
+BenchRegistrar reg("hil",
+                   "bare mj_step vs the full HIL tick (ideal drives, then CANopen drives + "
+                   "master), ratio and real-time factor",
                    BenchHil);
 
 }  // namespace
