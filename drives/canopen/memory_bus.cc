@@ -13,7 +13,7 @@ MemoryBus::MemoryBus(int ports, size_t cap) : ports_(static_cast<size_t>(ports))
 bool MemoryBus::Port::Receive(Frame* out) noexcept {
   if (count_ == 0) return false;
   *out = ring_[head_];
-  head_ = (head_ + 1) % ring_.size();
+  if (++head_ == ring_.size()) head_ = 0;  // no integer division on the cycle path
   --count_;
   return true;
 }
@@ -28,12 +28,18 @@ bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   bool ok = true;
   for (auto& p : ports_) {
     if (p.index_ == from) continue;
+    if (p.accept_ && !p.accept_(p.accept_ctx_, from, f)) {
+      ++rejected_;
+      continue;
+    }
     if (p.count_ == p.ring_.size()) {
       ++dropped_;
       ok = false;
       continue;
     }
-    p.ring_[(p.head_ + p.count_) % p.ring_.size()] = f;
+    size_t tail = p.head_ + p.count_;
+    if (tail >= p.ring_.size()) tail -= p.ring_.size();
+    p.ring_[tail] = f;
     ++p.count_;
   }
   return ok;

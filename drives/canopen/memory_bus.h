@@ -21,10 +21,20 @@ class MemoryBus {
     bool Receive(Frame* out) noexcept;
     size_t pending() const noexcept { return count_; }
     int index() const noexcept { return index_; }
+    /// Acceptance filter, as a CAN controller's: frames it rejects are not queued at this port
+    /// (not counted as dropped: the node never sees them). nullptr (default) accepts every frame.
+    /// A node whose reaction to a frame it rejects is "nothing to do" behaves exactly as without
+    /// the filter, minus the queueing and the dispatch.
+    void SetAcceptance(Filter accept, void* ctx) noexcept {
+      accept_ = accept;
+      accept_ctx_ = ctx;
+    }
 
    private:
     friend class MemoryBus;
     MemoryBus* bus_ = nullptr;
+    Filter accept_ = nullptr;
+    void* accept_ctx_ = nullptr;
     int index_ = 0;
     std::vector<Frame> ring_;
     size_t head_ = 0, count_ = 0;
@@ -46,13 +56,15 @@ class MemoryBus {
   uint64_t frames_sent() const noexcept { return sent_; }
   uint64_t frames_dropped() const noexcept { return dropped_; }  ///< queue full or filtered
   uint64_t bytes_sent() const noexcept { return bytes_; }
+  /// Frame deliveries a port's acceptance filter declined (one per port and frame).
+  uint64_t frames_rejected() const noexcept { return rejected_; }
 
  private:
   bool Broadcast(int from, const Frame& f) noexcept;
   std::vector<Port> ports_;
   Filter filter_ = nullptr;
   void* filter_ctx_ = nullptr;
-  uint64_t sent_ = 0, dropped_ = 0, bytes_ = 0;
+  uint64_t sent_ = 0, dropped_ = 0, bytes_ = 0, rejected_ = 0;
 };
 
 }  // namespace rapr::canopen

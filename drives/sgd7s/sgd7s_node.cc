@@ -241,6 +241,16 @@ uint32_t Sgd7sNode::ignored_frames() const noexcept {
   return nmt_.ignored_frames() + sdo_.ignored_frames() + malformed_;
 }
 
+bool Sgd7sNode::WantsFrame(const Frame& f) const noexcept {
+  if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) return true;  // counted
+  const uint16_t id = f.cob_id();
+  if (id == 0x000 || id == sdo_.rx_cob_id() || sync_.Matches(f)) return true;
+  if (id > 0x700 && id <= 0x77F) return true;  // heartbeats (consumer)
+  for (const auto& p : rpdo_)
+    if (p.valid() && p.cob() == id) return true;
+  return false;
+}
+
 void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) {
     ++malformed_;  // 29-bit, RTR, error frames and impossible lengths: ignored and counted

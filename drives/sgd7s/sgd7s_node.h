@@ -50,6 +50,16 @@ class Sgd7sNode {
   void PowerOn() noexcept;
   /// A frame from the bus. Answers (SDO) go to tx at once; others wait for Process.
   void OnFrame(const canopen::Frame& f, canopen::FrameSink& tx) noexcept;
+  /// True when OnFrame would do anything with `f` in the present configuration (NMT, this node's
+  /// SYNC, SDO and RPDO COB-IDs, heartbeats, and malformed frames, which are counted): the rest
+  /// (other nodes' PDOs, SDOs, EMCYs) is "nothing to do". Follows COB-ID changes made over SDO.
+  bool WantsFrame(const canopen::Frame& f) const noexcept;
+  /// WantsFrame as a canopen::MemoryBus acceptance filter (ctx = the node):
+  /// `bus.port(k).SetAcceptance(&Sgd7sNode::AcceptFrame, &node)`.
+  static bool AcceptFrame(void* node, int from_port, const canopen::Frame& f) noexcept {
+    (void)from_port;
+    return static_cast<const Sgd7sNode*>(node)->WantsFrame(f);
+  }
   /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
   /// mode's loop and the motor model. EMCY frames go out here.
   void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;

@@ -115,6 +115,24 @@ int BenchHil(int scale) {
     P.Reset(m, d_hil);
     phase("canopen (nine SGD7S drives + master, in-memory CAN FD bus)");
   }
+  // The same with each drive's port behind its acceptance filter (Sgd7sNode::AcceptFrame: other
+  // nodes' PDOs are not queued and dispatched; behaviour tested identical in drives_tests).
+  // CanopenDriveSystem does not install the filters itself yet: this phase shows what it gains.
+  {
+    auto ds = std::make_unique<drives::CanopenDriveSystem>(
+        sim::CanopenConfigFor(P.robot(), static_cast<int>(period_us)));
+    for (int k = 0; k < 9; ++k)
+      ds->bus().port(k + 1).SetAcceptance(&drives::Sgd7sNode::AcceptFrame, &ds->drive(k));
+    ds->Reset();
+    if (!ds->booted()) {
+      std::cerr << "bench hil: the CANopen master did not boot the filtered drives\n";
+      return kExitInternal;
+    }
+    P.SetDriveSystem(std::move(ds));
+    mj_resetData(m, d_hil);
+    P.Reset(m, d_hil);
+    phase("canopen + acceptance filters at the drives' ports");
+  }
   rapr_plugin_destroy(p);
   mj_deleteData(d_base);
   mj_deleteData(d_hil);

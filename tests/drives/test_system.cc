@@ -344,7 +344,8 @@ TEST_CASE("master: bad configurations are refused at construction", "[system]") 
   CHECK_THROWS_AS(CanopenDriveSystem(c), std::invalid_argument);
 }
 
-TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object", "[system]") {
+TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object",
+          "[system]") {
   CanopenDriveSystemConfig c;
   c.master.max_torque_per_mille = 20000;  // 0x6072 accepts 0..10000
   CanopenDriveSystem s(c);
@@ -354,4 +355,43 @@ TEST_CASE("master: a configuration the drive refuses -> failed boot naming the o
   CHECK(std::string(s.master().error()).find("SDO abort on 0x6072:0: 0x06090031") !=
         std::string::npos);
   CHECK(s.master().HasEvent(MasterEventKind::kSdoFailed));
+}
+
+TEST_CASE("acceptance filters (Sgd7sNode::AcceptFrame) change nothing but the deliveries",
+          "[system]") {
+  CanopenDriveSystem a, b;
+  for (int k = 0; k < kNumJoints; ++k)
+    b.bus().port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &b.drive(k));
+  a.Reset();  // both boot twice (the counters of ignored frames add up over boots)
+  b.Reset();  // boot again with the filters in place
+  REQUIRE(a.booted());
+  REQUIRE(b.booted());
+  PlantJointState plant;
+  JointCommand cmd;
+  PlantJointTorque ta, tb;
+  JointFeedback fa, fb;
+  for (int c = 0; c < 4000; ++c) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      plant.position_rad[k] = 0.3 * std::sin(0.002 * c + k);
+      plant.velocity_rad_per_s[k] = 0.6 * std::cos(0.002 * c + k);
+      cmd.torque_Nm[k] = 2.0 * std::sin(0.003 * c - k);
+    }
+    cmd.enable = c < 3000 || c > 3500;  // a disable and re-enable on the way
+    Tick(a, cmd, plant, &ta, &fa);
+    Tick(b, cmd, plant, &tb, &fb);
+    INFO("cycle " << c);
+    REQUIRE(ta.torque_Nm == tb.torque_Nm);
+    REQUIRE(fa.motor_position_counts == fb.motor_position_counts);
+    REQUIRE(fa.torque_actual_Nm == fb.torque_actual_Nm);
+    REQUIRE(fa.statusword == fb.statusword);
+    REQUIRE(fa.fault_mask == fb.fault_mask);
+    REQUIRE(fa.all_fresh == fb.all_fresh);
+  }
+  for (int k = 0; k < kNumJoints; ++k) {
+    CHECK(a.drive(k).ignored_frames() == b.drive(k).ignored_frames());
+    CHECK(a.drive(k).state() == b.drive(k).state());
+  }
+  CHECK(a.bus().frames_rejected() == 0);
+  // Other nodes' PDOs are most of the traffic: most deliveries are declined.
+  CHECK(b.bus().frames_rejected() > 4000u * 100u);
 }
