@@ -113,9 +113,14 @@ void DdsTransport::Open() {
     participant_ = writer_ = 0;
     Fail("create writer/reader on " + topic_name_, options_, w < 0 ? w : r);
   }
-  dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
-  dds_entity_t ws = dds_create_waitset(p);
-  if (rc < 0 || ws < 0 || dds_waitset_attach(ws, rc, 0) != DDS_RETCODE_OK) {
+  // No waitset with a callback: nobody waits, and an attached read condition costs a signal per
+  // sample in Cyclone's thread.
+  dds_entity_t rc = 0, ws = 0;
+  if (!callback_) {
+    rc = dds_create_readcondition(r, DDS_ANY_STATE);
+    ws = dds_create_waitset(p);
+  }
+  if (!callback_ && (rc < 0 || ws < 0 || dds_waitset_attach(ws, rc, 0) != DDS_RETCODE_OK)) {
     dds_delete(p);
     participant_ = writer_ = 0;
     Fail("create waitset on " + topic_name_, options_, rc < 0 ? rc : ws);
@@ -130,6 +135,10 @@ void DdsTransport::Open() {
 
 bool DdsTransport::WaitReadable(int64_t timeout_ns) noexcept {
   if (participant_ <= 0) return false;
+  if (callback_) {  // frames go to the callback: nothing to wait for here
+    if (timeout_ns > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(timeout_ns));
+    return false;
+  }
   return dds_waitset_wait(waitset_, nullptr, 0, timeout_ns) > 0;
 }
 

@@ -34,9 +34,10 @@ class DdsTransport final : public Transport {
   /// Frames delivered in Cyclone's receive thread, without the hop to an application thread (a DDS
   /// listener on data-available, as `ddsperf ... listener` answers): `fn(ctx, frames, n)` is called
   /// there with the accepted frames (filters applied) from a buffer preallocated at Open. Set it
-  /// before Open; while it is set, Receive returns nothing and WaitReadable does not wake. `fn` may
-  /// call Send (Cyclone permits a write from a listener); the endpoint must then not be used from
-  /// another thread at the same time. noexcept, no allocation in our code.
+  /// before Open; while it is set, Receive returns nothing and WaitReadable only sleeps its timeout
+  /// (no waitset is created). `fn` may call Send (Cyclone permits a write from a listener); the
+  /// endpoint must then not be used from another thread at the same time. noexcept, no allocation
+  /// in our code.
   using FrameCallback = void (*)(void* ctx, const TimedFrame* frames, size_t n);
   void SetReceiveCallback(FrameCallback fn, void* ctx) noexcept {
     callback_ = fn;

@@ -399,6 +399,60 @@ PingPong DdsPingPong(Transport& m, int rounds) {
   return p;
 }
 
+// Ping-pong with the ping side in Cyclone's receive thread as well (both ends listeners, as
+// `ddsperf ping listener` / `pong listener`): the callback takes the echo, records the round trip
+// and sends the next ping; no application thread on the path.
+struct ListenerPing {
+  DdsTransport* t = nullptr;
+  int rounds = 0, warm = 100;
+  uint32_t next = 0;
+  Clock::time_point t0;
+  std::vector<double> rtt;
+  std::atomic<bool> done{false};
+};
+void OnPingFrames(void* ctx, const TimedFrame* in, size_t n) {
+  auto* p = static_cast<ListenerPing*>(ctx);
+  for (size_t i = 0; i < n; ++i) {
+    if (p->done || in[i].frame.cob_id() != 0x7E1 || in[i].time_ns != p->next) continue;
+    const auto now = Clock::now();
+    if (static_cast<int>(p->next) >= p->warm) p->rtt.push_back(1e6 * Seconds(p->t0, now));
+    if (static_cast<int>(++p->next) >= p->warm + p->rounds) {
+      p->done = true;
+      return;
+    }
+    TimedFrame f = Make(0x7E0, 64, p->next);
+    p->t0 = Clock::now();
+    while (p->t->Send(Span<const TimedFrame>(&f, 1)) != 1) std::this_thread::yield();
+  }
+}
+PingPong DdsListenerPingPong(const DdsOptions& o, int rounds) {
+  PingPong pp;
+  ListenerPing p;
+  p.rounds = rounds;
+  p.rtt.reserve(static_cast<size_t>(rounds));
+  ReceiveConfig only_echo;
+  only_echo.filters = {{0x7E1, 0x7FF}};
+  DdsTransport t("bench", "pinger", only_echo, o);
+  p.t = &t;
+  t.SetReceiveCallback(&OnPingFrames, &p);
+  t.Open();
+  if (!t.WaitForPeers(1, 20000)) return pp;
+  ::usleep(200000);  // discovery settles (the responder's reader matches ours too)
+  TimedFrame f = Make(0x7E0, 64, 0);
+  p.t0 = Clock::now();
+  if (t.Send(Span<const TimedFrame>(&f, 1)) != 1) return pp;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (!p.done && Clock::now() < deadline) ::usleep(1000);
+  const bool ok = p.done;
+  t.Close();  // waits for a running listener
+  if (!ok || p.rtt.empty()) return pp;
+  std::sort(p.rtt.begin(), p.rtt.end());
+  pp.ok = true;
+  pp.median_us = p.rtt[p.rtt.size() / 2];
+  pp.p90_us = p.rtt[p.rtt.size() * 9 / 10];
+  return pp;
+}
+
 // ddsperf ping-pong (cyclonedds-tools) on the same config, domain `domain`: median of the
 // per-second medians its ping side prints. Returns <0 when it cannot be run. mode: "listener"
 // (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes an application
@@ -498,7 +552,7 @@ int BenchTransports(int scale) {
         "  (dds: CYCLONEDDS_URI=%s; the drives side is a second process with its own "
         "participant)\n",
         uri);
-    auto run_pair = [&](bool listener, Result* r_out, PingPong* pp_out) {
+    auto run_pair = [&](bool listener, Result* r_out, PingPong* pp_out, PingPong* pp_both) {
       DdsOptions o;
       o.domain_id = 0;
       o.partition = "rapr-bench-" + std::to_string(::getpid()) + (listener ? "-l" : "-w");
@@ -532,6 +586,7 @@ int BenchTransports(int scale) {
             r.note = "a cycle timed out";
           }
           pp = DdsPingPong(m, 2000 * scale);
+          if (listener && pp_both) *pp_both = DdsListenerPingPong(o, 2000 * scale);
         }
         TimedFrame stop = Make(0x7FF, 0, 0);
         m.Send(Span<const TimedFrame>(&stop, 1));
@@ -540,9 +595,9 @@ int BenchTransports(int scale) {
       }
     };
     Result r, rl;
-    PingPong pp, ppl;
-    run_pair(false, &r, &pp);
-    run_pair(true, &rl, &ppl);
+    PingPong pp, ppl, ppb;
+    run_pair(false, &r, &pp, nullptr);
+    run_pair(true, &rl, &ppl, &ppb);
     PrintRow("dds (two processes, loopback)", r, base.us_per_cycle);
     PrintRow("dds, drives side in the listener", rl, base.us_per_cycle);
     std::string why, why_ws;
@@ -558,17 +613,21 @@ int BenchTransports(int scale) {
     };
     print_pp("dds frame ping-pong (waitset)", pp);
     print_pp("dds ping-pong, echo in listener", ppl);
+    print_pp("dds ping-pong, both in listeners", ppb);
     auto print_ddsperf = [&](const char* label, double v, const std::string& w) {
       if (v > 0)
         std::printf("  %-34s median %8.1f us  (ddsperf ping size 88 / pong, same run)\n", label, v);
       else
         std::printf("  %-34s not measured: %s\n", label, w.c_str());
-      for (const auto* p : {&pp, &ppl})
+      for (const auto* p : {&pp, &ppl, &ppb})
         if (p->ok && v > 0)
-          std::printf(
-              "  %-34s %.2fx (target <= 2x)\n",
-              (std::string(p == &pp ? "waitset" : "echo in listener") + " / " + label).c_str(),
-              p->median_us / v);
+          std::printf("  %-34s %.2fx (target <= 2x)\n",
+                      (std::string(p == &pp    ? "waitset"
+                                   : p == &ppl ? "echo in listener"
+                                               : "both in listeners") +
+                       " / " + label)
+                          .c_str(),
+                      p->median_us / v);
     };
     print_ddsperf("ddsperf listener", ddsperf, why);
     print_ddsperf("ddsperf waitset", ddsperf_ws, why_ws);
