@@ -22,7 +22,11 @@ CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
       bus_(kNumJoints + 1, 512),
       master_(config.master, config.belt_ratio),
       drives_(config.drive_bank()) {
-  for (int k = 0; k < kNumJoints; ++k) drive_ports_[k] = &bus_.port(k + 1);
+  for (int k = 0; k < kNumJoints; ++k) {
+    drive_ports_[k] = &bus_.port(k + 1);
+    if (cfg_.acceptance_filters)
+      bus_.port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &drives_.drive(k));
+  }
   Reset();
 }
 

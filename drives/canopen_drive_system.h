@@ -26,6 +26,10 @@ struct CanopenDriveSystemConfig {
   /// drives' encoders use it; the controller side adds it back (plugin/tick's ControllerSide).
   std::array<double, kNumJoints> encoder_zero_offset_rad{};
   int boot_max_cycles = 8000;  ///< Reset() gives up after this many cycles (4 s at 2 kHz)
+  /// Each drive's port of the memory bus accepts only the frames its node takes
+  /// (Sgd7sNode::AcceptFrame: other nodes' PDOs are not queued). The same frames reach the drives'
+  /// protocol objects either way (tests/drives/test_system.cc); only the cost differs.
+  bool acceptance_filters = true;
 
   /// The drive half's configuration (node-IDs from `master`).
   DriveBankConfig drive_bank() const;
