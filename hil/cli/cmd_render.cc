@@ -1,4 +1,6 @@
 // `rapr render pose|workspace|wall`: offscreen images of the robot (OSMesa + MuJoCo's renderer).
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -16,6 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using render::CameraSpec;
+using render::Renderer;
 using render::RenderError;
 
 struct ViewOptions {
@@ -23,6 +26,7 @@ struct ViewOptions {
   std::vector<double> lookat;
   double distance = -1, azimuth = -60, elevation = -22;
   int width = 640, height = 480, samples = 4;
+  bool shadows = false;
 };
 
 void AddViewOptions(CLI::App* sub, ViewOptions* v) {
@@ -39,6 +43,7 @@ void AddViewOptions(CLI::App* sub, ViewOptions* v) {
   sub->add_option("--height", v->height, "Image height (px)")->check(CLI::Range(16, 8192));
   sub->add_option("--samples", v->samples, "Multisampling samples (0 = off)")
       ->check(CLI::Range(0, 16));
+  sub->add_flag("--shadows", v->shadows, "Shadows and floor reflection (3-5x slower on llvmpipe)");
 }
 
 CameraSpec CameraFrom(const ViewOptions& v) {
@@ -78,6 +83,74 @@ int Guard(F&& f) {
   }
 }
 
+double MedianMs(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+/// `rapr bench render`: a 640x480 frame of the scene (4x multisampling) rendered, read back and
+/// PNG-encoded and written, against the readback alone, measured in the same run (medians).
+int BenchRender(int scale) {
+  using clk = std::chrono::steady_clock;
+  auto ms = [](clk::time_point a, clk::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  try {
+    render::RobotScene rs(SourceDir() + "/scenes/rapr9.xml", "", 640, 480, 4);
+    rs.PlaceAt(render::Fig5Poses(rs.description().home)[0].pose);
+    render::Renderer& R = rs.renderer();
+    const CameraSpec cam = CameraSpec::Scene("overview");
+    const std::string png = (fs::temp_directory_path() / "rapr_bench_render.png").string();
+    const int n = std::max(5, 30 * scale);
+    std::vector<double> readback, draw, full, encode;
+    size_t bytes = 0;
+    for (int i = 0; i < n + 2; ++i) {
+      auto t0 = clk::now();
+      R.RenderNoReadback(rs.data(), cam);
+      auto t1 = clk::now();
+      render::Image img = R.ReadBack();
+      auto t2 = clk::now();
+      render::WritePng(png, img);
+      auto t3 = clk::now();
+      render::Image again = R.ReadBack();  // the baseline: readback alone, same buffer
+      auto t4 = clk::now();
+      bytes = fs::file_size(png);
+      if (i < 2) continue;  // warm-up
+      draw.push_back(ms(t0, t1));
+      encode.push_back(ms(t2, t3));
+      full.push_back(ms(t0, t3));
+      readback.push_back(ms(t3, t4));
+    }
+    fs::remove(png);
+    std::string load;
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+      char buf[64] = {0};
+      if (std::fgets(buf, sizeof buf, f)) load = std::string(buf).substr(0, 14);
+      std::fclose(f);
+    }
+    const double rb = MedianMs(readback), f = MedianMs(full);
+    std::cout << std::fixed << std::setprecision(2) << "render bench (" << n
+              << " frames, 640x480, 4x multisampling, scene camera 'overview', 90 deg tilt; "
+              << Renderer::GlRendererString() << "; load average " << load << ")\n"
+              << "  readback alone (mjr_readPixels + row flip) " << rb << " ms   (baseline)\n"
+              << "  draw (mjv_updateScene + mjr_render + glFinish) " << MedianMs(draw) << " ms\n"
+              << "  PNG encode + write (libpng level 2, SUB filter, " << bytes / 1024 << " KiB) "
+              << MedianMs(encode) << " ms\n"
+              << "  full frame: draw + readback + PNG " << f << " ms  = " << std::setprecision(1)
+              << (rb > 0 ? f / rb : 0)
+              << "x the readback alone  (target <= 50 ms: " << (f <= 50 ? "met" : "NOT met")
+              << ")\n";
+    return kExitOk;
+  } catch (const RenderError& e) {
+    std::cerr << "rapr: bench render: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}
+
+BenchRegistrar bench_render("render",
+                            "offscreen frame 640x480: draw + readback + PNG vs readback alone",
+                            BenchRender);
+
 CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
   auto* sub = app.add_subcommand("render",
                                  "Offscreen images (OSMesa, no display): poses, the "
@@ -105,6 +178,7 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
     p->callback([=]() {
       *exit_code = Guard([&] {
         render::RobotScene rs(SceneOrDefault(*v), v->robot, v->width, v->height, v->samples);
+        rs.renderer().SetShadowsAndReflection(v->shadows);
         robot::Pose pose = rs.description().home;
         if (pos->size() == 3) pose.p_WP_W = Eigen::Vector3d((*pos)[0], (*pos)[1], (*pos)[2]);
         if (quat->size() == 4) {
@@ -157,6 +231,7 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
       *exit_code = Guard([&] {
         EnsureWritableDir(*out);
         render::RobotScene rs(SceneOrDefault(*v), v->robot, v->width, v->height, v->samples);
+        rs.renderer().SetShadowsAndReflection(v->shadows);
         robot::WorkspaceAnalyzer wa(rs.kinematics());
         robot::WorkspaceSummary summary = robot::ScanWorkspace(wa, rs.description().home);
         render::ShellOptions so;

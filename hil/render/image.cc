@@ -35,9 +35,11 @@ std::vector<uint8_t> EncodePng(const Image& img) {
     throw RenderError("libpng: encoding failed");
   }
   png_set_write_fn(png, &ctx, WriteToVector, FlushNothing);
-  // Level 3 with the default filters: within a few per cent of level 9's size at a fraction of
-  // the time (rapr bench render measures it).
-  png_set_compression_level(png, 3);
+  // zlib level 2 and the SUB filter only: renders have large flat areas, so the file stays small,
+  // and encoding is several times faster than libpng's default adaptive filtering (rapr bench
+  // render measures it).
+  png_set_compression_level(png, 2);
+  png_set_filter(png, 0, PNG_FILTER_SUB);
   png_set_IHDR(png, info, img.width, img.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);

@@ -120,6 +120,7 @@ Renderer::Renderer(mjModel* m, int width, int height, int samples)
   mjv_defaultPerturb(&pert_);
   mjr_defaultContext(&con_);
   mjv_makeScene(m_, &scn_, 6000);
+  SetShadowsAndReflection(false);
   // The GL context is known good here; should MuJoCo still fail, mju_error prints its message and
   // exits (MuJoCo's own handling), it does not crash.
   mjr_makeContext(m_, &con_, mjFONTSCALE_150);

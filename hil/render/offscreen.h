@@ -76,6 +76,12 @@ class Renderer {
   mjvOption& option() { return opt_; }
   mjvScene& scene() { return scn_; }
   mjrContext& context() { return con_; }
+  /// Shadows and floor reflection: off by default. On llvmpipe they cost 3-5x the frame (the shadow
+  /// pass and the mirrored second pass); `rapr render --shadows` turns them on.
+  void SetShadowsAndReflection(bool on) {
+    scn_.flags[mjRND_SHADOW] = on;
+    scn_.flags[mjRND_REFLECTION] = on;
+  }
 
   /// Renders `d` (call mj_forward or mj_kinematics + mj_camlight first) seen from `cam`, with
   /// `extra` geoms appended to the scene (markers: spheres, arrows, transparent cylinders, ...).

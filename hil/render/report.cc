@@ -572,6 +572,12 @@ ReportResult WriteReport(const ReportOptions& options) { return Report(options).
 
 int ReportCommand(const std::string& dir, const std::string& out, const std::string& source_dir,
                   const std::string& junit, bool write_html, bool video, int width, int height) {
+  for (const char* f : {"log.json", "metrics.json"})
+    if (!fs::exists(fs::path(dir) / f)) {
+      std::cerr << "rapr: report: " << dir << ": not a run directory of `rapr run` (no " << f
+                << ")\n";
+      return 2;
+    }
   try {
     if (!junit.empty()) {
       WriteJUnit(dir, junit);

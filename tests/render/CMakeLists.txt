@@ -22,7 +22,15 @@ if(TARGET rapr)
   add_test(NAME render.cli.unreachable_pose
            COMMAND sh -c "${_R} render pose --position 0 0 2 --out ${_OUT}/y.png; echo exit=$?")
   set_tests_properties(render.cli.unreachable_pose PROPERTIES PASS_REGULAR_EXPRESSION "no inverse-kinematics solution.*exit=1")
+  # Not a run directory: exit 2. --video without ffmpeg: the report is written, exit 3 naming ffmpeg.
+  add_test(NAME render.cli.report_not_a_run_dir
+           COMMAND sh -c "${_R} report ${CMAKE_CURRENT_SOURCE_DIR}; echo exit=$?")
+  set_tests_properties(render.cli.report_not_a_run_dir PROPERTIES PASS_REGULAR_EXPRESSION "not a run directory.*exit=2")
+  add_test(NAME render.cli.video_without_ffmpeg
+           COMMAND sh -c "${_R} run ${CMAKE_CURRENT_SOURCE_DIR}/wall_short.yaml --quiet --out ${_OUT}/noffmpeg && rm -f ${_OUT}/noffmpeg/report.html && RAPR_FFMPEG=/nonexistent/ffmpeg ${_R} report ${_OUT}/noffmpeg --video; echo exit=$?; test -s ${_OUT}/noffmpeg/report.html && echo html-written")
+  set_tests_properties(render.cli.video_without_ffmpeg PROPERTIES PASS_REGULAR_EXPRESSION "install Debian's ffmpeg.*exit=3.*html-written")
   set_tests_properties(render.cli.no_osmesa render.cli.unwritable_folder render.cli.unreachable_pose
+                       render.cli.report_not_a_run_dir render.cli.video_without_ffmpeg
                        PROPERTIES LABELS "image")
 endif()
 
