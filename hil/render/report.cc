@@ -533,8 +533,9 @@ ReportResult Report::Run() {
   log_ = sim::ReadLog(o_.run_dir);
   Tick("log");
   if (log_.rows() == 0) throw RenderError(log_.path + ": the log has no rows");
-  if (fs::exists(dir / "qpos.csv")) {
-    qpos_ = sim::ReadLog((dir / "qpos.csv").string());
+  const std::string qpos_path = sim::ResolveLogPath(o_.run_dir, "qpos");
+  if (fs::exists(qpos_path) && !fs::is_directory(qpos_path)) {
+    qpos_ = sim::ReadLog(qpos_path);
     have_qpos_ = qpos_.rows() > 0 && qpos_.has("qpos_0");
   }
   res_.replayed_qpos = have_qpos_;

@@ -9,10 +9,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 
 #include "hil/render/markers.h"
+#include "hil/render/report.h"
 #include "hil/render/robot_scene.h"
 #include "hil/render/wall_images.h"
 #include "hil/sim/log_reader.h"
@@ -267,6 +269,7 @@ TEST_CASE("wall: silhouette of the cylinder in the top view, golden wall trace o
   rapr::sim::RunOptions opt;
   opt.out_dir = kOut + "/runs/wall_short";
   opt.progress = false;
+  opt.log_qpos_every_n_ticks = 100;
   rapr::sim::RunResult r = rapr::sim::RunScenario(sc, opt);
   REQUIRE(r.error.empty());
   rapr::sim::LogTable log = rapr::sim::ReadLog(opt.out_dir);
@@ -284,4 +287,38 @@ TEST_CASE("wall: silhouette of the cylinder in the top view, golden wall trace o
   Image img = R.Render(rs.data(), top, WallMarkers(tr, 0.25, 0.01, 0.06));
   R.option() = saved;
   CheckGolden("wall_trace_top", img);
+
+  // Key frames: MuJoCo's logged qpos and the FK placement of the logged joint angles agree.
+  rapr::sim::LogTable qpos = rapr::sim::ReadLog(rapr::sim::ResolveLogPath(opt.out_dir, "qpos"));
+  REQUIRE(qpos.rows() > 5);
+  const size_t qrow = qpos.rows() / 2;
+  const double t = qpos.col("time_s")[qrow];
+  size_t lrow = 0;
+  while (lrow + 1 < log.rows() && log.col("time_s")[lrow] < t - 1e-9) ++lrow;
+  REQUIRE(std::abs(log.col("time_s")[lrow] - t) < 1e-9);
+  REQUIRE(PlaceFromLogRow(rs, log, lrow));
+  const int pb = mj_name2id(rs.model(), mjOBJ_BODY, "platform");
+  Eigen::Vector3d p_fk(rs.data()->xpos + 3 * pb);
+  Image by_fk = R.Render(rs.data(), OverviewFreeCamera());
+  std::vector<double> q(rs.model()->nq);
+  for (int i = 0; i < rs.model()->nq; ++i) q[i] = qpos.col("qpos_" + std::to_string(i))[qrow];
+  rs.placer().SetQpos(rs.data(), q);
+  Eigen::Vector3d p_mj(rs.data()->xpos + 3 * pb);
+  Image by_qpos = R.Render(rs.data(), OverviewFreeCamera());
+  std::cout << "key frame at t = " << t << " s: FK placement vs logged qpos "
+            << (p_fk - p_mj).norm() * 1e3 << " mm, image RMS " << RmsDifference(by_fk, by_qpos)
+            << "\n";
+  CHECK((p_fk - p_mj).norm() < 1e-4);
+  CHECK(RmsDifference(by_fk, by_qpos) < 2.0);
+  // The report of this run replays qpos.csv.
+  REQUIRE(ReportCommand(opt.out_dir, "", kSrc, opt.out_dir + "/junit.xml", true, false, 320, 240) ==
+          0);
+  std::ifstream html(opt.out_dir + "/report.html");
+  std::string text((std::istreambuf_iterator<char>(html)), {});
+  CHECK(text.find("replayed from MuJoCo's qpos") != std::string::npos);
+  CHECK(text.find("wall_top.png") != std::string::npos);
+  std::ifstream junit(opt.out_dir + "/junit.xml");
+  std::string jx((std::istreambuf_iterator<char>(junit)), {});
+  CHECK(jx.find("<testcase classname=\"rapr.scenario.wall_short\" name=\"wall_force_max_N\">") !=
+        std::string::npos);
 }
