@@ -10,7 +10,10 @@ PKGS=(
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
   can-utils iproute2 clang libfuzzer-14-dev
   libzstd-dev zstd
+  libpng-dev chromium ffmpeg
 )
+# libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
+# ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).
 # The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).
 GUEST_PKGS=(qemu-system-x86 busybox-static cpio)
 if [[ "${1:-}" == "--with-vcan-guest" || "${RAPR_WITH_VCAN_GUEST:-0}" == "1" ]]; then
