@@ -104,7 +104,7 @@ std::string Renderer::GlRendererString() {
   return str(GL_RENDERER) + " | " + str(GL_VERSION);
 }
 
-Renderer::Renderer(mjModel* m, int width, int height, int samples)
+Renderer::Renderer(mjModel* m, int width, int height, int samples, int font_scale)
     : m_(m), width_(width), height_(height) {
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
     throw RenderError("image size " + std::to_string(width) + "x" + std::to_string(height) +
@@ -123,7 +123,7 @@ Renderer::Renderer(mjModel* m, int width, int height, int samples)
   SetShadowsAndReflection(false);
   // The GL context is known good here; should MuJoCo still fail, mju_error prints its message and
   // exits (MuJoCo's own handling), it does not crash.
-  mjr_makeContext(m_, &con_, mjFONTSCALE_150);
+  mjr_makeContext(m_, &con_, font_scale);
   mjr_setBuffer(mjFB_OFFSCREEN, &con_);
   if (con_.currentBuffer != mjFB_OFFSCREEN) {
     mjr_freeContext(&con_);

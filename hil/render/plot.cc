@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "hil/render/offscreen.h"
@@ -20,7 +21,8 @@ Plotter::Plotter(int width, int height) : impl_(std::make_unique<Impl>()) {
   impl_->m = scene::LoadMjcfString("<mujoco><worldbody/></mujoco>", "plot", &err);
   if (!impl_->m) throw RenderError("plot model: " + err);
   try {
-    impl_->renderer = std::make_unique<Renderer>(impl_->m, width, height, 4);
+    // 200 %: at 150 % MuJoCo's bitmap font draws the tick labels' decimal points like commas.
+    impl_->renderer = std::make_unique<Renderer>(impl_->m, width, height, 4, mjFONTSCALE_200);
   } catch (...) {
     mj_deleteModel(impl_->m);
     throw;
@@ -31,6 +33,27 @@ Plotter::~Plotter() {
   impl_->renderer.reset();
   if (impl_->m) mj_deleteModel(impl_->m);
 }
+
+namespace {
+/// Widens [lo, hi] to a multiple of a 1-2-2.5-5 step with at most `max_ticks` - 1 intervals, so the
+/// grid lines fall on round numbers. @return the number of grid lines (intervals + 1).
+int NiceRange(double* lo, double* hi, int max_ticks) {
+  const int intervals = std::max(1, max_ticks - 1);
+  const double raw = (*hi - *lo) / intervals;
+  if (!(raw > 0) || !std::isfinite(raw)) return max_ticks;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0, 20.0}) {
+    const double step = m * mag;
+    const double a = std::floor(*lo / step + 1e-9), b = std::ceil(*hi / step - 1e-9);
+    if (b - a <= intervals) {
+      *lo = a * step;
+      *hi = b * step;
+      return static_cast<int>(b - a) + 1;
+    }
+  }
+  return max_ticks;
+}
+}  // namespace
 
 Series Decimate(const Series& s, size_t max_points) {
   const size_t n = std::min(s.x.size(), s.y.size());
@@ -105,15 +128,18 @@ Image Plotter::Plot(const PlotSpec& spec) {
   if (spec.xmin < spec.xmax) {
     x0 = spec.xmin;
     x1 = spec.xmax;
+  } else {
+    f.gridsize[0] = NiceRange(&x0, &x1, spec.grid_x);
   }
   if (spec.ymin < spec.ymax) {
     y0 = spec.ymin;
     y1 = spec.ymax;
   } else {
-    double pad = 0.05 * (y1 - y0);
+    double pad = 0.02 * (y1 - y0);
     if (!(pad > 0)) pad = std::max(1e-9, 0.05 * std::abs(y0)) + 1e-9;
     y0 -= pad;
     y1 += pad;
+    f.gridsize[1] = NiceRange(&y0, &y1, spec.grid_y);
   }
   if (!(x1 > x0)) x1 = x0 + 1;
   f.range[0][0] = float(x0);

@@ -250,7 +250,7 @@ void Report::KeyFrames() {
 }
 
 void Report::Plots() {
-  Plotter pl(800, 400);
+  Plotter pl(900, 450);
   const auto& t = log_.col("time_s");
   const size_t n = t.size();
   auto pose_err = [&](std::vector<double>* pos_mm, std::vector<double>* ori_deg) {
@@ -272,44 +272,37 @@ void Report::Plots() {
   pose_err(&e_mm, &e_deg);
   {
     PlotSpec s;
-    s.title = "tracking error |p* - p| [mm] (target - true platform position)";
+    s.title = "position tracking error |p* - p| [mm]";
     s.xlabel = "time [s]";
     s.series = {{"position error [mm]", t, e_mm, {0.1f, 0.3f, 0.85f}}};
-    s.ymin = 0;
-    s.ymax = std::max(1.0, *std::max_element(e_mm.begin(), e_mm.end()) * 1.05);
     Save(pl.Plot(s), "plot_tracking_position.png", "position tracking error", &plots_);
     s.title = "orientation error angle(R*^T R) [deg]";
     s.series = {{"orientation error [deg]", t, e_deg, {0.85f, 0.35f, 0.1f}}};
-    s.ymax = std::max(1.0, *std::max_element(e_deg.begin(), e_deg.end()) * 1.05);
     Save(pl.Plot(s), "plot_tracking_orientation.png", "orientation tracking error", &plots_);
   }
   {
     PlotSpec s;
-    s.title = "commanded joint torques tau_cmd [N m], red: controller limit +-" +
-              Num(rs_->description().actuation.joint_torque_limit_Nm) + " N m";
+    s.title = "joint torques tau_cmd [N m]; red: limit +-" +
+              Num(rs_->description().actuation.joint_torque_limit_Nm);
     s.xlabel = "time [s]";
     auto names = robot::JointNames(rs_->description());
     const float pal[9][3] = {{0.12f, 0.47f, 0.71f}, {0.17f, 0.63f, 0.17f}, {0.58f, 0.40f, 0.74f},
                              {0.55f, 0.34f, 0.29f}, {0.89f, 0.47f, 0.76f}, {0.5f, 0.5f, 0.5f},
                              {0.74f, 0.74f, 0.13f}, {0.09f, 0.75f, 0.81f}, {1.0f, 0.5f, 0.05f}};
-    double peak = 0;
     for (int k = 0; k < 9; ++k) {
       const auto& y = log_.col("tau_cmd_" + names[k] + "_Nm");
-      for (double v : y) peak = std::max(peak, std::abs(v));
       s.series.push_back({names[k], t, y, {pal[k][0], pal[k][1], pal[k][2]}});
     }
     const double lim = rs_->description().actuation.joint_torque_limit_Nm;
     s.series.push_back({"limit", {t.front(), t.back()}, {lim, lim}, {0.9f, 0.1f, 0.1f}});
     s.series.push_back({"", {t.front(), t.back()}, {-lim, -lim}, {0.9f, 0.1f, 0.1f}});
-    s.ymin = -std::max(lim, peak) * 1.1;
-    s.ymax = std::max(lim, peak) * 1.1;
-    Plotter tall(800, 600);  // room for the eleven legend entries
+    Plotter tall(900, 700);  // room for the eleven legend entries
     Save(tall.Plot(s), "plot_torques.png", "commanded joint torques against the controller limit",
          &plots_);
   }
   {
     PlotSpec s;
-    s.title = "handle force (F/T sensor, world frame) [N]";
+    s.title = "handle force (F/T sensor, world) [N]";
     s.xlabel = "time [s]";
     s.series = {{"F_x", t, log_.col("ft_fx_N"), {0.85f, 0.2f, 0.15f}},
                 {"F_y", t, log_.col("ft_fy_N"), {0.15f, 0.65f, 0.2f}},
@@ -330,10 +323,11 @@ void Report::Plots() {
       fault.push_back((f & 2u) ? 1.0 : 0.0);
       drives.push_back(__builtin_popcount(static_cast<uint32_t>(mask[i])));
     }
-    s.series = {{"saturation scale (1 = none)", t, scale, {0.1f, 0.3f, 0.85f}},
-                {"torque limit hit (flag)", t, satflag, {0.9f, 0.5f, 0.1f}},
-                {"controller fault (flag)", t, fault, {0.85f, 0.1f, 0.1f}},
-                {"drives in fault (count)", t, drives, {0.4f, 0.4f, 0.4f}}};
+    s.series = {
+        {"max |tau| / limit before saturation (> 1: saturated)", t, scale, {0.1f, 0.3f, 0.85f}},
+        {"torque limit hit (flag)", t, satflag, {0.9f, 0.5f, 0.1f}},
+        {"controller fault (flag)", t, fault, {0.85f, 0.1f, 0.1f}},
+        {"drives in fault (count)", t, drives, {0.4f, 0.4f, 0.4f}}};
     double top = 1.1;
     for (double v : drives) top = std::max(top, v + 0.5);
     s.ymin = -0.1;
@@ -342,7 +336,7 @@ void Report::Plots() {
   }
   if (HasWallPhase()) {
     PlotSpec s;
-    s.title = "virtual wall: penetration beyond the cylinder [mm] and horizontal handle force [N]";
+    s.title = "wall: penetration [mm], horizontal force [N]";
     s.xlabel = "time [s]";
     std::vector<double> pen, f;
     const auto& x = log_.col("p_true_x_m");
@@ -369,7 +363,7 @@ void Report::Wall() {
   g.centre_xy_m = sc_.controller.wall.centre_xy_m;
   g.radius_m = sc_.controller.wall.radius_m;
   WallTrace tr = WallTraceFromLog(log_, g);
-  Plotter pl(800, 400);
+  Plotter pl(900, 450);
   for (const auto& w : WriteWallImages(*rs_, pl, log_, tr, img_dir_))
     wall_.push_back({w.file, w.caption});
 }

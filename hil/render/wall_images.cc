@@ -133,8 +133,8 @@ std::vector<WrittenImage> WriteWallImages(RobotScene& rs, Plotter& plotter,
   }
   R.option() = saved;
   PlotSpec ps;
-  ps.title = "horizontal handle force |F_xy| [N] against penetration";
-  ps.xlabel = "penetration beyond the wall [mm] (negative: inside)";
+  ps.title = "horizontal handle force |F_xy| [N]";
+  ps.xlabel = "penetration beyond the wall [mm] (< 0: inside)";
   Series in{"inside the wall", {}, {}, {0.1f, 0.65f, 0.2f}};
   Series outside{"outside the wall", {}, {}, {0.9f, 0.15f, 0.1f}};
   for (size_t i = 0; i < tr.t_s.size(); ++i) {

@@ -137,9 +137,9 @@ std::vector<NamedPose> Fig5Poses(const Pose& home) {
 
 Image TiltPolarPlot(Plotter& plotter, const robot::WorkspaceSummary& s) {
   PlotSpec spec;
-  spec.title = "largest tilt per tilt-axis azimuth [deg] (radius; rings 30/60/120 deg)";
-  spec.xlabel = "tilt x [deg]";
-  Series grid{"rings 30, 60, 120 deg; spokes 45 deg", {}, {}, {0.7f, 0.7f, 0.7f}};
+  spec.title = "largest tilt per tilt-axis azimuth [deg]";
+  spec.xlabel = "radius = tilt [deg]; rings 30, 60, 120";
+  Series grid{"rings, spokes", {}, {}, {0.7f, 0.7f, 0.7f}};
   for (double r : {30.0, 60.0, 120.0}) {
     for (int a = 0; a <= 72; ++a) {
       grid.x.push_back(r * std::cos(a * M_PI / 36));
@@ -164,7 +164,7 @@ Image TiltPolarPlot(Plotter& plotter, const robot::WorkspaceSummary& s) {
     paper.x.push_back(90 * std::cos(a * M_PI / 36));
     paper.y.push_back(90 * std::sin(a * M_PI / 36));
   }
-  Series b{"reachable tilt (rapr workspace)", {}, {}, {0.1f, 0.3f, 0.85f}};
+  Series b{"reachable tilt", {}, {}, {0.1f, 0.3f, 0.85f}};
   for (size_t i = 0; i <= s.azimuth_deg.size() && !s.azimuth_deg.empty(); ++i) {
     size_t k = i % s.azimuth_deg.size();
     double a = s.azimuth_deg[k] * M_PI / 180;
@@ -236,7 +236,7 @@ std::vector<WrittenImage> WriteWorkspaceImages(RobotScene& rs, const std::string
     written.push_back({f, v.caption + ": " + std::to_string(shell.size()) +
                               " boundary points along rays from home, coloured by criterion"});
   }
-  Plotter plotter(640, 640);
+  Plotter plotter(720, 720);
   Image polar = TiltPolarPlot(plotter, summary);
   WritePng((fs::path(dir) / "tilt_polar.png").string(), polar);
   written.push_back(
