@@ -46,3 +46,11 @@ if(TARGET rapr)
   set_tests_properties(render.report_in_chromium PROPERTIES LABELS "image" SKIP_RETURN_CODE 77
                        TIMEOUT 180)
 endif()
+
+# --video through ffmpeg (skipped with the reason when ffmpeg is not installed).
+if(TARGET rapr)
+  add_test(NAME render.video
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/video.sh $<TARGET_FILE:rapr>
+                   ${CMAKE_CURRENT_BINARY_DIR}/video ${CMAKE_CURRENT_SOURCE_DIR}/wall_short.yaml)
+  set_tests_properties(render.video PROPERTIES LABELS "image" SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
