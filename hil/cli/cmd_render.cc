@@ -188,7 +188,8 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
                        "render pose: --quaternion must be a non-zero finite quaternion"};
           pose.R_WB = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
         }
-        if (!pose.p_WP_W.allFinite() || !std::isfinite(*tilt) || !std::isfinite(*torsion))
+        if (!pose.p_WP_W.allFinite() || !std::isfinite(*tilt) || !std::isfinite(*torsion) ||
+            !std::isfinite(*tilt_az))
           throw Exit{kExitBadInput, "render pose: non-finite pose"};
         const double kDeg = M_PI / 180;
         pose.R_WB = robot::AxisAngle(Eigen::Vector3d::UnitZ(), *torsion * kDeg) * pose.R_WB;

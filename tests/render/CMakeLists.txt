@@ -22,6 +22,10 @@ if(TARGET rapr)
   add_test(NAME render.cli.unreachable_pose
            COMMAND sh -c "${_R} render pose --position 0 0 2 --out ${_OUT}/y.png; echo exit=$?")
   set_tests_properties(render.cli.unreachable_pose PROPERTIES PASS_REGULAR_EXPRESSION "no inverse-kinematics solution.*exit=1")
+  # A non-finite pose: exit 2.
+  add_test(NAME render.cli.nan_pose
+           COMMAND sh -c "${_R} render pose --tilt-azimuth nan --out ${_OUT}/z.png; echo exit=$?")
+  set_tests_properties(render.cli.nan_pose PROPERTIES LABELS "image" PASS_REGULAR_EXPRESSION "non-finite pose.*exit=2")
   # Not a run directory: exit 2. --video without ffmpeg: the report is written, exit 3 naming ffmpeg.
   add_test(NAME render.cli.report_not_a_run_dir
            COMMAND sh -c "${_R} report ${CMAKE_CURRENT_SOURCE_DIR}; echo exit=$?")
