@@ -8,9 +8,13 @@
 #include <memory>
 
 #include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include "hil/cli/command_registry.h"
 #include "hil/render/robot_scene.h"
+#include "hil/render/wall_images.h"
 #include "hil/render/workspace_images.h"
+#include "hil/sim/scenario.h"
 #include "plugin/robot/workspace_scan.h"
 
 namespace rapr::cli {
@@ -211,6 +215,48 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
         render::WritePng(*out, img);
         std::cout << "wrote " << *out << " (" << img.width << "x" << img.height
                   << "), closure violation " << std::setprecision(3) << viol * 1e6 << " um\n";
+        return int(kExitOk);
+      });
+    });
+  }
+
+  // ---- render wall
+  {
+    auto* w = sub->add_subcommand(
+        "wall", "Virtual-wall images of a run (top and side views, force against penetration)");
+    auto v = std::make_shared<ViewOptions>();
+    auto dir = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    AddViewOptions(w, v.get());
+    w->add_option("run_dir", *dir, "Run directory of a virtual-wall scenario")->required();
+    w->add_option("--out", *out, "Output folder (default RUN_DIR/report_images)");
+    w->callback([=]() {
+      *exit_code = Guard([&] {
+        const std::string od = out->empty() ? (fs::path(*dir) / "report_images").string() : *out;
+        sim::LogTable log;
+        sim::Scenario sc;
+        try {
+          log = sim::ReadLog(*dir);
+          std::ifstream side(fs::path(*dir) / "log.json");
+          nlohmann::json j = nlohmann::json::parse(side, nullptr, false);
+          if (j.is_discarded() || !j.contains("scenario_file"))
+            throw Exit{kExitBadInput, *dir + "/log.json: missing or without scenario_file"};
+          sc = sim::LoadScenario(j["scenario_file"].get<std::string>(), SourceDir());
+        } catch (const sim::LogReadError& e) {
+          throw Exit{kExitBadInput, e.what()};
+        } catch (const sim::ScenarioError& e) {
+          throw Exit{kExitBadInput, e.what()};
+        }
+        EnsureWritableDir(od);
+        render::RobotScene rs(SceneOrDefault(*v), v->robot, v->width, v->height, v->samples);
+        rs.renderer().SetShadowsAndReflection(v->shadows);
+        render::WallGeometry g;
+        g.centre_xy_m = sc.controller.wall.centre_xy_m;
+        g.radius_m = sc.controller.wall.radius_m;
+        render::WallTrace tr = render::WallTraceFromLog(log, g);
+        render::Plotter pl(900, 450);
+        for (const auto& f : render::WriteWallImages(rs, pl, log, tr, od))
+          std::cout << "wrote " << (fs::path(od) / f.file).string() << "  (" << f.caption << ")\n";
         return int(kExitOk);
       });
     });
