@@ -535,8 +535,10 @@ ReportResult Report::Run() {
   res_.replayed_qpos = have_qpos_;
   std::string scene = side_.value("scene_file", std::string());
   if (scene.empty() || !fs::exists(scene)) scene = o_.source_dir + "/scenes/rapr9.xml";
-  rs_ = std::make_unique<RobotScene>(scene, side_.value("robot_file", std::string()), o_.width,
-                                     o_.height);
+  // The plant's robot (an as-built plant may differ from the controller's model).
+  rs_ = std::make_unique<RobotScene>(
+      scene, side_.value("plant_robot_file", side_.value("robot_file", std::string())), o_.width,
+      o_.height);
   renderer_ = Renderer::GlRendererString();
   Tick("scene + GL context");
   KeyFrames();
