@@ -66,7 +66,7 @@ class Renderer {
  public:
   /// @throws RenderError when OSMesa cannot be loaded (the message names the package to install)
   /// or MuJoCo's offscreen buffer cannot be made. `m` must outlive the renderer.
-  Renderer(mjModel* m, int width, int height, int samples = 4, int font_scale = mjFONTSCALE_150);
+  Renderer(mjModel* m, int width, int height, int samples = 4, int font_scale = mjFONTSCALE_100);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
