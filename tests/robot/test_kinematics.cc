@@ -399,7 +399,7 @@ TEST_CASE("eq. (10), converse: with z in ker J_l3, J_l J_p loses rank",
   CHECK_THAT(sr.legs[2].kernel_alignment_with_normal, WithinAbs(1.0, 1e-6));
 }
 
-TEST_CASE("EvaluateFromJoints is bitwise FK followed by Evaluate; J^T J is J's Gram matrix",
+TEST_CASE("EvaluateFromJoints is bitwise FK followed by Evaluate, J^T J is J's Gram matrix",
           "[kinematics]") {
   RobotKinematics kin(Rapr9());
   std::mt19937 rng(4711);
