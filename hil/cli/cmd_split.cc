@@ -171,15 +171,15 @@ BenchRegistrar bench(
     "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
     [](int scale) {
       const int cycles = 4000 * (scale > 0 ? scale : 1);
-      rt::RtReport base;
-      rt::EnterRealtime(&base);
+      time::RtReport base;
+      time::EnterRealtime(&base);
       base.wake_late_ns.Reserve(cycles);
       base.period_ns.Reserve(cycles);
-      rt::Pacer p(500'000);
+      time::Pacer p(500'000);
       int64_t last = 0;
       for (int i = 0; i < cycles; ++i) {
         int64_t late = p.WaitNext();
-        int64_t now = rt::MonotonicNs();
+        int64_t now = time::MonotonicNs();
         base.wake_late_ns.Add(late < 0 ? 0 : late);
         if (last) base.period_ns.Add(now - last);
         if (late > 500'000) ++base.deadline_misses;

@@ -181,7 +181,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     mj["wall_time_s"] = res.wall_time_s;
     mj["real_time_factor"] = res.wall_time_s > 0 ? res.sim_time_s / res.wall_time_s : 0;
     if (opt.realtime) {
-      const rt::RtReport& R = res.realtime;
+      const time::RtReport& R = res.realtime;
       auto us = [](int64_t ns) { return ns * 1e-3; };
       mj["realtime"] = {{"sched_fifo", R.sched_fifo},
                         {"mlockall", R.mlocked},

@@ -53,7 +53,7 @@ struct RunResult {
   uint64_t ticks = 0;
   std::string log_path, metrics_path;
   std::vector<std::string> warnings;  ///< e.g. scene settings the scenario overrides
-  rt::RtReport realtime;              ///< filled when RunOptions::realtime
+  time::RtReport realtime;              ///< filled when RunOptions::realtime
 };
 
 /// @return the result; never throws for a bad model or a run-time fault (see `error`).

@@ -22,17 +22,17 @@ uint64_t Session::TotalTicks(const Scenario& sc) noexcept {
 SessionResult Session::Run(const SessionOptions& opt) {
   SessionResult res;
   const int64_t period_ns = int64_t{sc_.period_us} * 1000;
-  std::unique_ptr<rt::Pacer> pacer;
+  std::unique_ptr<time::Pacer> pacer;
   int64_t wake_ns = 0;
   if (opt.realtime) {
-    rt::RtReport& R = res.realtime;
+    time::RtReport& R = res.realtime;
     const uint64_t total = total_ticks();
     R.latency_name = opt.realtime_latency_name;
     R.wake_late_ns.Reserve(total);
     R.period_ns.Reserve(total);
     R.sync_to_feedback_ns.Reserve(total);
-    rt::EnterRealtime(&R);
-    pacer = std::make_unique<rt::Pacer>(period_ns);
+    time::EnterRealtime(&R);
+    pacer = std::make_unique<time::Pacer>(period_ns);
   }
   for (auto& e : observers_) e.observer->OnStart(*this);
   const auto wall_t0 = std::chrono::steady_clock::now();
@@ -54,7 +54,7 @@ SessionResult Session::Run(const SessionOptions& opt) {
       int64_t late_ns = 0;
       if (pacer) {
         late_ns = pacer->WaitNext();
-        const int64_t now = rt::MonotonicNs();
+        const int64_t now = time::MonotonicNs();
         res.realtime.wake_late_ns.Add(late_ns);
         if (wake_ns) res.realtime.period_ns.Add(now - wake_ns);
         wake_ns = now;
@@ -65,8 +65,8 @@ SessionResult Session::Run(const SessionOptions& opt) {
       row.phase_time_s = driver_->time_s() - t0;
       const TickStatus st = driver_->Tick(&row);
       if (pacer) {
-        rt::RtReport& R = res.realtime;
-        const int64_t done = rt::MonotonicNs();
+        time::RtReport& R = res.realtime;
+        const int64_t done = time::MonotonicNs();
         R.sync_to_feedback_ns.Add(done - wake_ns);
         ++R.cycles;
         // The tick's work must end within one period of its deadline (a late wake-up counts).

@@ -88,7 +88,7 @@ struct SessionResult {
   bool stopped = false;     ///< the driver stopped the run cleanly before its end
   std::string error;
   double sim_time_s = 0, wall_time_s = 0;
-  rt::RtReport realtime;  ///< SessionOptions::realtime
+  time::RtReport realtime;  ///< SessionOptions::realtime
 };
 
 class Session {

@@ -74,11 +74,11 @@ class ControllerDriver final : public sim::TickDriver {
   }
 
   void StartRealtime(uint64_t total_ticks) {
-    rt::EnterRealtime(&res_->rt);
+    time::EnterRealtime(&res_->rt);
     res_->rt.wake_late_ns.Reserve(total_ticks + 16);
     res_->rt.period_ns.Reserve(total_ticks + 16);
     res_->rt.sync_to_feedback_ns.Reserve(total_ticks + 16);
-    pacer_ = std::make_unique<rt::Pacer>(int64_t{sc_.period_us} * 1000);
+    pacer_ = std::make_unique<time::Pacer>(int64_t{sc_.period_us} * 1000);
   }
 
   void BeginPhase(size_t pi, const sim::Phase&) override { ctrl_->BeginPhase(pi, t_sim_); }
@@ -92,7 +92,7 @@ class ControllerDriver final : public sim::TickDriver {
     if (pacer_ && pending_send_) {
       // Deadline: SYNC + RPDOs (built at the end of the previous cycle) go out now.
       const int64_t late = pacer_->WaitNext();
-      const int64_t now = rt::MonotonicNs();
+      const int64_t now = time::MonotonicNs();
       res_->rt.wake_late_ns.Add(late < 0 ? 0 : late);
       if (last_wake_) res_->rt.period_ns.Add(now - last_wake_);
       last_wake_ = now;
@@ -104,11 +104,11 @@ class ControllerDriver final : public sim::TickDriver {
     if (!loss_.lost) {
       uint8_t flags = 0;
       const int64_t timeout = (pacer_ && done > 0)
-                                  ? (sync_sent_ns_ + period_ns * 9 / 10) - rt::MonotonicNs()
+                                  ? (sync_sent_ns_ + period_ns * 9 / 10) - time::MonotonicNs()
                                   : int64_t{opt_.peer_timeout_ms} * 1'000'000;
       const WaitResult w = bus_->WaitCycle(cycle_, timeout, &flags, OnFrame());
       if (w == WaitResult::kOk && pacer_ && done > 0)
-        res_->rt.sync_to_feedback_ns.Add(rt::MonotonicNs() - sync_sent_ns_);
+        res_->rt.sync_to_feedback_ns.Add(time::MonotonicNs() - sync_sent_ns_);
       char why[96] = "";
       if (w == WaitResult::kOk && (flags & kMarkerAbort)) {
         std::snprintf(why, sizeof why, "the plant aborted");
@@ -172,7 +172,7 @@ class ControllerDriver final : public sim::TickDriver {
   bool Finish() {
     if (pacer_ && pending_send_) {
       pacer_->WaitNext();
-      bus_->SendMarkers(cycle_, kMarkerStep, rt::MonotonicNs());
+      bus_->SendMarkers(cycle_, kMarkerStep, time::MonotonicNs());
     }
     uint8_t flags;
     const WaitResult w = bus_->WaitCycle(cycle_, int64_t{opt_.peer_timeout_ms} * 1'000'000, &flags,
@@ -194,7 +194,7 @@ class ControllerDriver final : public sim::TickDriver {
   SplitResult* res_;
   const double dt_;  // MuJoCo's m->opt.timestep
   double t_sim_ = 0;  // d->time of the in-process run
-  std::unique_ptr<rt::Pacer> pacer_;
+  std::unique_ptr<time::Pacer> pacer_;
   int64_t last_wake_ = 0, sync_sent_ns_ = 0;
   bool pending_send_ = false;  // real time: this cycle's frames wait for the deadline
   int consecutive_missing_ = 0;

@@ -55,7 +55,7 @@ struct SplitResult {
   int64_t loss_detected_tick = -1;  ///< last tick with the peer, when lost
   int safe_stop_cycles = -1;        ///< cycles from the loss to the safe stop (drives / master)
   std::string log_path;
-  ::rapr::rt::RtReport rt;  ///< real time only
+  ::rapr::time::RtReport rt;  ///< real time only
 };
 
 /// Runs the plant side. Never throws; errors are in the result (hil/exit_codes.h: 2 bad input, 3

@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <cstring>
 
-namespace rapr::rt {
+namespace rapr::time {
 
 int64_t MonotonicNs() noexcept {
   timespec ts;
@@ -125,4 +125,4 @@ int64_t Pacer::WaitNext() noexcept {
   return late;
 }
 
-}  // namespace rapr::rt
+}  // namespace rapr::time

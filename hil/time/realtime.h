@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace rapr::rt {
+namespace rapr::time {
 
 /// Samples in ns; capacity fixed at construction (Add never allocates, drops when full).
 class SampleSet {
@@ -61,4 +61,4 @@ class Pacer {
 
 int64_t MonotonicNs() noexcept;
 
-}  // namespace rapr::rt
+}  // namespace rapr::time
