@@ -79,7 +79,7 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
   ov.period_us = sc.period_us;
   ov.substeps = sc.substeps;
   ov.velocity_filter_hz = sc.velocity_filter_hz;
-  ov.robot_file = sc.robot_file;  // the controller's model
+  ov.robot_file = fs::absolute(sc.robot_file).lexically_normal().string();  // the controller's
   std::vector<std::string> disagree;
   auto cfg = plugin::PluginConfig::FromModel(m, fs::path(p->scene_file_).parent_path().string(),
                                              nullptr, error, &ov, &disagree);
