@@ -68,7 +68,7 @@ fit::ProcessedSamples LoadRun(const std::string& run, const std::array<std::stri
 struct FitArgs {
   std::vector<std::string> runs, validate;
   std::string robot = DefaultRobotPath(), out, truth, loss = "none";
-  double cutoff_hz = 20, tau_cutoff_hz = 20, loss_scale = 0.05, v_s = 0.02;
+  double cutoff_hz = 20, tau_cutoff_hz = 20, loss_scale = 0.05, v_s = 0.005;
   int decimate = 8;
   bool no_offsets = false;
 };

@@ -69,7 +69,7 @@ std::vector<double> FiltFilt(const std::vector<double>& x, double cutoff_hz, dou
 struct DynamicsFitOptions {
   PreprocessOptions preprocess;
   FitOptions solver;
-  double smooth_sign_velocity_rad_per_s = 0.02;  ///< Coulomb term tanh(q_dot / v_s)
+  double smooth_sign_velocity_rad_per_s = 0.005;  ///< Coulomb tanh(q_dot / v_s); see README
   bool fit_torque_offsets = true;
   double identifiability_tolerance = 1e-4;  ///< IdentifiableSubset's
   /// Below this condition number of the kept columns (scaled) the log is exciting enough; above,

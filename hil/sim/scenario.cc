@@ -1,4 +1,5 @@
 #include "hil/sim/scenario.h"
+#include "hil/sim/trajectory.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -366,6 +367,45 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
           else
             peak.R_WB = robot::AxisAngle(Vector3d::Unit(seg.axis - 3), seg.amplitude) * last.R_WB;
           CheckReachable(wa, peak, m);
+        } else if (sn.Has("fourier")) {
+          sn.Only({"fourier"});
+          Node m = sn["fourier"];
+          m.Only({"base_frequency_hz", "cycles", "sin", "cos"});
+          seg.kind = Segment::Kind::kFourier;
+          seg.fourier.base_frequency_hz = m["base_frequency_hz"].Positive();
+          const double cycles = m["cycles"].Positive();
+          if (cycles != std::floor(cycles)) m["cycles"].Fail("expected a whole number of periods");
+          seg.duration_s = cycles / seg.fourier.base_frequency_hz;
+          for (const char* part : {"sin", "cos"}) {
+            Node c = m[part];
+            if (!c.IsSeq() || c.Size() == 0) c.Fail("expected a list of harmonics, 6 numbers each");
+            auto& dst = std::string(part) == "sin" ? seg.fourier.sin : seg.fourier.cos;
+            for (size_t l = 0; l < c.Size(); ++l) {
+              const auto v = c.At(l).Vec<6>();
+              dst.push_back({v[0], v[1], v[2], v[3], v[4], v[5]});
+            }
+          }
+          if (seg.fourier.sin.size() != seg.fourier.cos.size())
+            m["cos"].Fail("needs as many harmonics as sin");
+          for (int c = 0; c < 6; ++c) {
+            double v0 = 0, a0 = 0, scale = 0;
+            for (size_t l = 0; l < seg.fourier.sin.size(); ++l) {
+              const double L = static_cast<double>(l + 1);
+              v0 += L * seg.fourier.sin[l][c];
+              a0 += L * L * seg.fourier.cos[l][c];
+              scale += L * L * (std::abs(seg.fourier.sin[l][c]) + std::abs(seg.fourier.cos[l][c]));
+            }
+            if (std::abs(v0) > 1e-9 * (1 + scale) || std::abs(a0) > 1e-9 * (1 + scale))
+              m["sin"].Fail("not at rest at the ends: DoF " + std::to_string(c) +
+                            " needs sum l sin[l] = 0 and sum l^2 cos[l] = 0");
+          }
+          // Reachable all along (sampled at 200 points per period).
+          const int n = static_cast<int>(200 * cycles);
+          for (int k = 0; k <= n; ++k) {
+            control::Target tg;
+            SampleFourier(seg.fourier, last, k * seg.duration_s / n, &tg);
+            CheckReachable(wa, tg.pose, m);
+          }
         } else if (sn.Has("replay")) {
           sn.Only({"replay"});
           Node m = sn["replay"];
@@ -376,7 +416,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
           seg.replay_hold_s = m["hold_s"].NonNeg();
           seg.duration_s = recorded * (seg.replay_segment_s + seg.replay_hold_s);
         } else {
-          sn.Fail("expected one of move, hold, sinusoid, replay");
+          sn.Fail("expected one of move, hold, sinusoid, fourier, replay");
         }
         total += seg.duration_s;
         ph.trajectory.push_back(seg);

@@ -4,6 +4,8 @@
 // errors that name the file, the key path and the line.
 #pragma once
 
+#include <array>
+
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -23,8 +25,18 @@ class ScenarioError : public std::runtime_error {
 };
 
 /// One piece of a task-mode trajectory.
+/// A finite Fourier series per DoF (Swevers et al.), the excitation trajectory of `rapr excite`:
+/// offset_c(t) = sum_l sin[l][c] sin(l w t) + cos[l][c] (cos(l w t) - 1), w = 2 pi base_frequency,
+/// l = 1..L, for c = x y z (m) and rx ry rz (rad); the orientation is Rz(rz) Ry(ry) Rx(rx) R_start
+/// (base-frame axes). Offset 0 at t = 0 by construction; at rest (velocity and acceleration 0) at
+/// both ends of every period when sum_l l sin[l][c] = 0 and sum_l l^2 cos[l][c] = 0 (checked).
+struct FourierSpec {
+  double base_frequency_hz = 0;
+  std::vector<std::array<double, 6>> sin, cos;  ///< [harmonic l - 1][DoF c]
+};
+
 struct Segment {
-  enum class Kind { kMove, kHold, kSinusoid, kReplay };
+  enum class Kind { kMove, kHold, kSinusoid, kReplay, kFourier };
   Kind kind = Kind::kHold;
   std::string key;  ///< e.g. phases[1].trajectory[0] (for messages)
   double duration_s = 0;
@@ -33,6 +45,7 @@ struct Segment {
   double amplitude = 0;  ///< kSinusoid: m or rad; offset = A (1 - cos(2 pi f t)) / 2
   double frequency_hz = 0;
   double replay_segment_s = 1.0, replay_hold_s = 0.5;  ///< kReplay
+  FourierSpec fourier;                                  ///< kFourier
 };
 
 struct OperatorSpec {

@@ -36,6 +36,16 @@ Trajectory::Trajectory(const std::vector<Segment>& segments, const Pose& start, 
         t_ += s.duration_s;
         break;
       }
+      case Segment::Kind::kFourier: {
+        Piece p{Segment::Kind::kFourier, t_, t_ + s.duration_s, end_, end_};
+        p.fourier = s.fourier;
+        pieces_.push_back(p);
+        t_ += s.duration_s;
+        control::Target last;
+        SampleFourier(s.fourier, end_, s.duration_s, &last);
+        end_ = last.pose;
+        break;
+      }
       case Segment::Kind::kReplay:
         for (const Pose& x : taught) {
           AddMove(x, s.replay_segment_s);
@@ -59,6 +69,32 @@ void Trajectory::AddMove(const Pose& to, double duration_s) {
 void Trajectory::AddHold(double duration_s) {
   pieces_.push_back(Piece{Segment::Kind::kHold, t_, t_ + duration_s, end_, end_});
   t_ += duration_s;
+}
+
+void SampleFourier(const FourierSpec& f, const Pose& from, double t, control::Target* target) noexcept {
+  const double w = 2 * M_PI * f.base_frequency_hz;
+  double v[6] = {0, 0, 0, 0, 0, 0}, d1[6] = {0, 0, 0, 0, 0, 0}, d2[6] = {0, 0, 0, 0, 0, 0};
+  for (size_t l = 0; l < f.sin.size(); ++l) {
+    const double wl = w * static_cast<double>(l + 1), sn = std::sin(wl * t), cs = std::cos(wl * t);
+    for (int c = 0; c < 6; ++c) {
+      const double a = f.sin[l][c], b = f.cos[l][c];
+      v[c] += a * sn + b * (cs - 1);
+      d1[c] += wl * (a * cs - b * sn);
+      d2[c] += -wl * wl * (a * sn + b * cs);
+    }
+  }
+  const Vector3d z = Vector3d::UnitZ();
+  const robot::Matrix3d Rz = robot::AxisAngle(z, v[5]);
+  const robot::Matrix3d Ry = robot::AxisAngle(Vector3d::UnitY(), v[4]);
+  const robot::Matrix3d Rx = robot::AxisAngle(Vector3d::UnitX(), v[3]);
+  const Vector3d y1 = Rz * Vector3d::UnitY(), x2 = Rz * Ry * Vector3d::UnitX();
+  const Vector3d w_zy = d1[5] * z + d1[4] * y1;
+  target->pose.p_WP_W = from.p_WP_W + Vector3d(v[0], v[1], v[2]);
+  target->pose.R_WB = Rz * Ry * Rx * from.R_WB;
+  target->twist << d1[0], d1[1], d1[2], w_zy + d1[3] * x2;
+  target->accel.head<3>() = Vector3d(d2[0], d2[1], d2[2]);
+  target->accel.tail<3>() = d2[5] * z + d2[4] * y1 + d1[4] * (d1[5] * z).cross(y1) + d2[3] * x2 +
+                            d1[3] * w_zy.cross(x2);
 }
 
 void Trajectory::Sample(double t, control::Target* target) noexcept {
@@ -89,6 +125,9 @@ void Trajectory::Sample(double t, control::Target* target) noexcept {
         target->accel.tail<3>() = (dds / (T * T)) * p.rot_angle * p.rot_axis;
         return;
       }
+      case Segment::Kind::kFourier:
+        SampleFourier(p.fourier, p.from, t - p.t0, target);
+        return;
       case Segment::Kind::kSinusoid: {
         double w = 2 * M_PI * p.frequency_hz, tl = t - p.t0;
         double off = 0.5 * p.amplitude * (1 - std::cos(w * tl));

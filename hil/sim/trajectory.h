@@ -13,6 +13,10 @@ namespace rapr::sim {
 /// Quintic time scaling s(tau), tau in [0, 1]: s, ds/dtau, d2s/dtau2.
 void Quintic(double tau, double* s, double* ds, double* dds) noexcept;
 
+/// The pose, twist and acceleration of a Fourier segment at time t from its start pose `from`
+/// (FourierSpec). noexcept, no allocation: used by the tick and by `rapr excite`.
+void SampleFourier(const FourierSpec& f, const Pose& from, double t_s, control::Target* target) noexcept;
+
 class Trajectory final : public plugin::TargetSource {
  public:
   /// A target that holds `start` for ever.
@@ -34,6 +38,7 @@ class Trajectory final : public plugin::TargetSource {
     double rot_angle = 0;
     int axis = 0;
     double amplitude = 0, frequency_hz = 0;
+    FourierSpec fourier;  // kFourier (copied at construction)
   };
   void AddMove(const Pose& to, double duration_s);
   void AddHold(double duration_s);

@@ -66,10 +66,10 @@ TEST_CASE("rapr fit dynamics fits a synthetic as-built run back and writes a loa
   WriteRun(dir / "run", test::SyntheticLog(reg, truth, 14.0, 0.0005, 1.6), joints, kAsBuilt);
   WriteRun(dir / "val", test::SyntheticLog(reg, truth, 6.0, 0.0005, 1.3), joints, kAsBuilt);
   std::string out;
-  const int rc =
-      Run("fit dynamics " + (dir / "run").string() + " --validate " + (dir / "val").string() +
-              " --out " + (dir / "fit/fitted.yaml").string() + " --cutoff 60 --tau-cutoff 0",
-          &out);
+  const int rc = Run("fit dynamics " + (dir / "run").string() + " --validate " +
+                         (dir / "val").string() + " --out " + (dir / "fit/fitted.yaml").string() +
+                         " --cutoff 60 --tau-cutoff 0 --smooth-sign 0.02",
+                     &out);
   INFO(out);
   REQUIRE(rc == 0);
   std::ifstream jf(dir / "fit/fit.json");

@@ -63,6 +63,7 @@ TEST_CASE("a synthetic log made by the model itself is fitted back to 1e-6", "[d
   const Columns c = ToColumns(s, joints);
   const fit::JointSamples read = fit::SamplesFromColumns(c.source(), joints);
   fit::DynamicsFitOptions o;
+  o.smooth_sign_velocity_rad_per_s = reg.smooth_sign_velocity();  // the log's model
   o.preprocess.tau_cutoff_hz = 0;  // tau is exact here; see hil/fit/README.md for measured logs
   o.preprocess.cutoff_hz = 60;     // the filter's own attenuation at the motion's 6 Hz: < 1e-9
   const fit::ProcessedSamples p = fit::Preprocess(read, o.preprocess);
