@@ -3,6 +3,9 @@
 // file, fit.json and fit.md beside it.
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +18,9 @@
 #include "hil/cli/command_registry.h"
 #include "hil/fit/dynamics_fit.h"
 #include "hil/sim/log_reader.h"
+#include "hil/sim/scenario.h"
+#include "hil/sim/trajectory.h"
+#include "plugin/robot/dynamics.h"
 #include "plugin/robot/robot_description.h"
 
 namespace rapr::cli {
@@ -275,6 +281,160 @@ void RunFitDynamics(const FitArgs& a, int* exit_code) {
   for (const auto& w : warnings) std::cout << "  note: " << w << "\n";
   *exit_code = kExitOk;
 }
+
+// `rapr bench fit`: a 60 s log at 2 kHz (written by the model itself along a smooth motion, 26
+// columns as rapr run names them) fitted end to end, against one pass over the log (read +
+// filtering + regressor build) measured in the same run; and the regressor's cost per sample
+// against the double model it replaces (RobotDynamics::Compute + LinkInertia) and against
+// differentiating that model numerically in the 53 parameters (what a Jet<53> pass would stand in
+// for).
+int BenchFit(int scale) {
+  using clock = std::chrono::steady_clock;
+  auto secs = [](clock::time_point a) {
+    return std::chrono::duration<double>(clock::now() - a).count();
+  };
+  const robot::RobotDescription nominal = robot::LoadRobotDescription(DefaultRobotPath());
+  const robot::RobotDescription truth_d = robot::LoadRobotDescription(
+      (fs::path(SourceDir()) / "scenes/robot/asbuilt/rapr9_asbuilt.yaml").string());
+  const auto joints = robot::JointNames(nominal);
+  fit::DynamicsRegressor reg(nominal, 0.005);
+  const Eigen::VectorXd truth = fit::DynamicsParametersOf(truth_d);
+  const double h = 0.0005, duration = 60.0;
+  const sim::Scenario sc = sim::LoadScenario(
+      (fs::path(SourceDir()) / "scenes/scenarios/excite.yaml").string(), SourceDir());
+  sim::FourierSpec fourier;
+  for (const auto& ph : sc.phases)
+    for (const auto& seg : ph.trajectory)
+      if (seg.kind == sim::Segment::Kind::kFourier) fourier = seg.fourier;
+  if (fourier.sin.empty())
+    throw Exit{kExitInternal, "scenes/scenarios/excite.yaml has no fourier segment"};
+  const double period = 1.0 / fourier.base_frequency_hz;
+  const fs::path dir = fs::temp_directory_path() / ("rapr_bench_fit_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream f(dir / "log.csv");
+    f << "time_s";
+    for (const auto& n : joints) f << ",q_meas_" << n << "_rad";
+    for (const auto& n : joints) f << ",tau_applied_" << n << "_Nm";
+    f << "\n";
+    fit::RegressorRow Y;
+    robot::KinematicState st;
+    char buf[40];
+    for (int n = 0; n * h <= duration; ++n) {
+      const double t = n * h;
+      // The shipped excitation's target (scenes/scenarios/excite.yaml), repeated for 60 s.
+      control::Target tg;
+      sim::SampleFourier(fourier, nominal.home, std::fmod(t, period), &tg);
+      const robot::Pose& pose = tg.pose;
+      const robot::Vector6d& tw = tg.twist;
+      const robot::Vector6d& ta = tg.accel;
+      robot::Vector9d q, qd, qdd;
+      if (!reg.EvaluateAtPose(pose, tw, ta, &Y, &q, &qd, &qdd, &st)) continue;
+      const robot::Vector9d tau = st.J * (st.J.transpose() * st.J).ldlt().solve(Y * truth);
+      std::snprintf(buf, sizeof buf, "%.6f", t);
+      f << buf;
+      for (int k = 0; k < 9; ++k) std::snprintf(buf, sizeof buf, ",%.9g", q[k]), f << buf;
+      for (int k = 0; k < 9; ++k) std::snprintf(buf, sizeof buf, ",%.7g", tau[k]), f << buf;
+      f << "\n";
+    }
+  }
+  fit::DynamicsFitOptions o;
+  o.smooth_sign_velocity_rad_per_s = 0.005;
+  const int reps = std::max(1, scale);
+  double pass_s = 1e9, fit_s = 1e9;
+  fit::DynamicsFit f;
+  size_t rows = 0;
+  for (int r = 0; r < reps + 1; ++r) {
+    // One pass: read + samples + filter/differentiate + regressor rows.
+    auto t0 = clock::now();
+    sim::LogTable t = sim::ReadLog(dir.string());
+    const auto samples = fit::SamplesFromColumns({t.path, &t.names, &t.columns}, joints);
+    const auto p = fit::Preprocess(samples, o.preprocess);
+    Eigen::MatrixXd A;
+    Eigen::VectorXd b;
+    int used = 0;
+    fit::BuildRows(reg, {p}, &A, &b, &used);
+    pass_s = std::min(pass_s, secs(t0));
+    rows = t.rows();
+    // The whole fit: read + preprocess + rows + identifiability + Ceres + covariance.
+    t0 = clock::now();
+    sim::LogTable t2 = sim::ReadLog(dir.string());
+    const auto p2 = fit::Preprocess(
+        fit::SamplesFromColumns({t2.path, &t2.names, &t2.columns}, joints), o.preprocess);
+    f = fit::FitDynamics(nominal, {p2}, o);
+    fit_s = std::min(fit_s, secs(t0));
+  }
+  // Per-sample costs: the analytic regressor vs the double model and a numerical Jacobian of it.
+  const int N = 2000;
+  robot::RobotDynamics dyn(nominal);
+  fit::RegressorRow Y;
+  robot::KinematicState st;
+  robot::Vector9d q, qd, qdd;
+  robot::Vector6d tw, ta;
+  tw << 0.1, -0.05, 0.08, 0.5, -0.3, 0.7;
+  ta << 1, 2, -1, 5, -3, 4;
+  reg.EvaluateAtPose(nominal.home, tw, ta, &Y, &q, &qd, &qdd, &st);
+  double sink = 0;
+  auto t0 = clock::now();
+  for (int n = 0; n < N; ++n) {
+    reg.Evaluate(q, qd, qdd, &Y, &st);
+    sink += Y(2, 0);
+  }
+  const double reg_us = secs(t0) / N * 1e6;
+  robot::Matrix96d Jdot;
+  robot::DynamicsTerms terms;
+  robot::DynamicsOptions dopt;
+  dopt.include_link_inertia = true;
+  t0 = clock::now();
+  for (int n = 0; n < N; ++n) {
+    robot::Pose x;
+    reg.kinematics().ForwardKinematics(q, &x);
+    reg.kinematics().Evaluate(x, q, &st);
+    const robot::Vector6d t = reg.kinematics().TwistFromJointVelocity(st, qd);
+    reg.kinematics().JacobianDerivative(st, t, &Jdot);
+    dyn.Compute(st, t, Jdot, dopt, &terms);
+    sink += (terms.M * ta + terms.C * t + terms.g)[2];
+  }
+  const double model_us = secs(t0) / N * 1e6;
+  // Numerical Jacobian in theta: 2 x 53 model evaluations per sample (central differences), each
+  // needing a RobotDescription with one parameter moved: measured on the dynamics part alone.
+  t0 = clock::now();
+  const int Nn = 50;
+  for (int n = 0; n < Nn; ++n)
+    for (int k = 0; k < 2 * fit::kNumDynamicsParameters; ++k) {
+      dyn.Compute(st, tw, Jdot, dopt, &terms);
+      sink += terms.g[2];
+    }
+  const double numdiff_us = secs(t0) / Nn * 1e6;
+  fs::remove_all(dir);
+  std::printf(
+      "rapr bench fit (%zu rows = %.0f s at 2 kHz, %d samples after decimation; best of %d)\n",
+      rows, duration, f.samples, reps + 1);
+  std::printf("  one pass (read + filter + regressor rows)   %8.3f s\n", pass_s);
+  std::printf(
+      "  full fit (the same + identifiability + Ceres + covariance)  %8.3f s  = %.2f x one pass "
+      "(target <= 5 s: %s)\n",
+      fit_s, fit_s / pass_s, fit_s <= 5.0 ? "met" : "NOT met");
+  std::printf(
+      "  Ceres: %s, %d iterations, solve %.3f s, covariance %.3f s (%s); torque RMS %.3g N m\n",
+      fit::TerminationName(f.result.termination_type).c_str(), f.result.iterations,
+      f.result.solve_time_s, f.result.covariance_time_s, f.result.covariance_algorithm.c_str(),
+      f.torque_rms_Nm);
+  std::printf(
+      "  per sample: analytic regressor Y (6 x 53, FK + J + J_dot included) %.2f us; the double "
+      "model "
+      "(FK + J + J_dot + M, C, g with links) %.2f us = %.2f x; the model's dynamics differentiated "
+      "numerically in theta (106 evaluations) %.1f us = %.0f x the regressor\n",
+      reg_us, model_us, reg_us / model_us, numdiff_us, numdiff_us / reg_us);
+  if (sink == 12345.678) std::printf(" \n");
+  return fit_s <= 5.0 ? kExitOk : kExitFailed;
+}
+
+BenchRegistrar bench_fit(
+    "fit",
+    "rapr fit dynamics on a 60 s 2 kHz log: seconds, ratio to one pass over the log "
+    "(read + regressor build); regressor vs model cost per sample",
+    BenchFit);
 
 CommandRegistrar reg_fit(75, [](CLI::App& app, int* exit_code) {
   auto* fit_cmd = app.add_subcommand("fit", "Identification from run logs (rapr::fit, Ceres)");

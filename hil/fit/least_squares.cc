@@ -91,8 +91,21 @@ FitResult FitLinear(const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
   res.num_residuals = m;
   res.num_free = p - static_cast<int>(fixed.size());
 
-  const RowMajor A = A_in;
-  const Eigen::VectorXd& b = b_in;
+  // Without a robust loss the problem min |A x - b|^2 equals min |R x - Q^T b|^2 (A = Q R, thin):
+  // Ceres then works on p rows instead of m, with the same solution and the same (J^T J)^-1 for the
+  // covariance; the residual statistics below use the full A and b. With a loss, every row stays.
+  const bool compress = o.compress && o.loss == RobustLoss::kNone && m > 2 * p;
+  RowMajor A;
+  Eigen::VectorXd b;
+  if (compress) {
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(A_in);
+    A = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
+    b = (qr.householderQ().transpose() * b_in).head(p);
+  } else {
+    A = A_in;
+    b = b_in;
+  }
+  const int rows = static_cast<int>(A.rows());
   Eigen::VectorXd x(p);
   for (int k = 0; k < p; ++k) x[k] = params[k].initial;
 
@@ -103,8 +116,8 @@ FitResult FitLinear(const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  for (int r0 = 0; r0 < m; r0 += o.rows_per_block)
-    problem.AddResidualBlock(new RowBlockCost(&A, &b, r0, std::min(o.rows_per_block, m - r0)),
+  for (int r0 = 0; r0 < rows; r0 += o.rows_per_block)
+    problem.AddResidualBlock(new RowBlockCost(&A, &b, r0, std::min(o.rows_per_block, rows - r0)),
                              loss.get(), x.data());
   if (!fixed.empty()) problem.SetManifold(x.data(), new ceres::SubsetManifold(p, fixed));
   for (int k = 0; k < p; ++k) {
@@ -136,7 +149,7 @@ FitResult FitLinear(const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
   res.iterations = static_cast<int>(summary.iterations.size());
   res.x = x;
 
-  const Eigen::VectorXd r = A_in * x - b;
+  const Eigen::VectorXd r = A_in * x - b_in;
   res.residual_rms = std::sqrt(r.squaredNorm() / m);
   const int dof = m - res.num_free;
   res.residual_sigma = dof > 0 ? std::sqrt(r.squaredNorm() / dof) : std::nan("");
@@ -149,9 +162,9 @@ FitResult FitLinear(const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
     std::vector<int> free_idx;
     for (int k = 0; k < p; ++k)
       if (!params[k].fixed) free_idx.push_back(k);
-    Eigen::MatrixXd Af(m, free_idx.size());
+    Eigen::MatrixXd Af(rows, free_idx.size());
     for (size_t c = 0; c < free_idx.size(); ++c) {
-      Af.col(c) = A_in.col(free_idx[c]);
+      Af.col(c) = A.col(free_idx[c]);
       const double nrm = Af.col(c).norm();
       if (nrm > 0) Af.col(c) /= nrm;
     }

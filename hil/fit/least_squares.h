@@ -44,6 +44,9 @@ struct FitOptions {
   /// DENSE_SVD with that reciprocal condition.
   double rank_tolerance = 1e-7;
   int rows_per_block = 6;  ///< rows of A per residual block (6 = one sample of the regressor)
+  /// Without a robust loss, hand Ceres the thin-QR-compressed problem (R x = Q^T b, p rows): same
+  /// solution and covariance, a fraction of the time for long logs. Off: every row is a residual.
+  bool compress = true;
 };
 
 struct FitResult {

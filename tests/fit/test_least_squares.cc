@@ -44,6 +44,13 @@ TEST_CASE("FitLinear recovers x and its covariance equals sigma^2 (A^T A)^-1", "
     const Eigen::MatrixXd C = s2 * (A.transpose() * A).inverse();
     for (int k = 0; k < p; ++k) CHECK(r.sigma[k] == Approx(std::sqrt(C(k, k))).epsilon(1e-6));
     CHECK(r.correlation(0, 1) == Approx(C(0, 1) / std::sqrt(C(0, 0) * C(1, 1))).margin(1e-6));
+    // Every row handed to Ceres (no QR compression): the same solution and sigma.
+    FitOptions full;
+    full.compress = false;
+    auto rf = FitLinear(A, A * x + noise, Specs(p), full);
+    REQUIRE(rf.covariance_ok);
+    CHECK((rf.x - r.x).norm() < 1e-10);
+    for (int k = 0; k < p; ++k) CHECK(rf.sigma[k] == Approx(r.sigma[k]).epsilon(1e-8));
     // The estimate is within 5 sigma of the truth.
     for (int k = 0; k < p; ++k) CHECK(std::abs(r.x[k] - x[k]) < 5 * r.sigma[k]);
   }
