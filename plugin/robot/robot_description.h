@@ -27,7 +27,8 @@ struct CrankJoint {
   std::optional<double> coulomb_friction_Nm;
   std::optional<double> viscous_friction_Nms_per_rad;
   /// The joint angle at which the motor encoder reads count 0 (`encoder_zero_offset_rad`, default
-  /// 0). Stored only: the drives / controller side decide how to use it.
+  /// 0): the plant's drives quantise q − offset (drives/encoder.h); the controller adds its own
+  /// robot file's offset back (tick::ControllerSide).
   double encoder_zero_offset_rad = 0;
 };
 
@@ -142,8 +143,7 @@ bool HasPerJointFriction(const RobotDescription& d);
 
 /// Loads and validates a robot file.
 /// @throws RobotFileError on a missing file, malformed YAML, a missing or unknown key, a wrong
-/// length,
-///         a non-unit axis, a crank vector not perpendicular to its axis, a non-positive length,
+///         length, a non-unit axis, a crank vector not perpendicular to its axis, a non-positive length,
 ///         mass or inertia, or an inverted joint-limit range; also on a negative per-joint
 ///         friction, an encoder offset outside [-pi, pi], or a payload with a non-positive mass or
 ///         an inertia that is not symmetric positive definite or violates the triangle inequality
