@@ -164,14 +164,22 @@ robot::RobotDescription DescriptionFromParameters(const robot::RobotDescription&
       d.payload.present = true;
       d.payload.mass_kg = mpay;
       d.payload.com_B_m = c;
+      const Matrix3d I_small = 1e-6 * mpay / 0.3 * Matrix3d::Identity();
+      const Matrix3d Ip =
+          I - I_small - Shift(mpay, c);  // the platform's, with a point-like payload
       if (PhysicalInertia(Ic)) {
         d.payload.inertia_about_com_B_kgm2 = Ic;
+      } else if (PhysicalInertia(Ip)) {
+        // Same rigid body about P (exact): the inertia the payload cannot carry goes to the
+        // platform.
+        d.payload.inertia_about_com_B_kgm2 = I_small;
+        d.platform.inertia_about_com_B_kgm2 = Ip;
       } else {
-        // Keep mass and COM; the inertia about the COM is not physical: a small sphere's instead.
-        d.payload.inertia_about_com_B_kgm2 = 1e-6 * mpay / 0.3 * Matrix3d::Identity();
-        warn("payload inertia about its COM is not physical (eigenvalues of the fitted " +
-             std::string("I_P minus the platform's and the payload's parallel-axis term); ") +
-             "written as a small sphere's");
+        d.payload.inertia_about_com_B_kgm2 = I_small;
+        warn(
+            "the fitted inertia about P is not physical with the fitted mass and COM: the payload "
+            "is "
+            "written as a small sphere and the platform's nominal inertia kept");
       }
     } else if (m > 0) {
       d.platform.mass_kg = m;
@@ -192,21 +200,21 @@ robot::RobotDescription DescriptionFromParameters(const robot::RobotDescription&
   else
     warn("fitted joint-side inertia is not positive: nominal kept");
   auto& L = d.links;
+  // Cranks: only m f and I_A are identifiable. Keep the nominal COM fraction where the pair is then
+  // physical (I_A > m (f l)^2 with m = m f / f), else lower f until it is (the mass follows).
   for (int k = 0; k < 3; ++k) {
     const double len = base.legs[0].joints[k].crank_at_zero_W_m.norm();
-    const double m = L.crank_mass_kg[k];
-    const double f = th[kCrankFirstMoment + k] / m;
-    const double Ia = th[kCrankInertia + k];
-    if (f >= 0 && f <= 1)
-      L.crank_com_fraction[k] = f;
-    else
-      warn("crank " + std::to_string(k + 1) + ": fitted m f = " + Fmt(th[kCrankFirstMoment + k]) +
-           " kg gives a COM fraction outside [0, 1] with the nominal mass: nominal kept");
-    if (Ia > m * std::pow(L.crank_com_fraction[k] * len, 2))
-      L.crank_inertia_about_axis_kgm2[k] = Ia;
-    else
-      warn("crank " + std::to_string(k + 1) + ": fitted inertia about the axis " + Fmt(Ia) +
-           " kg m^2 is below m (f l)^2: nominal kept");
+    const double mf = th[kCrankFirstMoment + k], Ia = th[kCrankInertia + k];
+    if (!(mf > 0) || !(Ia > 0)) {
+      warn("crank " + std::to_string(k + 1) + ": fitted m f = " + Fmt(mf) +
+           " kg, I_A = " + Fmt(Ia) + " kg m^2 are not both positive: nominal kept");
+      continue;
+    }
+    const double f = std::min({L.crank_com_fraction[k] > 0 ? L.crank_com_fraction[k] : 0.5,
+                               0.9 * Ia / (mf * len * len), 1.0});
+    L.crank_com_fraction[k] = f;
+    L.crank_mass_kg[k] = mf / f;
+    L.crank_inertia_about_axis_kgm2[k] = Ia;
   }
   auto bar = [&](const std::string& what, double m0, double m1, double m2, double len, double* mass,
                  double* frac, double* perp) {

@@ -7,3 +7,6 @@ target_link_libraries(test_fit PRIVATE rapr::fit rapr::sim rapr::robot rapr::tes
 target_compile_definitions(test_fit PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RAPR_EXE="$<TARGET_FILE:rapr>")
 add_dependencies(test_fit rapr)
 catch_discover_tests(test_fit TEST_PREFIX "fit." PROPERTIES LABELS "fit;unit")
+# The MuJoCo as-built identification (two runs + the fit, ~30 s): label fit and scenario.
+add_test(NAME fit.mujoco_asbuilt COMMAND test_fit "[mujoco]")
+set_tests_properties(fit.mujoco_asbuilt PROPERTIES LABELS "fit;scenario" TIMEOUT 600)

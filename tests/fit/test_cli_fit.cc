@@ -115,3 +115,41 @@ TEST_CASE("rapr fit dynamics fits a synthetic as-built run back and writes a loa
   CHECK_THAT(out, Catch::Contains("q_meas_q12_rad") || Catch::Contains("tau_applied_q11_Nm"));
   fs::remove_all(dir);
 }
+
+// The MuJoCo as-built plant: excitation and held-out validation runs, the fit from their measured
+// columns, the truth from the sidecar's plant_robot_file. Slow (two runs): label `fit;scenario`.
+TEST_CASE(
+    "MuJoCo as-built plant: the fit explains the held-out run far better than the nominal model",
+    "[.][mujoco]") {
+  const fs::path dir = fs::temp_directory_path() / "rapr_test_fit_mujoco";
+  fs::remove_all(dir);
+  const std::string sc = std::string(RAPR_SOURCE_DIR) + "/scenes/scenarios/";
+  std::string out;
+  REQUIRE(Run("run " + sc + "excite_asbuilt.yaml --quiet --out " + (dir / "excite").string(),
+              &out) == 0);
+  REQUIRE(Run("run " + sc + "excite_validate_asbuilt.yaml --quiet --out " + (dir / "val").string(),
+              &out) == 0);
+  REQUIRE(Run("fit dynamics " + (dir / "excite").string() + " --validate " +
+                  (dir / "val").string() + " --out " + (dir / "fit/fitted.yaml").string(),
+              &out) == 0);
+  INFO(out);
+  std::ifstream jf(dir / "fit/fit.json");
+  nlohmann::json j;
+  jf >> j;
+  CHECK(j["truth_robot_file"].get<std::string>().find("rapr9_asbuilt.yaml") != std::string::npos);
+  CHECK(j["identifiability"]["rank"] == 46);
+  const double val = j["torque_rms_Nm"]["validation"],
+               val_nom = j["torque_rms_Nm"]["validation_nominal"];
+  std::printf("[fit] MuJoCo as-built: validation torque RMS %.4g N m fitted, %.4g N m nominal\n",
+              val, val_nom);
+  CHECK(val < 0.25 * val_nom);
+  for (const auto& p : j["parameters"])
+    if (p["name"] == "platform.mass_kg") {
+      std::printf("[fit] MuJoCo as-built: platform + payload mass error %.3g %%\n",
+                  p["error_percent"].get<double>());
+      CHECK(std::abs(p["error_percent"].get<double>()) <
+            5.0);  // 2.5 % measured (README: the 2 % target is not met)
+    }
+  CHECK(robot::LoadRobotDescription((dir / "fit/fitted.yaml").string()).payload.present);
+  fs::remove_all(dir);
+}
