@@ -1,4 +1,4 @@
-# Fitted by `rapr fit dynamics /tmp/fit_pipe/excite_asbuilt --robot /work/wt-fit/scenes/robot/rapr9.yaml`.
+# Fitted by `rapr fit dynamics out/fit/excite_asbuilt --robot /work/wt-fit/scenes/robot/rapr9.yaml`.
 # Geometry, limits, gains: the nominal file's. Inertial values and per-joint friction fitted
 # (held parameters at nominal; see fit.md). Torque offsets are in fit.json only.
 environment:
