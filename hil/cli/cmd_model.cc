@@ -191,6 +191,8 @@ CommandRegistrar reg_model(10, [](CLI::App& app, int* exit_code) {
       auto [line, col] = LineColumn(text, e.byte > 0 ? e.byte - 1 : 0);
       throw Exit{kExitBadInput, name + ":" + std::to_string(line) + ":" + std::to_string(col) +
                                     ": malformed JSON: " + e.what()};
+    } catch (const json::out_of_range& e) {  // e.g. a number that overflows a double (1e400)
+      throw Exit{kExitBadInput, name + ": bad JSON number: " + e.what()};
     }
     json out;
     try {
@@ -290,6 +292,8 @@ CommandRegistrar reg_accel(12, [](CLI::App& app, int* exit_code) {
         auto [line, col] = LineColumn(text, e.byte > 0 ? e.byte - 1 : 0);
         throw Exit{kExitBadInput, *state + ":" + std::to_string(line) + ":" + std::to_string(col) +
                                       ": malformed JSON: " + e.what()};
+      } catch (const json::out_of_range& e) {  // a number that overflows a double
+        throw Exit{kExitBadInput, *state + ": bad JSON number: " + e.what()};
       } catch (const JsonInputError& e) {
         throw Exit{kExitBadInput, *state + ": key '" + e.path + "': " + e.what};
       }

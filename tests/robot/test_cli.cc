@@ -150,6 +150,12 @@ TEST_CASE("rapr model: no IK solution, malformed JSON, unknown keys, bad robot f
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.err, Catch::Contains("<stdin>:1:") && Catch::Contains("malformed JSON"));
   }
+  SECTION("a number that overflows a double exits 2, not 3") {
+    RunResult r = sb.Rapr(
+        "model", R"({"pose": {"position_m": [0, 0, 1e400], "quaternion_wxyz": [1, 0, 0, 0]}})");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::Contains("<stdin>") && Catch::Contains("1e400"));
+  }
   SECTION("unknown keys exit 2 and name the key") {
     RunResult r = sb.Rapr(
         "model",
