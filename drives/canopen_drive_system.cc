@@ -20,7 +20,8 @@ DriveBankConfig CanopenDriveSystemConfig::drive_bank() const {
 CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
     : cfg_(config),
       bus_(kNumJoints + 1, 512),
-      master_(config.master, config.belt_ratio),
+      master_(config.master,
+              config.master_belt_ratio > 0 ? config.master_belt_ratio : config.belt_ratio),
       drives_(config.drive_bank()) {
   for (int k = 0; k < kNumJoints; ++k) {
     drive_ports_[k] = &bus_.port(k + 1);

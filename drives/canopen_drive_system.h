@@ -16,9 +16,13 @@
 
 namespace rapr::drives {
 
-/// Every figure from the robot file (hil/sim's CanopenConfigFor builds it); no robot defaults here.
+/// Every figure from the robot file (plugin/tick/drive_config.h's CanopenConfigFor builds it); no
+/// robot defaults here.
 struct CanopenDriveSystemConfig {
-  double belt_ratio = 0;  ///< robot file actuation.belt_ratio; must be > 0
+  double belt_ratio = 0;  ///< the drives' belts: the plant's robot file actuation.belt_ratio; > 0
+  /// The belt ratio the master side converts with: the controller's robot file's (0: belt_ratio).
+  /// It differs from belt_ratio only when the controller's model of the robot does.
+  double master_belt_ratio = 0;
   Sgd7sConfig drive;      ///< motor (rated/peak torque from the robot file) and identity
   MasterConfig master = DefaultRobotMasterConfig();  ///< nodes 1..9 = joints in robot order
   uint32_t period_us = 500;                          ///< bus cycle (SYNC period)

@@ -16,9 +16,13 @@
 
 namespace rapr::drives {
 
+/// The SGMCS's absolute encoder: 2^20 counts per motor turn. The one definition: the emulated
+/// drives' MotorConfig, the ideal drive and the controller side all start from it.
+inline constexpr int kSgmcsEncoderBitsPerTurn = 20;
+
 /// Counts of one motor encoder (motor side).
 struct EncoderQuantiser {
-  int bits_per_turn = 20;  ///< SGMCS: 20-bit absolute encoder (2^20 counts per motor turn)
+  int bits_per_turn = kSgmcsEncoderBitsPerTurn;
 
   double counts_per_motor_rad() const noexcept {
     return std::ldexp(1.0, bits_per_turn) / (2 * M_PI);

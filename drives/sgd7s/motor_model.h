@@ -6,6 +6,8 @@
 
 #include <cstdint>
 
+#include "drives/encoder.h"
+
 namespace rapr::drives {
 
 /// Motor + amplifier parameters (defaults: SGMCS-05B catalogue values, SGD7S-like loops).
@@ -16,7 +18,7 @@ struct MotorConfig {
   double overspeed_rpm = 550.0;            ///< overspeed fault threshold (A.510-like)
   double rotor_inertia_kgm2 = 51e-4;       ///< informational (already in MuJoCo's armature)
   double torque_time_constant_s = 250e-6;  ///< first-order torque-loop lag
-  int encoder_bits_per_turn = 20;          ///< 2^20 counts per motor turn, multi-turn
+  int encoder_bits_per_turn = kSgmcsEncoderBitsPerTurn;  ///< drives/encoder.h, multi-turn
   /// I²t overload: thermal state x' = ((τ/τ_rated)² − x)/T; fault when x > ratio².
   /// With T = 35 s, ratio = 1.15: 350 % trips after ~4.0 s, 300 % (peak) after ~5.6 s.
   double overload_time_constant_s = 35.0;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <memory>
 
 namespace rapr::sim {
 
@@ -43,17 +44,17 @@ std::string ReadAll(const std::string& path) {
   std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   if (path.size() > 4 && path.compare(path.size() - 4, 4, ".zst") == 0) {
     // Streaming decompression: a file cut short by a crash decodes up to its last whole block.
-    ZSTD_DCtx* d = ZSTD_createDCtx();
+    std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> ctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
+    if (!ctx) throw LogReadError(path + ": cannot create a zstd decompressor");
+    ZSTD_DCtx* d = ctx.get();
     std::string out;
     std::vector<char> buf(ZSTD_DStreamOutSize());
     ZSTD_inBuffer in{s.data(), s.size(), 0};
     while (in.pos < in.size) {
       ZSTD_outBuffer o{buf.data(), buf.size(), 0};
       const size_t r = ZSTD_decompressStream(d, &o, &in);
-      if (ZSTD_isError(r)) {
-        ZSTD_freeDCtx(d);
+      if (ZSTD_isError(r))
         throw LogReadError(path + ": corrupt zstd stream: " + ZSTD_getErrorName(r));
-      }
       out.append(buf.data(), o.pos);
       if (o.pos == 0 && r != 0 && in.pos == in.size) break;
     }
@@ -65,7 +66,6 @@ std::string ReadAll(const std::string& path) {
       if (ZSTD_isError(r) || o.pos == 0) break;
       out.append(buf.data(), o.pos);
     }
-    ZSTD_freeDCtx(d);
     s.swap(out);
   }
   // A row is whole only with its newline: a log cut short (crash, full disk) keeps whole rows.

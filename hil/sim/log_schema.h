@@ -29,7 +29,7 @@
 // | p_true_* | plant | MuJoCo's platform pose at the step (validation only) |
 // | ft_fx_N .. ft_tz_Nm | plant | handle F/T: force and torque the operator puts through the handle, W |
 // | op_fx_N, op_fy_N, op_fz_N | plant | operator force applied at the handle, W |
-// | closure_violation_m | plant | largest connect-equality violation after the step |
+// | closure_violation_m | plant | largest connect-equality violation of the step's last forward pass |
 //
 // Twist order everywhere in the bench: [v; ω] (linear first), as plugin/robot/types.h; MuJoCo's own
 // [ω; v] (mj_objectVelocity) is converted where it is read.

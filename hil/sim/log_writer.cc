@@ -35,6 +35,12 @@ bool CsvSink::Open(const std::string& path, const std::vector<std::string>& name
   const bool zst = path.size() > 4 && path.compare(path.size() - 4, 4, ".zst") == 0;
   if (zst) {
     ZSTD_CCtx* c = ZSTD_createCCtx();
+    if (!c) {
+      std::fclose(f_);
+      f_ = nullptr;
+      *error = path + ": cannot create a zstd compressor";
+      return false;
+    }
     // Level 1, by measurement (rapr bench log): as small as level 3 with 200-row flushes, ~30 %
     // cheaper per tick.
     ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, 1);
@@ -87,32 +93,34 @@ bool CsvSink::Flush() noexcept {
     pending_ = 0;
     return false;
   }
+  const uint64_t pending = static_cast<uint64_t>(pending_);
   const bool ok = WriteOut(buf_.data(), used_, ZSTD_e_flush) && std::fflush(f_) == 0;
   used_ = 0;
   pending_ = 0;
   if (!ok) {
-    failed_ = true;
-    char msg[160];
-    std::snprintf(msg, sizeof msg, ": write failed after %llu rows: %s",
-                  static_cast<unsigned long long>(rows_), std::strerror(errno));
-    try {
-      error_ = path_ + msg;
-    } catch (...) {
-    }
+    rows_ -= pending;  // those were not written
+    Fail("write failed");
   }
   return ok;
+}
+
+void CsvSink::Fail(const char* what) noexcept {
+  failed_ = true;
+  if (!error_.empty()) return;  // the first error is the one to report
+  char msg[200];
+  std::snprintf(msg, sizeof msg, ": %s after %llu rows: %s", what,
+                static_cast<unsigned long long>(rows_), std::strerror(errno));
+  try {
+    error_ = path_ + msg;
+  } catch (...) {
+  }
 }
 
 bool CsvSink::Close() noexcept {
   if (!f_) return !failed_;
   Flush();
-  if (zstd_ && !failed_) {
-    if (!WriteOut("", 0, ZSTD_e_end)) failed_ = true;
-  }
-  if (std::fclose(f_) != 0 && !failed_) {
-    failed_ = true;
-    error_ = path_ + ": close failed: " + std::strerror(errno);
-  }
+  if (zstd_ && !failed_ && !WriteOut("", 0, ZSTD_e_end)) Fail("the end of the zstd frame failed");
+  if (std::fclose(f_) != 0 && !failed_) Fail("close failed");
   f_ = nullptr;
   if (zstd_) ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(zstd_));
   zstd_ = nullptr;

@@ -40,13 +40,15 @@ class CsvSink {
   bool Close() noexcept;
   bool is_open() const noexcept { return f_ != nullptr; }
   bool failed() const noexcept { return failed_; }
-  /// The first write error ("PATH: write failed after N rows: strerror"), or "".
+  /// The first write error ("PATH: write failed after N rows: strerror", N = the rows written
+  /// before it), or "".
   const std::string& error() const noexcept { return error_; }
   uint64_t rows() const noexcept { return rows_; }
   const std::string& path() const noexcept { return path_; }
 
  private:
   bool WriteOut(const char* data, size_t n, int zstd_mode) noexcept;
+  void Fail(const char* what) noexcept;  ///< records the first error (file, rows written, errno)
   FILE* f_ = nullptr;
   std::string path_, error_;
   std::vector<char> buf_, zbuf_;

@@ -121,8 +121,10 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
     try {
       if (sc.drives == "canopen") {
         // Nine emulated SGD7S drives and the CANopen master on an in-memory CAN FD bus.
-        auto ds = std::make_unique<drives::CanopenDriveSystem>(
-            tick::CanopenConfigFor(p->robot_, sc.period_us));
+        drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(p->robot_, sc.period_us);
+        // The master converts with the controller's belief (as the split `rapr controller`).
+        dc.master_belt_ratio = P.robot().actuation.belt_ratio;
+        auto ds = std::make_unique<drives::CanopenDriveSystem>(dc);
         if (!ds->booted()) {
           *error = "the CANopen master did not bring the nine drives to Operation enabled: " +
                    std::string(ds->master().error());

@@ -7,8 +7,9 @@
 // Step order (one tick = `substeps` mj_step calls), identical in both:
 //   ApplyOperator (xfrc_applied from the state after the previous step) -> JointState (what the
 //   encoders sample) -> [drives] -> Step(applied): ctrl, the F/T reading of the previous step,
-//   mj_step, the platform pose of this step's kinematics, the remaining substeps, the closure,
-//   accelerations and energy after the step.
+//   mj_step, the platform pose and twist of this step's kinematics, the remaining substeps, then the
+//   closure, accelerations, energy and handle twist of the last substep's forward pass (the state
+//   before its integration, as MuJoCo leaves them after mj_step).
 #pragma once
 
 #include <memory>
@@ -71,7 +72,8 @@ class PlantHalf {
   void JointState(drives::PlantJointState* state) const noexcept;
   /// One HIL step: ctrl = *applied (null: the installed plugin sets ctrl inside the step), then
   /// `substeps` mj_step; fills the row's plant columns and time_after_s. @return false when the
-  /// simulation diverged (a non-finite qpos or qvel).
+  /// simulation diverged: a non-finite qpos[0] or qvel[0] (MuJoCo 2.2 itself resets a state with a
+  /// bad qpos/qvel/qacc and warns; such a reset is not detected here).
   bool Step(const drives::PlantJointTorque* applied, TickRow* row) noexcept;
 
  private:

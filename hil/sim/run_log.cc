@@ -44,6 +44,7 @@ bool RunLog::Close(std::string* error) {
   const bool b = !with_qpos_ || qpos_.Close();
   if (!a) *error = log_.sink().error();
   if (a && !b) *error = qpos_.sink().error();
+  if (!(a && b) && error->empty()) *error = (a ? qpos_path() : path()) + ": the log could not be closed";
   return a && b;
 }
 

@@ -223,10 +223,11 @@ void SetPlantRobotFile(Scenario* s, const std::string& path, const std::string& 
     throw ScenarioError(path, "", 0, e.what());
   }
   s->plant_robot_file = fs::absolute(path).lexically_normal().string();
-  const std::string default_robot =
-      (fs::path(source_dir) / "scenes/robot/rapr9.yaml").lexically_normal().string();
+  std::error_code ec;
+  const bool default_plant =
+      fs::equivalent(s->plant_robot_file, fs::path(source_dir) / "scenes/robot/rapr9.yaml", ec);
   if (!s->scene_given)
-    s->scene_file = s->plant_robot_file == default_robot
+    s->scene_file = default_plant
                         ? (fs::path(source_dir) / "scenes/rapr9.xml").lexically_normal().string()
                         : "";
 }
@@ -293,9 +294,10 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     s.robot_file = resolve_in(top["controller"], "robot_file");
   // The plant's scene: the one given, else the committed scene when the plant is the default
   // robot, else generated from the plant's robot file when the run starts.
-  const std::string default_robot =
-      (fs::path(source_dir) / "scenes/robot/rapr9.yaml").lexically_normal().string();
-  if (!scene_given && s.plant_robot_file != default_robot) s.scene_file.clear();
+  std::error_code ec;
+  const bool default_plant =
+      fs::equivalent(s.plant_robot_file, fs::path(source_dir) / "scenes/robot/rapr9.yaml", ec);
+  if (!scene_given && !default_plant) s.scene_file.clear();
 
   robot::RobotDescription robot;
   try {

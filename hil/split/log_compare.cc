@@ -1,6 +1,7 @@
 #include "hil/split/log_compare.h"
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -54,8 +55,12 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
     }
     for (auto [ca, cb] : cols) {
       const double va = a.columns[ca][it->second], vb = b.columns[cb][k];
-      const double diff = std::isnan(va) && std::isnan(vb) ? 0 : std::abs(va - vb);
-      if (!(diff <= r.max_abs_diff)) {
+      // Equal values (infinities included) and NaN vs NaN: 0; NaN vs a number: infinite.
+      const double diff = (va == vb || (std::isnan(va) && std::isnan(vb))) ? 0.0
+                          : (std::isnan(va) || std::isnan(vb))
+                              ? std::numeric_limits<double>::infinity()
+                              : std::abs(va - vb);
+      if (diff > r.max_abs_diff || (r.worst.empty() && diff > 0)) {
         r.max_abs_diff = diff;
         r.worst = b.names[cb] + " at tick " + std::to_string(tick) + ": " + Num(va) + " vs " +
                   Num(vb);

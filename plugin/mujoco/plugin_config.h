@@ -41,7 +41,7 @@ struct PluginConfig {
     int period_us = 0;
     int substeps = 0;
     double velocity_filter_hz = -1;
-    std::string robot_file;  ///< absolute, or relative to the working directory
+    std::string robot_file;  ///< give it absolute: a relative path is taken from model_dir
   };
 
   /// Parses the model's <custom> entries, then `override_yaml_path` (nullable), then `overrides`

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -300,4 +301,23 @@ TEST_CASE("vcan: plant and controller over vcan0..2 equal the in-process run, va
   SplitEqualsInProcess("socketcan");
   ControllerVanishes("socketcan");
   PlantVanishes("socketcan");
+}
+
+TEST_CASE("split compare: a NaN against a number is a difference, equal infinities are not",
+          "[split]") {
+  const std::string dir = TempDir("compare-nan");
+  auto put = [&](const char* name, const char* text) {
+    std::ofstream(dir + "/" + name) << text;
+    return dir + "/" + name;
+  };
+  const std::string ref = put("ref.csv", "tick,a,b\n1,1,inf\n2,2,5\n3,3,nan\n");
+  // A NaN where the reference has a number, followed by equal rows: still different.
+  auto c = rapr::split::CompareLogs(ref, put("nan.csv", "tick,a,b\n1,nan,inf\n2,2,5\n3,3,nan\n"), 0);
+  CHECK_FALSE(c.ok);
+  CHECK(std::isinf(c.max_abs_diff));
+  CHECK(c.worst.find("a at tick 1") != std::string::npos);
+  // Equal infinities and NaN against NaN: equal.
+  auto same = rapr::split::CompareLogs(ref, put("same.csv", "tick,a,b\n1,1,inf\n2,2,5\n3,3,nan\n"), 0);
+  CHECK(same.ok);
+  CHECK(same.max_abs_diff == 0);
 }
