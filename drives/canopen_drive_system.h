@@ -23,7 +23,7 @@ struct CanopenDriveSystemConfig {
   /// The belt ratio the master side converts with: the controller's robot file's (0: belt_ratio).
   /// It differs from belt_ratio only when the controller's model of the robot does.
   double master_belt_ratio = 0;
-  Sgd7sConfig drive;      ///< motor (rated/peak torque from the robot file) and identity
+  Sgd7sConfig drive;  ///< motor (rated/peak torque from the robot file) and identity
   MasterConfig master = DefaultRobotMasterConfig();  ///< nodes 1..9 = joints in robot order
   uint32_t period_us = 500;                          ///< bus cycle (SYNC period)
   /// Joint angle at which joint k's encoder reads 0 (robot file encoder_zero_offset_rad): the

@@ -20,9 +20,9 @@
 namespace rapr::drives {
 
 struct DriveBankConfig {
-  Sgd7sConfig drive;                          ///< motor and identity of every drive
+  Sgd7sConfig drive;                           ///< motor and identity of every drive
   std::array<uint8_t, kNumJoints> node_ids{};  ///< CANopen node-ID of joint k's drive
-  double belt_ratio = 0;                      ///< robot file actuation.belt_ratio; must be > 0
+  double belt_ratio = 0;                       ///< robot file actuation.belt_ratio; must be > 0
   /// Joint angle at which joint k's encoder reads 0 (robot file encoder_zero_offset_rad).
   std::array<double, kNumJoints> encoder_zero_offset_rad{};
 };

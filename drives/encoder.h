@@ -38,8 +38,8 @@ struct EncoderQuantiser {
 /// One joint's encoder seen from the joint: the quantiser, the belt and the zero offset.
 struct JointEncoder {
   EncoderQuantiser quantiser;
-  double belt_ratio = 0;        ///< motor turns per joint turn (robot file); must be > 0
-  double zero_offset_rad = 0;   ///< q0: joint angle at count 0 (robot file)
+  double belt_ratio = 0;       ///< motor turns per joint turn (robot file); must be > 0
+  double zero_offset_rad = 0;  ///< q0: joint angle at count 0 (robot file)
 
   /// Motor angle of a joint angle, rad.
   double MotorAngle(double joint_angle_rad) const noexcept {

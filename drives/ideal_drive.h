@@ -2,8 +2,8 @@
 // torque, applied after a fixed number of cycles of latency (default 1, as the real robot's SYNC
 // cycle), with the encoders of drives/encoder.h (the SGD7S's quantiser, the same as the emulated
 // CANopen drives'). The emulated CANopen drives (canopen_drive_system.h) replace it behind the same
-// DriveSystem interface. Every figure comes from the robot file (plugin/tick/drive_config.h builds the
-// configuration): no robot defaults here.
+// DriveSystem interface. Every figure comes from the robot file (plugin/tick/drive_config.h builds
+// the configuration): no robot defaults here.
 #pragma once
 
 #include <algorithm>

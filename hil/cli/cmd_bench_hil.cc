@@ -11,9 +11,8 @@
 
 #include "drives/canopen_drive_system.h"
 #include "hil/cli/command_registry.h"
-#include "drives/canopen_drive_system.h"
-#include "plugin/tick/drive_config.h"
 #include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/tick/drive_config.h"
 
 namespace rapr::cli {
 namespace {
@@ -104,7 +103,8 @@ int BenchHil(int scale) {
   // Nine emulated SGD7S drives and the CANopen master on the in-memory CAN FD bus, booted before
   // timing: first without the drives' acceptance filters (every port queues every frame) ...
   {
-    drives::CanopenDriveSystemConfig c = tick::CanopenConfigFor(P.robot(), static_cast<int>(period_us));
+    drives::CanopenDriveSystemConfig c =
+        tick::CanopenConfigFor(P.robot(), static_cast<int>(period_us));
     c.acceptance_filters = false;
     auto ds = std::make_unique<drives::CanopenDriveSystem>(c);
     if (!ds->booted()) {

@@ -49,26 +49,26 @@ int BenchLog(int scale) {
   }
   const double tick_ns = rr.wall_time_s * 1e9 / static_cast<double>(rr.ticks);
   const double sim_s = rr.sim_time_s;
-  std::printf("rows: %zu ticks of %s (%.1f s simulated); baseline: the in-process HIL tick "
-              "without a log, %.1f us\n\n",
-              cap.rows.size(), sc.name.c_str(), sim_s, tick_ns * 1e-3);
+  std::printf(
+      "rows: %zu ticks of %s (%.1f s simulated); baseline: the in-process HIL tick "
+      "without a log, %.1f us\n\n",
+      cap.rows.size(), sc.name.c_str(), sim_s, tick_ns * 1e-3);
   const std::array<std::string, 9> joints = {"q11", "q12", "q13", "q21", "q22",
                                              "q23", "q31", "q32", "q33"};
   const fs::path dir = fs::temp_directory_path() / ("rapr-bench-log-" + std::to_string(getpid()));
   fs::create_directories(dir);
-  std::printf("| format | every | MB per sim. s | 120 s run | 1 h run | write ns/tick | / tick | "
-              "read ms | read ns/row |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| format | every | MB per sim. s | 120 s run | 1 h run | write ns/tick | / tick | "
+      "read ms | read ns/row |\n|---|---|---|---|---|---|---|---|---|\n");
   struct Case {
     const char* ext;
     sim::LogPrecision prec;
     int every;
   };
-  const Case cases[] = {{".csv", sim::LogPrecision::kCompact, 1},
-                        {".csv", sim::LogPrecision::kExact, 1},
-                        {".csv.zst", sim::LogPrecision::kCompact, 1},
-                        {".csv.zst", sim::LogPrecision::kExact, 1},
-                        {".csv", sim::LogPrecision::kCompact, 10},
-                        {".csv.zst", sim::LogPrecision::kCompact, 10}};
+  const Case cases[] = {
+      {".csv", sim::LogPrecision::kCompact, 1},     {".csv", sim::LogPrecision::kExact, 1},
+      {".csv.zst", sim::LogPrecision::kCompact, 1}, {".csv.zst", sim::LogPrecision::kExact, 1},
+      {".csv", sim::LogPrecision::kCompact, 10},    {".csv.zst", sim::LogPrecision::kCompact, 10}};
   const int reps = scale > 0 ? scale : 1;
   for (const Case& c : cases) {
     const std::string path = (dir / (std::string("log") + c.ext)).string();
@@ -100,9 +100,10 @@ int BenchLog(int scale) {
                 read_ms * 1e6 / static_cast<double>(std::max<size_t>(t.rows(), 1)));
   }
   fs::remove_all(dir);
-  std::printf("\n(write: formatting + buffered writes of every row, best of %d; '/ tick': the "
-              "write cost over the baseline tick; read: ReadLog of the whole file)\n",
-              reps);
+  std::printf(
+      "\n(write: formatting + buffered writes of every row, best of %d; '/ tick': the "
+      "write cost over the baseline tick; read: ReadLog of the whole file)\n",
+      reps);
   return 0;
 }
 

@@ -50,8 +50,9 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
                   "csv, or csv.zst (zstd-compressed CSV: pandas reads it as is)")
       ->check(CLI::IsMember({"csv", "csv.zst"}))
       ->capture_default_str();
-  sub->add_flag("--log-exact", *log_exact,
-                "Exact (round-trip) numbers in the log instead of 4-9 significant digits per column");
+  sub->add_flag(
+      "--log-exact", *log_exact,
+      "Exact (round-trip) numbers in the log instead of 4-9 significant digits per column");
   sub->add_option("--log-qpos-every", *qpos_every,
                   "Also log MuJoCo's full qpos every N ticks (qpos.csv, for replay in a renderer)")
       ->check(CLI::NonNegativeNumber);

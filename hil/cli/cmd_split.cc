@@ -154,9 +154,9 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
     int rc = kExitOk;
     for (const auto& c : *cand) {
       split::LogComparison r = split::CompareLogs(*ref, c, *tol, !*prefix);
-      std::printf("%s: %zu rows x %zu shared columns, max |diff| %.3g%s%s  %s\n", c.c_str(),
-                  r.rows, r.columns, r.max_abs_diff, r.worst.empty() ? "" : "; worst ",
-                  r.worst.c_str(), r.ok ? "OK" : "DIFFERENT");
+      std::printf("%s: %zu rows x %zu shared columns, max |diff| %.3g%s%s  %s\n", c.c_str(), r.rows,
+                  r.columns, r.max_abs_diff, r.worst.empty() ? "" : "; worst ", r.worst.c_str(),
+                  r.ok ? "OK" : "DIFFERENT");
       if (!r.error.empty()) std::fprintf(stderr, "compare: %s\n", r.error.c_str());
       if (!r.ok) rc = r.error.empty() ? kExitFailed : kExitBadInput;
     }

@@ -32,8 +32,7 @@ TickStatus InProcessDriver::Tick(TickRow* row) noexcept {
   // The plugin's tick runs in the first mj_step: encoders -> feedback -> ControllerSide::Tick ->
   // command -> drives -> ctrl.
   if (!plant_->Step(nullptr, row)) {
-    std::snprintf(error_, sizeof error_, "the simulation diverged at t = %.6f s",
-                  plant_->time_s());
+    std::snprintf(error_, sizeof error_, "the simulation diverged at t = %.6f s", plant_->time_s());
     return TickStatus::kFailed;
   }
   const plugin::TickRecord& r = plant_->plugin()->last_tick();

@@ -38,7 +38,7 @@ class InProcessDriver final : public TickDriver {
   std::unique_ptr<PlantHalf> plant_;
   std::unique_ptr<ControllerHalf> ctrl_;
   drives::CanopenDriveSystem* canopen_ = nullptr;  ///< the plugin's drives when CANopen
-  char error_[128] = "";  ///< set on the tick path: no allocation
+  char error_[128] = "";                           ///< set on the tick path: no allocation
 };
 
 }  // namespace rapr::sim

@@ -132,8 +132,8 @@ LogTable ReadLog(const std::string& path_or_dir) {
                              " cells, the header has " + std::to_string(nc));
         c = q + 1;
       } else if (q != e) {
-        throw LogReadError(t.path + ":" + std::to_string(line) +
-                           ": more cells than the header's " + std::to_string(nc));
+        throw LogReadError(t.path + ":" + std::to_string(line) + ": more cells than the header's " +
+                           std::to_string(nc));
       }
     }
   }

@@ -25,14 +25,15 @@ struct Group {
   Kind kind;
   uint8_t side;
   Fmt fmt;
-  double (*get)(const TickRow& r, int i);  // i: joint; null for kPose
+  double (*get)(const TickRow& r, int i);           // i: joint; null for kPose
   const Pose& (*pose)(const TickRow& r) = nullptr;  // kPose only
 };
 
 // The schema, in file order. Today's column order (the runner's log.csv) first, then the columns
 // the split logs had on their own.
 const Group kGroups[] = {
-    {"time_s", "", Kind::kScalar, kId, Fmt::kFixed6, [](const TickRow& r, int) { return r.time_s; }},
+    {"time_s", "", Kind::kScalar, kId, Fmt::kFixed6,
+     [](const TickRow& r, int) { return r.time_s; }},
     {"tick", "", Kind::kScalar, kId, Fmt::kInt,
      [](const TickRow& r, int) { return static_cast<double>(r.tick); }},
     {"phase", "", Kind::kScalar, kId, Fmt::kInt,
@@ -61,18 +62,24 @@ const Group kGroups[] = {
      [](const TickRow& r) -> const Pose& { return r.pose_true; }},
     {"p_target", "", Kind::kPose, kCtl, Fmt::kG9, nullptr,
      [](const TickRow& r) -> const Pose& { return r.pose_target; }},
-    {"ft_fx_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.ft_force_N.x(); }},
-    {"ft_fy_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.ft_force_N.y(); }},
-    {"ft_fz_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.ft_force_N.z(); }},
+    {"ft_fx_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.ft_force_N.x(); }},
+    {"ft_fy_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.ft_force_N.y(); }},
+    {"ft_fz_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.ft_force_N.z(); }},
     {"ft_tx_Nm", "", Kind::kScalar, kPl, Fmt::kG6,
      [](const TickRow& r, int) { return r.ft_torque_Nm.x(); }},
     {"ft_ty_Nm", "", Kind::kScalar, kPl, Fmt::kG6,
      [](const TickRow& r, int) { return r.ft_torque_Nm.y(); }},
     {"ft_tz_Nm", "", Kind::kScalar, kPl, Fmt::kG6,
      [](const TickRow& r, int) { return r.ft_torque_Nm.z(); }},
-    {"op_fx_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.op_force_N.x(); }},
-    {"op_fy_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.op_force_N.y(); }},
-    {"op_fz_N", "", Kind::kScalar, kPl, Fmt::kG6, [](const TickRow& r, int) { return r.op_force_N.z(); }},
+    {"op_fx_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.op_force_N.x(); }},
+    {"op_fy_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.op_force_N.y(); }},
+    {"op_fz_N", "", Kind::kScalar, kPl, Fmt::kG6,
+     [](const TickRow& r, int) { return r.op_force_N.z(); }},
     {"closure_violation_m", "", Kind::kScalar, kPl, Fmt::kG4,
      [](const TickRow& r, int) { return r.closure_violation_m; }},
     {"master_state", "", Kind::kScalar, kCtl, Fmt::kInt,
@@ -172,7 +179,8 @@ size_t FormatLogRow(const TickRow& row, LogSides sides, LogPrecision prec, char*
     if (g.kind == Kind::kPose) {
       const Pose& pose = g.pose(row);
       const Eigen::Vector4d q = pose.quaternion_wxyz();
-      const double v[7] = {pose.p_WP_W.x(), pose.p_WP_W.y(), pose.p_WP_W.z(), q[0], q[1], q[2], q[3]};
+      const double v[7] = {
+          pose.p_WP_W.x(), pose.p_WP_W.y(), pose.p_WP_W.z(), q[0], q[1], q[2], q[3]};
       for (double x : v) {
         if (!first) *p++ = ',';
         first = false;

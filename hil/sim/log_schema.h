@@ -10,26 +10,24 @@
 //
 // | column | side | meaning |
 // |---|---|---|
-// | time_s, tick, phase | all | bench time before the tick's step (s), tick number from 1, phase index |
-// | mode | controller | active control mode (control::ControlMode value) |
-// | controller_flags | controller | control::kFlag* bits of the tick |
-// | drive_fault_mask | controller | bit k: joint k's feedback is stale or its drive reports Fault |
-// | saturation_scale | controller | torque saturation scale of the tick (1 = none) |
-// | q_meas_J_rad | controller | joint angle from the encoder counts |
-// | qdot_est_J_rad_per_s | controller | filtered differentiated joint velocity |
-// | tau_cmd_J_Nm | controller | joint torque the controller commanded |
-// | p_est_* | controller | FK of q_meas (pose) |
-// | p_target_* | controller | the target pose of the tick |
-// | master_state | controller | drives::MasterState value (-1: ideal drive, no master) |
-// | all_fresh | controller | 1: every drive's feedback arrived for this cycle |
-// | tau_applied_J_Nm | drives | joint torque the drives apply during the tick's step |
-// | drive_state_fault_mask | drives | bit k: joint k's drive is in Fault / Fault reaction active |
-// | sync_seen | drives | 1: a SYNC reached the drives this cycle (always 1 in-process) |
-// | q_true_J_rad | plant | MuJoCo's joint angle the encoders sampled (validation only) |
-// | p_true_* | plant | MuJoCo's platform pose at the step (validation only) |
-// | ft_fx_N .. ft_tz_Nm | plant | handle F/T: force and torque the operator puts through the handle, W |
-// | op_fx_N, op_fy_N, op_fz_N | plant | operator force applied at the handle, W |
-// | closure_violation_m | plant | largest connect-equality violation of the step's last forward pass |
+// | time_s, tick, phase | all | bench time before the tick's step (s), tick number from 1, phase
+// index | | mode | controller | active control mode (control::ControlMode value) | |
+// controller_flags | controller | control::kFlag* bits of the tick | | drive_fault_mask |
+// controller | bit k: joint k's feedback is stale or its drive reports Fault | | saturation_scale |
+// controller | torque saturation scale of the tick (1 = none) | | q_meas_J_rad | controller | joint
+// angle from the encoder counts | | qdot_est_J_rad_per_s | controller | filtered differentiated
+// joint velocity | | tau_cmd_J_Nm | controller | joint torque the controller commanded | | p_est_*
+// | controller | FK of q_meas (pose) | | p_target_* | controller | the target pose of the tick | |
+// master_state | controller | drives::MasterState value (-1: ideal drive, no master) | | all_fresh
+// | controller | 1: every drive's feedback arrived for this cycle | | tau_applied_J_Nm | drives |
+// joint torque the drives apply during the tick's step | | drive_state_fault_mask | drives | bit k:
+// joint k's drive is in Fault / Fault reaction active | | sync_seen | drives | 1: a SYNC reached
+// the drives this cycle (always 1 in-process) | | q_true_J_rad | plant | MuJoCo's joint angle the
+// encoders sampled (validation only) | | p_true_* | plant | MuJoCo's platform pose at the step
+// (validation only) | | ft_fx_N .. ft_tz_Nm | plant | handle F/T: force and torque the operator
+// puts through the handle, W | | op_fx_N, op_fy_N, op_fz_N | plant | operator force applied at the
+// handle, W | | closure_violation_m | plant | largest connect-equality violation of the step's last
+// forward pass |
 //
 // Twist order everywhere in the bench: [v; ω] (linear first), as plugin/robot/types.h; MuJoCo's own
 // [ω; v] (mj_objectVelocity) is converted where it is read.
@@ -52,9 +50,9 @@ using robot::Vector6d;
 /// A side that does not run in a process (split runs) leaves its fields at their defaults.
 struct TickRow {
   // Identity.
-  uint64_t tick = 0;    ///< from 1
-  double time_s = 0;    ///< bench time before the tick's step
-  uint32_t phase = 0;   ///< phase index
+  uint64_t tick = 0;        ///< from 1
+  double time_s = 0;        ///< bench time before the tick's step
+  uint32_t phase = 0;       ///< phase index
   double phase_time_s = 0;  ///< time since the phase began (before the step); not logged
   // Controller side.
   int mode = 0;
@@ -77,10 +75,10 @@ struct TickRow {
   Vector3d op_force_N = Vector3d::Zero(), op_torque_Nm = Vector3d::Zero();  ///< W
   double closure_violation_m = 0;
   // Plant side, not logged (metrics).
-  double time_after_s = 0;                      ///< bench time after the tick's step
-  Vector6d V_WH_W = Vector6d::Zero();           ///< handle twist [v; ω], W
-  Vector6d V_WP_W = Vector6d::Zero();           ///< platform twist [v; ω], W (MuJoCo's)
-  Vector6d A_WP_W = Vector6d::Zero();           ///< platform acceleration [a; α], W (qacc)
+  double time_after_s = 0;             ///< bench time after the tick's step
+  Vector6d V_WH_W = Vector6d::Zero();  ///< handle twist [v; ω], W
+  Vector6d V_WP_W = Vector6d::Zero();  ///< platform twist [v; ω], W (MuJoCo's)
+  Vector6d A_WP_W = Vector6d::Zero();  ///< platform acceleration [a; α], W (qacc)
   double kinetic_energy_J = 0;
 };
 

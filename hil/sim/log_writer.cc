@@ -11,8 +11,8 @@ namespace rapr::sim {
 CsvSink::CsvSink() = default;
 CsvSink::~CsvSink() { Close(); }
 
-bool CsvSink::Open(const std::string& path, const std::vector<std::string>& names,
-                   size_t row_chars, int flush_rows, std::string* error) {
+bool CsvSink::Open(const std::string& path, const std::vector<std::string>& names, size_t row_chars,
+                   int flush_rows, std::string* error) {
   Close();
   path_ = path;
   error_.clear();
@@ -77,9 +77,8 @@ bool CsvSink::WriteOut(const char* data, size_t n, int mode) noexcept {
   ZSTD_inBuffer in{data, n, 0};
   for (;;) {
     ZSTD_outBuffer out{zbuf_.data(), zbuf_.size(), 0};
-    const size_t left =
-        ZSTD_compressStream2(static_cast<ZSTD_CCtx*>(zstd_), &out, &in,
-                             static_cast<ZSTD_EndDirective>(mode));
+    const size_t left = ZSTD_compressStream2(static_cast<ZSTD_CCtx*>(zstd_), &out, &in,
+                                             static_cast<ZSTD_EndDirective>(mode));
     if (ZSTD_isError(left)) return false;
     if (out.pos && std::fwrite(zbuf_.data(), 1, out.pos, f_) != out.pos) return false;
     if (mode == ZSTD_e_continue ? in.pos == in.size : left == 0) return true;
@@ -155,8 +154,8 @@ bool QposWriter::Open(const std::string& path, int nq, int every_n, std::string*
   every_ = every_n;
   std::vector<std::string> names = {"tick", "time_s"};
   for (int i = 0; i < nq; ++i) names.push_back("qpos_" + std::to_string(i));
-  return sink_.Open(path, names, static_cast<size_t>(nq + 2) * 32 + 2,
-                    std::max(1, 200 / every_n), error);
+  return sink_.Open(path, names, static_cast<size_t>(nq + 2) * 32 + 2, std::max(1, 200 / every_n),
+                    error);
 }
 
 void QposWriter::Write(uint64_t tick, double time_s, const double* qpos) noexcept {

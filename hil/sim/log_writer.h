@@ -63,8 +63,9 @@ class CsvSink {
 struct LogWriterOptions {
   LogSides sides = LogSides::kAll;
   LogPrecision precision = LogPrecision::kCompact;
-  int every_n_ticks = 1;  ///< decimation: write ticks 1, 1 + n, 1 + 2n, ... (metrics see every tick)
-  int flush_rows = 200;   ///< rows per write (0.1 s at 2 kHz, n = 1)
+  int every_n_ticks =
+      1;                 ///< decimation: write ticks 1, 1 + n, 1 + 2n, ... (metrics see every tick)
+  int flush_rows = 200;  ///< rows per write (0.1 s at 2 kHz, n = 1)
 };
 
 class LogWriter {

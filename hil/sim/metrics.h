@@ -1,7 +1,7 @@
-// The scenario metrics (the names KnownMetrics() lists), accumulated tick by tick from the session's
-// rows (controller estimate and plant truth: validation data, the controller never sees it). An
-// observer of the in-process session (session.h); it needs the plant half for the platform's
-// position at each phase start.
+// The scenario metrics (the names KnownMetrics() lists), accumulated tick by tick from the
+// session's rows (controller estimate and plant truth: validation data, the controller never sees
+// it). An observer of the in-process session (session.h); it needs the plant half for the
+// platform's position at each phase start.
 #pragma once
 
 #include <map>

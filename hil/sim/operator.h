@@ -1,4 +1,5 @@
-// The scenario's simulated operator (scenario.h's OperatorSpec) acting on the MuJoCo plant's handle.
+// The scenario's simulated operator (scenario.h's OperatorSpec) acting on the MuJoCo plant's
+// handle.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -7,9 +7,9 @@
 // Step order (one tick = `substeps` mj_step calls), identical in both:
 //   ApplyOperator (xfrc_applied from the state after the previous step) -> JointState (what the
 //   encoders sample) -> [drives] -> Step(applied): ctrl, the F/T reading of the previous step,
-//   mj_step, the platform pose and twist of this step's kinematics, the remaining substeps, then the
-//   closure, accelerations, energy and handle twist of the last substep's forward pass (the state
-//   before its integration, as MuJoCo leaves them after mj_step).
+//   mj_step, the platform pose and twist of this step's kinematics, the remaining substeps, then
+//   the closure, accelerations, energy and handle twist of the last substep's forward pass (the
+//   state before its integration, as MuJoCo leaves them after mj_step).
 #pragma once
 
 #include <memory>

@@ -21,8 +21,7 @@ bool RunLog::Open(const RunLogOptions& o, const std::array<std::string, 9>& join
       *error = "a qpos log needs the plant in this process";
       return false;
     }
-    if (!qpos_.Open((fs::path(o.dir) / ("qpos" + ext)).string(), nq, o.qpos_every_n_ticks,
-                    error))
+    if (!qpos_.Open((fs::path(o.dir) / ("qpos" + ext)).string(), nq, o.qpos_every_n_ticks, error))
       return false;
   }
   return true;
@@ -44,7 +43,8 @@ bool RunLog::Close(std::string* error) {
   const bool b = !with_qpos_ || qpos_.Close();
   if (!a) *error = log_.sink().error();
   if (a && !b) *error = qpos_.sink().error();
-  if (!(a && b) && error->empty()) *error = (a ? qpos_path() : path()) + ": the log could not be closed";
+  if (!(a && b) && error->empty())
+    *error = (a ? qpos_path() : path()) + ": the log could not be closed";
   return a && b;
 }
 

@@ -11,11 +11,11 @@
 namespace rapr::sim {
 
 struct RunLogOptions {
-  std::string dir;                 ///< the run's folder (created)
-  std::string stem = "log";        ///< file name without extension: DIR/STEM.csv[.zst]
-  bool zstd = false;               ///< .csv.zst instead of .csv
-  LogWriterOptions writer;         ///< sides, precision, decimation
-  int qpos_every_n_ticks = 0;      ///< 0: no qpos log (needs the plant half in the process)
+  std::string dir;             ///< the run's folder (created)
+  std::string stem = "log";    ///< file name without extension: DIR/STEM.csv[.zst]
+  bool zstd = false;           ///< .csv.zst instead of .csv
+  LogWriterOptions writer;     ///< sides, precision, decimation
+  int qpos_every_n_ticks = 0;  ///< 0: no qpos log (needs the plant half in the process)
 };
 
 class RunLog final : public SessionObserver {

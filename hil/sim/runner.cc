@@ -41,7 +41,9 @@ class Progress final : public SessionObserver {
   ~Progress() {
     if (tty_ && last_ >= 0) std::fprintf(stderr, "\n");
   }
-  void OnTick(Session& s, const TickRow& row) noexcept override { Update(s.tick(), row.time_after_s); }
+  void OnTick(Session& s, const TickRow& row) noexcept override {
+    Update(s.tick(), row.time_after_s);
+  }
   void Update(uint64_t done, double t) noexcept {
     if (!on_) return;
     int pct = static_cast<int>(100.0 * done / total_);
@@ -210,9 +212,8 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
        << "- scenario file: `" << sc.file << "`\n- controller robot file: `" << sc.robot_file
        << "` (fnv1a64 " << FileHash(sc.robot_file) << ")\n- plant robot file: `"
        << sc.plant_robot_file << "` (fnv1a64 " << FileHash(sc.plant_robot_file)
-       << ")\n- drives: " << sc.drives << "\n- " << res.ticks
-       << " ticks of " << sc.period_us << " us, " << res.sim_time_s << " s simulated in "
-       << res.wall_time_s << " s\n- result: "
+       << ")\n- drives: " << sc.drives << "\n- " << res.ticks << " ticks of " << sc.period_us
+       << " us, " << res.sim_time_s << " s simulated in " << res.wall_time_s << " s\n- result: "
        << (res.completed ? (res.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED")
                          : (res.interrupted ? "interrupted" : "error: " + res.error))
        << "\n\n| assertion | value | min | max | |\n|---|---|---|---|---|\n";

@@ -39,7 +39,8 @@ struct RunOptions {
 struct RunResult {
   bool completed = false;  ///< false: interrupted or failed
   bool interrupted = false;
-  std::string error;      ///< set when the run could not start, faulted, or its log could not be written
+  std::string
+      error;  ///< set when the run could not start, faulted, or its log could not be written
   std::string log_error;  ///< the log could not be written (full disk, ...): rows before it stay
   std::map<std::string, double> metrics;
   struct Check {
@@ -53,7 +54,7 @@ struct RunResult {
   uint64_t ticks = 0;
   std::string log_path, metrics_path;
   std::vector<std::string> warnings;  ///< e.g. scene settings the scenario overrides
-  time::RtReport realtime;              ///< filled when RunOptions::realtime
+  time::RtReport realtime;            ///< filled when RunOptions::realtime
 };
 
 /// @return the result; never throws for a bad model or a run-time fault (see `error`).

@@ -287,7 +287,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   if (top.Has("plant")) {
     Node pl = top["plant"];
     pl.Only({"joint_friction_scale", "robot_file"});
-    if (pl.Has("joint_friction_scale")) s.joint_friction_scale = pl["joint_friction_scale"].NonNeg();
+    if (pl.Has("joint_friction_scale"))
+      s.joint_friction_scale = pl["joint_friction_scale"].NonNeg();
     if (pl.Has("robot_file")) s.plant_robot_file = resolve_in(pl, "robot_file");
   }
   if (top.Has("controller") && top["controller"].Has("robot_file"))

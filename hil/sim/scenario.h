@@ -45,7 +45,7 @@ struct Segment {
   double amplitude = 0;  ///< kSinusoid: m or rad; offset = A (1 - cos(2 pi f t)) / 2
   double frequency_hz = 0;
   double replay_segment_s = 1.0, replay_hold_s = 0.5;  ///< kReplay
-  FourierSpec fourier;                                  ///< kFourier
+  FourierSpec fourier;                                 ///< kFourier
 };
 
 struct OperatorSpec {
@@ -95,8 +95,8 @@ struct Scenario {
   uint64_t seed = 1;
   std::string drives = "ideal";
   double velocity_filter_hz = 400;
-  /// Plant only: scales the robot file's joint friction (MuJoCo frictionloss and damping of the nine
-  /// actuated joints); 1 = as the file says, 0 = frictionless (what-if runs).
+  /// Plant only: scales the robot file's joint friction (MuJoCo frictionloss and damping of the
+  /// nine actuated joints); 1 = as the file says, 0 = frictionless (what-if runs).
   double joint_friction_scale = 1.0;
   control::ControllerConfig controller;
   std::vector<Phase> phases;

@@ -4,9 +4,11 @@
 // halves present in the process:
 //
 //   loop (Session::Run)                    in-process (InProcessDriver)   split (hil/split)
-//   for each phase:                        PlantHalf + plugin             plant: PlantHalf + DriveBank
-//     driver.BeginPhase, OnPhaseBegin       (ControllerSide, drives in     controller: ControllerHalf
-//     for each tick:                         mjcb_control) + ControllerHalf  + MasterSide
+//   for each phase:                        PlantHalf + plugin             plant: PlantHalf +
+//   DriveBank
+//     driver.BeginPhase, OnPhaseBegin       (ControllerSide, drives in     controller:
+//     ControllerHalf for each tick:                         mjcb_control) + ControllerHalf  +
+//     MasterSide
 //       [real time: wait for the deadline]
 //       driver.Tick(row)  -> stop / fail
 //       observers' OnTick(row) (every N)
@@ -81,11 +83,11 @@ struct SessionOptions {
 };
 
 struct SessionResult {
-  uint64_t ticks = 0;       ///< ticks run
-  bool completed = false;   ///< every phase ran to its end
+  uint64_t ticks = 0;        ///< ticks run
+  bool completed = false;    ///< every phase ran to its end
   bool interrupted = false;  ///< SessionOptions::stop was set
-  bool failed = false;      ///< the driver failed (error)
-  bool stopped = false;     ///< the driver stopped the run cleanly before its end
+  bool failed = false;       ///< the driver failed (error)
+  bool stopped = false;      ///< the driver stopped the run cleanly before its end
   std::string error;
   double sim_time_s = 0, wall_time_s = 0;
   time::RtReport realtime;  ///< SessionOptions::realtime

@@ -62,11 +62,11 @@ class ControllerDriver final : public sim::TickDriver {
       }
       bus_->SendMarkers(cycle_, kMarkerBooting, 0);
       uint8_t flags;
-      WaitResult w = bus_->WaitCycle(cycle_, int64_t{opt_.peer_timeout_ms} * 1'000'000 * 10,
-                                     &flags, OnFrame());
+      WaitResult w = bus_->WaitCycle(cycle_, int64_t{opt_.peer_timeout_ms} * 1'000'000 * 10, &flags,
+                                     OnFrame());
       if (w != WaitResult::kOk) {
-        *why = "controller: the plant vanished during the boot (cycle " + std::to_string(cycle_) +
-               ")";
+        *why =
+            "controller: the plant vanished during the boot (cycle " + std::to_string(cycle_) + ")";
         return kExitPeerLost;
       }
       master.EndCycle();
@@ -192,7 +192,7 @@ class ControllerDriver final : public sim::TickDriver {
   LockstepBus* bus_;
   uint32_t period_us_;
   SplitResult* res_;
-  const double dt_;  // MuJoCo's m->opt.timestep
+  const double dt_;   // MuJoCo's m->opt.timestep
   double t_sim_ = 0;  // d->time of the in-process run
   std::unique_ptr<time::Pacer> pacer_;
   int64_t last_wake_ = 0, sync_sent_ns_ = 0;

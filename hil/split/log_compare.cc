@@ -62,8 +62,8 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
                               : std::abs(va - vb);
       if (diff > r.max_abs_diff || (r.worst.empty() && diff > 0)) {
         r.max_abs_diff = diff;
-        r.worst = b.names[cb] + " at tick " + std::to_string(tick) + ": " + Num(va) + " vs " +
-                  Num(vb);
+        r.worst =
+            b.names[cb] + " at tick " + std::to_string(tick) + ": " + Num(va) + " vs " + Num(vb);
       }
     }
     ++r.rows;

@@ -174,7 +174,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
   po.scene_out_dir = opt.out_dir;
   std::unique_ptr<sim::PlantHalf> plant = sim::PlantHalf::Create(sc, po, &e);
   if (!plant) return fail(kExitBadInput, e);
-  for (const std::string& w : plant->warnings()) std::fprintf(stderr, "plant: warning: %s\n", w.c_str());
+  for (const std::string& w : plant->warnings())
+    std::fprintf(stderr, "plant: warning: %s\n", w.c_str());
   const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(plant->robot(), sc.period_us);
   std::unique_ptr<drives::DriveBank> bank;
   std::unique_ptr<LockstepBus> bus;

@@ -61,8 +61,8 @@ inline std::string MeetPeer(const SplitOptions& opt, LockstepBus* bus, const cha
 /// on after it (the safe stop). Set on the tick path: no allocation.
 struct PeerLoss {
   bool lost = false;
-  int cycles = 0;             ///< cycles run since the loss (1 = the cycle that detected it)
-  int safe_stop_cycles = -1;  ///< cycles from the loss to the safe stop (-1: not reached)
+  int cycles = 0;              ///< cycles run since the loss (1 = the cycle that detected it)
+  int safe_stop_cycles = -1;   ///< cycles from the loss to the safe stop (-1: not reached)
   int64_t detected_tick = -1;  ///< the last tick with the peer
   char why[96] = "";
 

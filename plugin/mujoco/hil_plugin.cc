@@ -1,7 +1,7 @@
 #include "plugin/mujoco/hil_plugin.h"
 
-#include "plugin/tick/drive_config.h"
 #include "plugin/mujoco/plant_probe.h"
+#include "plugin/tick/drive_config.h"
 
 namespace rapr::plugin {
 

@@ -43,7 +43,7 @@ struct TickRecord {
   std::array<double, 9> tau_applied_Nm{};  ///< what the drives apply during this step
   robot::Pose pose_est;                    ///< FK of the encoder angles
   robot::Pose pose_true;                   ///< MuJoCo's platform body (validation only)
-  robot::Vector6d twist_est = robot::Vector6d::Zero();  ///< [v; ω], W (the controller's)
+  robot::Vector6d twist_est = robot::Vector6d::Zero();   ///< [v; ω], W (the controller's)
   robot::Vector6d twist_true = robot::Vector6d::Zero();  ///< [v; ω] of the platform, W
   control::Target target;
   robot::Vector6d ft_wrench = robot::Vector6d::Zero();  ///< handle force/torque sensor (site frame)

@@ -34,8 +34,7 @@ std::unique_ptr<PluginConfig> Bad(std::string* error, const std::string& why) {
 std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m,
                                                       const std::string& model_dir,
                                                       const char* override_yaml_path,
-                                                      std::string* error,
-                                                      const Overrides* ov,
+                                                      std::string* error, const Overrides* ov,
                                                       std::vector<std::string>* disagreements) {
   auto c = std::make_unique<PluginConfig>();
   double v;
@@ -74,8 +73,7 @@ std::unique_ptr<PluginConfig> PluginConfig::FromModel(const mjModel* m,
         } else if (k == "velocity_filter_hz") {
           c->velocity_filter_hz = kv.second.as<double>();
           has_filter = true;
-        }
-        else if (k == "latency_cycles")
+        } else if (k == "latency_cycles")
           c->latency_cycles = kv.second.as<int>();
         else if (k == "robot_file")
           c->robot_file = kv.second.as<std::string>();

@@ -5,9 +5,9 @@
 //   numeric rapr_period_us           controller/bus period, us (default 500 = 2 kHz)
 //   numeric rapr_substeps            mj_step calls per tick (default 1); the model's timestep
 //                                    must be period / substeps
-//   numeric rapr_velocity_filter_hz  cutoff of the encoder-velocity low-pass (default 400; 0 = none)
-//   numeric rapr_latency_cycles      ideal drive: cycles between command and torque (default 1)
-//   text    rapr_robot_file          robot YAML, relative to the MJCF's folder or absolute
+//   numeric rapr_velocity_filter_hz  cutoff of the encoder-velocity low-pass (default 400; 0 =
+//   none) numeric rapr_latency_cycles      ideal drive: cycles between command and torque (default
+//   1) text    rapr_robot_file          robot YAML, relative to the MJCF's folder or absolute
 // YAML override file keys: period_us, substeps, velocity_filter_hz, latency_cycles, robot_file.
 // The hinges' qpos is the robot joint angle q (the scene generator sets each hinge's `ref` to its
 // home angle); an encoder zero offset is the robot file's `encoder_zero_offset_rad` (drives/
@@ -51,8 +51,7 @@ struct PluginConfig {
   /// @return null, with the reason in *error (and an mju_warning), on a bad or inconsistent
   ///         configuration (e.g. timestep != period / substeps, a missing robot file).
   static std::unique_ptr<PluginConfig> FromModel(const mjModel* m, const std::string& model_dir,
-                                                 const char* override_yaml_path,
-                                                 std::string* error,
+                                                 const char* override_yaml_path, std::string* error,
                                                  const Overrides* overrides = nullptr,
                                                  std::vector<std::string>* disagreements = nullptr);
 };

@@ -357,7 +357,8 @@ TEST_CASE("master: bad configurations are refused at construction", "[system]") 
   CHECK_THROWS_AS(CanopenDriveSystem(CanopenDriveSystemConfig{}), std::invalid_argument);
 }
 
-TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object", "[system]") {
+TEST_CASE("master: a configuration the drive refuses -> failed boot naming the object",
+          "[system]") {
   CanopenDriveSystemConfig c = RobotConfig();
   c.master.max_torque_per_mille = 20000;  // 0x6072 accepts 0..10000
   CanopenDriveSystem s(c);

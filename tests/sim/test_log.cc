@@ -147,14 +147,14 @@ TEST_CASE("log: decimation writes ticks 1, 1 + n, ..., the qpos log round-trips"
   REQUIRE(q.Close());
   const LogTable qt = ReadLog(Tmp("qpos.csv.zst"));
   REQUIRE(qt.rows() == 4);  // 1, 4, 7, 10
-  CHECK(qt.names == std::vector<std::string>{"tick", "time_s", "qpos_0", "qpos_1", "qpos_2", "qpos_3"});
+  CHECK(qt.names ==
+        std::vector<std::string>{"tick", "time_s", "qpos_0", "qpos_1", "qpos_2", "qpos_3"});
   CHECK(qt.col("qpos_1")[2] == -2.0 / 3);
   CHECK(qt.col("qpos_2")[0] == 1e-300);
   CHECK(qt.col("tick")[3] == 10);
   LogWriter w;
-  CHECK_FALSE(w.Open(Tmp("bad.csv"), kJoints, LogWriterOptions{LogSides::kAll,
-                                                                LogPrecision::kExact, 0, 200},
-                     &e));
+  CHECK_FALSE(w.Open(Tmp("bad.csv"), kJoints,
+                     LogWriterOptions{LogSides::kAll, LogPrecision::kExact, 0, 200}, &e));
   CHECK_THAT(e, Contains("must be >= 1"));
 }
 

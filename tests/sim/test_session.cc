@@ -74,7 +74,8 @@ struct AllocationProbe final : SessionObserver {
 
 }  // namespace
 
-TEST_CASE("session: an observer sees every tick, every N-th, every phase and the end", "[session]") {
+TEST_CASE("session: an observer sees every tick, every N-th, every phase and the end",
+          "[session]") {
   const Scenario sc = LoadScenario(kSrc + "/scenes/scenarios/teach_replay.yaml", kSrc);
   Recorder every, every7;
   RunOptions o;
@@ -215,8 +216,8 @@ TEST_CASE("session: the scenario's period and filter win over the scene's, with 
         << "phases:\n  - {name: hold, mode: task, duration_s: 0.01, trajectory: [{hold: 0.01}]}\n";
     return LoadScenario(dir + "/" + name + ".yaml", kSrc);
   };
-  const Scenario sc =
-      write("filter.xml", "    <numeric name=\"rapr_velocity_filter_hz\" size=\"1\" data=\"100\"/>\n");
+  const Scenario sc = write(
+      "filter.xml", "    <numeric name=\"rapr_velocity_filter_hz\" size=\"1\" data=\"100\"/>\n");
   RunOptions o;
   o.out_dir = dir + "/run";
   o.progress = false;
@@ -227,8 +228,9 @@ TEST_CASE("session: the scenario's period and filter win over the scene's, with 
                                 Catch::Matchers::Contains("velocity_filter_hz 250") &&
                                 Catch::Matchers::Contains("the model's 100"));
   // The removed plugin setting is refused with a message saying what replaces it.
-  const Scenario old = write(
-      "offset.xml", "    <numeric name=\"rapr_qpos_offset_rad\" size=\"9\" data=\"0 0 0 0 0 0 0 0 0\"/>\n");
+  const Scenario old =
+      write("offset.xml",
+            "    <numeric name=\"rapr_qpos_offset_rad\" size=\"9\" data=\"0 0 0 0 0 0 0 0 0\"/>\n");
   const RunResult bad = RunScenario(old, o);
   CHECK_FALSE(bad.completed);
   CHECK_THAT(bad.error, Catch::Matchers::Contains("rapr_qpos_offset_rad") &&

@@ -171,7 +171,8 @@ void ControllerVanishes(const std::string& kind) {
     INFO("row " << i);
     CHECK(mask[i] == 511);
     CHECK(sync[i] == 0);
-    for (int k = 0; k < 9; ++k) CHECK(t.col("tau_applied_q" + std::to_string(11 + 10 * (k / 3) + k % 3) + "_Nm")[i] == 0.0);
+    for (int k = 0; k < 9; ++k)
+      CHECK(t.col("tau_applied_q" + std::to_string(11 + 10 * (k / 3) + k % 3) + "_Nm")[i] == 0.0);
   }
   // Up to the loss the plant's log is the in-process run's.
   RequirePrefixEqual(ReadLog(Reference()), t, 299);
@@ -312,12 +313,14 @@ TEST_CASE("split compare: a NaN against a number is a difference, equal infiniti
   };
   const std::string ref = put("ref.csv", "tick,a,b\n1,1,inf\n2,2,5\n3,3,nan\n");
   // A NaN where the reference has a number, followed by equal rows: still different.
-  auto c = rapr::split::CompareLogs(ref, put("nan.csv", "tick,a,b\n1,nan,inf\n2,2,5\n3,3,nan\n"), 0);
+  auto c =
+      rapr::split::CompareLogs(ref, put("nan.csv", "tick,a,b\n1,nan,inf\n2,2,5\n3,3,nan\n"), 0);
   CHECK_FALSE(c.ok);
   CHECK(std::isinf(c.max_abs_diff));
   CHECK(c.worst.find("a at tick 1") != std::string::npos);
   // Equal infinities and NaN against NaN: equal.
-  auto same = rapr::split::CompareLogs(ref, put("same.csv", "tick,a,b\n1,1,inf\n2,2,5\n3,3,nan\n"), 0);
+  auto same =
+      rapr::split::CompareLogs(ref, put("same.csv", "tick,a,b\n1,1,inf\n2,2,5\n3,3,nan\n"), 0);
   CHECK(same.ok);
   CHECK(same.max_abs_diff == 0);
 }
