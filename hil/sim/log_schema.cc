@@ -161,11 +161,19 @@ std::vector<std::string> LogColumnNames(const std::array<std::string, 9>& joints
 }
 
 size_t LogRowMaxChars(LogSides sides) {
-  size_t n = 0;
-  for (const Group& g : kGroups)
-    if (InLog(g, sides)) n += static_cast<size_t>(Count(g.kind)) * 32;  // number + comma
-  // Fixed-format time of a huge value: 308 digits at most.
-  return n + 320 + 1;
+  // Computed once per set of sides (FormatLogRow checks it on every row).
+  static const std::array<size_t, 4> kMax = [] {
+    std::array<size_t, 4> m{};
+    for (uint8_t s = 1; s <= 3; ++s) {
+      size_t n = 0;
+      for (const Group& g : kGroups)
+        if (InLog(g, static_cast<LogSides>(s)))
+          n += static_cast<size_t>(Count(g.kind)) * 32;  // number + comma
+      m[s] = n + 320 + 1;  // fixed-format time of a huge value: 308 digits at most; newline
+    }
+    return m;
+  }();
+  return kMax[static_cast<uint8_t>(sides) & 3];
 }
 
 size_t FormatLogRow(const TickRow& row, LogSides sides, LogPrecision prec, char* buf,

@@ -142,7 +142,7 @@ void LogWriter::Write(const TickRow& row) noexcept {
   const uint64_t n = static_cast<uint64_t>(opt_.every_n_ticks);
   if (n > 1 && row.tick % n != 1 % n) return;
   char* p = sink_.RowBuffer();
-  sink_.Commit(FormatLogRow(row, opt_.sides, opt_.precision, p, LogRowMaxChars(opt_.sides)));
+  sink_.Commit(FormatLogRow(row, opt_.sides, opt_.precision, p, sink_.row_chars()));
 }
 
 bool QposWriter::Open(const std::string& path, int nq, int every_n, std::string* error) {
@@ -154,8 +154,8 @@ bool QposWriter::Open(const std::string& path, int nq, int every_n, std::string*
   every_ = every_n;
   std::vector<std::string> names = {"tick", "time_s"};
   for (int i = 0; i < nq; ++i) names.push_back("qpos_" + std::to_string(i));
-  return sink_.Open(path, names, static_cast<size_t>(nq + 2) * 32 + 2, std::max(1, 200 / every_n),
-                    error);
+  row_chars_ = static_cast<size_t>(nq + 2) * 32 + 2;
+  return sink_.Open(path, names, row_chars_, std::max(1, 200 / every_n), error);
 }
 
 void QposWriter::Write(uint64_t tick, double time_s, const double* qpos) noexcept {
@@ -164,7 +164,7 @@ void QposWriter::Write(uint64_t tick, double time_s, const double* qpos) noexcep
   if (n > 1 && tick % n != 1 % n) return;
   char* const b = sink_.RowBuffer();
   char* p = b;
-  char* const end = b + static_cast<size_t>(nq_ + 2) * 32 + 2;
+  char* const end = b + row_chars_;
   p = std::to_chars(p, end, static_cast<unsigned long long>(tick)).ptr;
   *p++ = ',';
   p = std::to_chars(p, end, time_s).ptr;

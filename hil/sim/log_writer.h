@@ -44,6 +44,8 @@ class CsvSink {
   /// before it), or "".
   const std::string& error() const noexcept { return error_; }
   uint64_t rows() const noexcept { return rows_; }
+  /// The longest row RowBuffer() has room for.
+  size_t row_chars() const noexcept { return row_chars_; }
   const std::string& path() const noexcept { return path_; }
 
  private:
@@ -96,6 +98,7 @@ class QposWriter {
  private:
   CsvSink sink_;
   int nq_ = 0, every_ = 1;
+  size_t row_chars_ = 0;
 };
 
 }  // namespace rapr::sim

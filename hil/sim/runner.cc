@@ -82,6 +82,9 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   plugin::HilPlugin* P = driver->plant()->plugin();
   const std::string plant_scene = driver->plant()->scene_file();
 
+  // Each robot file hashed once (sidecar and report.md).
+  const std::string controller_hash = FileHash(sc.robot_file);
+  const std::string plant_hash = FileHash(sc.plant_robot_file);
   Session session(sc, driver.get());
   RunLog log;
   if (opt.write_log) {
@@ -99,11 +102,11 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
                  {"scenario_file", sc.file},
                  {"description", sc.description},
                  {"robot_file", sc.robot_file},
-                 {"robot_file_fnv1a64", FileHash(sc.robot_file)},
+                 {"robot_file_fnv1a64", controller_hash},
                  {"controller_robot_file", sc.robot_file},
-                 {"controller_robot_file_fnv1a64", FileHash(sc.robot_file)},
+                 {"controller_robot_file_fnv1a64", controller_hash},
                  {"plant_robot_file", sc.plant_robot_file},
-                 {"plant_robot_file_fnv1a64", FileHash(sc.plant_robot_file)},
+                 {"plant_robot_file_fnv1a64", plant_hash},
                  {"scene_file", plant_scene},
                  {"scene_file_fnv1a64", FileHash(plant_scene)},
                  {"scene_generated", sc.scene_file.empty()},
@@ -210,10 +213,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     md << "# rapr run: " << sc.name << "\n\n"
        << sc.description << "\n\n"
        << "- scenario file: `" << sc.file << "`\n- controller robot file: `" << sc.robot_file
-       << "` (fnv1a64 " << FileHash(sc.robot_file) << ")\n- plant robot file: `"
-       << sc.plant_robot_file << "` (fnv1a64 " << FileHash(sc.plant_robot_file)
-       << ")\n- drives: " << sc.drives << "\n- " << res.ticks << " ticks of " << sc.period_us
-       << " us, " << res.sim_time_s << " s simulated in " << res.wall_time_s << " s\n- result: "
+       << "` (fnv1a64 " << controller_hash << ")\n- plant robot file: `" << sc.plant_robot_file
+       << "` (fnv1a64 " << plant_hash << ")\n- drives: " << sc.drives << "\n- " << res.ticks
+       << " ticks of " << sc.period_us << " us, " << res.sim_time_s << " s simulated in "
+       << res.wall_time_s << " s\n- result: "
        << (res.completed ? (res.assertions_hold ? "assertions hold" : "ASSERTIONS FAILED")
                          : (res.interrupted ? "interrupted" : "error: " + res.error))
        << "\n\n| assertion | value | min | max | |\n|---|---|---|---|---|\n";

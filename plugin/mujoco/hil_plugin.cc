@@ -42,10 +42,6 @@ std::unique_ptr<HilPlugin> HilPlugin::Create(const mjModel* m, mjData* d,
     return nullptr;
   }
   p->handle_body_ = mj_name2id(m, mjOBJ_BODY, "handle");
-  int fs = mj_name2id(m, mjOBJ_SENSOR, "handle_force");
-  int ts = mj_name2id(m, mjOBJ_SENSOR, "handle_torque");
-  p->force_sensor_adr_ = fs >= 0 ? m->sensor_adr[fs] : -1;
-  p->torque_sensor_adr_ = ts >= 0 ? m->sensor_adr[ts] : -1;
 
   control::ControllerConfig cc = controller_config
                                      ? *controller_config
@@ -119,9 +115,7 @@ void HilPlugin::Compute(const mjModel* m, mjData* d) noexcept {
   r.pose_est = out_.pose;
   r.twist_est = out_.twist;
   r.pose_true = BodyPose(d, platform_body_);
-  r.twist_true = BodyTwist(m, d, platform_body_, /*at_com=*/false);
   r.target = side_->target();
-  r.ft_wrench = SensorWrench(d, force_sensor_adr_, torque_sensor_adr_);
   r.saturation_scale = out_.saturation_scale;
   r.mode = out_.active_mode;
   r.controller_flags = out_.flags;

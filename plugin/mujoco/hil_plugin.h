@@ -32,7 +32,9 @@ class TargetSource {
   virtual void Sample(double t_s, control::Target* target) noexcept = 0;
 };
 
-/// Everything one tick saw and did (a log row).
+/// What one tick saw and did. The session loop (hil/sim) measures the plant itself (PlantHalf: F/T,
+/// twists, closure); the record keeps the encoders' true angles and the platform pose for a host
+/// that runs the plugin alone.
 struct TickRecord {
   uint64_t tick = 0;
   double time_s = 0;
@@ -43,10 +45,8 @@ struct TickRecord {
   std::array<double, 9> tau_applied_Nm{};  ///< what the drives apply during this step
   robot::Pose pose_est;                    ///< FK of the encoder angles
   robot::Pose pose_true;                   ///< MuJoCo's platform body (validation only)
-  robot::Vector6d twist_est = robot::Vector6d::Zero();   ///< [v; ω], W (the controller's)
-  robot::Vector6d twist_true = robot::Vector6d::Zero();  ///< [v; ω] of the platform, W
+  robot::Vector6d twist_est = robot::Vector6d::Zero();  ///< [v; ω], W (the controller's)
   control::Target target;
-  robot::Vector6d ft_wrench = robot::Vector6d::Zero();  ///< handle force/torque sensor (site frame)
   double saturation_scale = 0;
   control::ControlMode mode = control::ControlMode::kTask;
   uint32_t controller_flags = 0;
@@ -98,7 +98,6 @@ class HilPlugin {
   TargetSource* target_source_ = nullptr;
   std::array<int, 9> qpos_adr_{}, dof_adr_{}, actuator_{};
   int platform_body_ = -1, handle_body_ = -1;
-  int force_sensor_adr_ = -1, torque_sensor_adr_ = -1;
   uint64_t step_count_ = 0;
   bool ticked_ = false;
   TickRecord record_;
