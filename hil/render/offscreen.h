@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hil/render/image.h"
@@ -52,6 +53,21 @@ struct Label {
   std::array<float, 4> rgba = {0.2f, 0.2f, 0.2f, 0.8f};  ///< box colour (mjr_label)
   std::array<float, 3> text_rgb = {1, 1, 1};
 };
+
+/// A legend entry: black text on a box of colour `rgba` at pixel rect (x, y, w, h) (mjr_label).
+inline Label LegendLabel(std::string text, const std::array<float, 4>& rgba, int x, int y, int w,
+                         int h) {
+  Label l;
+  l.text = std::move(text);
+  l.overlay = false;
+  l.x = x;
+  l.y = y;
+  l.w = w;
+  l.h = h;
+  l.rgba = rgba;
+  l.text_rgb = {0, 0, 0};
+  return l;
+}
 
 /// The camera's frame: position, unit forward / up / right axes (world), vertical field of view.
 struct CameraFrame {

@@ -102,16 +102,7 @@ std::vector<WrittenImage> WriteWallImages(RobotScene& rs, Plotter& plotter,
               {"deepest penetration", {0.9f, 0.1f, 0.9f, 1}}};
   int y = 8;
   for (const auto& k : keys) {
-    Label l;
-    l.overlay = false;
-    l.x = 8;
-    l.y = y;
-    l.w = 260;
-    l.h = 24;
-    l.rgba = k.rgba;
-    l.text_rgb = {0, 0, 0};
-    l.text = k.text;
-    labels.push_back(l);
+    labels.push_back(LegendLabel(k.text, k.rgba, 8, y, 260, 24));
     y += 28;
   }
   mjvOption saved = R.option();

@@ -207,16 +207,9 @@ std::vector<WrittenImage> WriteWorkspaceImages(RobotScene& rs, const std::string
       Label{"workspace boundary at the home orientation, by limiting criterion"}};
   int y = 8;
   for (auto it = count.rbegin(); it != count.rend(); ++it) {
-    Label l;
-    l.overlay = false;
-    l.x = 8;
-    l.y = y;
-    l.w = 420;
-    l.h = 26;
-    l.rgba = CategoryColour(it->first);
-    l.text_rgb = {0, 0, 0};
-    l.text = std::string(CategoryName(it->first)) + " (" + std::to_string(it->second) + " points)";
-    legend.push_back(l);
+    legend.push_back(LegendLabel(
+        std::string(CategoryName(it->first)) + " (" + std::to_string(it->second) + " points)",
+        CategoryColour(it->first), 8, y, 420, 26));
     y += 30;
   }
   struct View {

@@ -214,6 +214,20 @@ OperatorSpec ReadOperator(const Node& n) {
 
 }  // namespace
 
+namespace {
+// The plant's scene when the scenario names none: the committed scenes/rapr9.xml for the project's
+// robot file, else "" (generated from the plant's robot file when the run starts).
+void SceneFollowsPlant(Scenario* s, const std::string& source_dir) {
+  namespace fs = std::filesystem;
+  if (s->scene_given) return;
+  std::error_code ec;
+  const bool default_plant =
+      fs::equivalent(s->plant_robot_file, fs::path(source_dir) / "scenes/robot/rapr9.yaml", ec);
+  s->scene_file =
+      default_plant ? (fs::path(source_dir) / "scenes/rapr9.xml").lexically_normal().string() : "";
+}
+}  // namespace
+
 void SetPlantRobotFile(Scenario* s, const std::string& path, const std::string& source_dir) {
   namespace fs = std::filesystem;
   if (!fs::exists(path)) throw ScenarioError(path, "", 0, "plant robot file not found");
@@ -223,13 +237,7 @@ void SetPlantRobotFile(Scenario* s, const std::string& path, const std::string& 
     throw ScenarioError(path, "", 0, e.what());
   }
   s->plant_robot_file = fs::absolute(path).lexically_normal().string();
-  std::error_code ec;
-  const bool default_plant =
-      fs::equivalent(s->plant_robot_file, fs::path(source_dir) / "scenes/robot/rapr9.yaml", ec);
-  if (!s->scene_given)
-    s->scene_file = default_plant
-                        ? (fs::path(source_dir) / "scenes/rapr9.xml").lexically_normal().string()
-                        : "";
+  SceneFollowsPlant(s, source_dir);
 }
 
 Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
@@ -251,17 +259,20 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   fs::path dir = fs::path(path).parent_path();
   s.name = top["name"].Str();
   if (top.Has("description")) s.description = top["description"].Str();
+  // A file named by `key` of node `n`: relative to the scenario file, and it must exist.
+  auto resolve_in = [&](Node n, const std::string& key) {
+    fs::path p = n[key].Str();
+    if (p.is_relative()) p = dir / p;
+    if (!fs::exists(p)) n[key].Fail("file not found: " + p.string());
+    return p.lexically_normal().string();
+  };
   auto resolve = [&](const std::string& key, const std::string& def) {
     if (!top.Has(key)) return (fs::path(source_dir) / def).lexically_normal().string();
-    fs::path p = top[key].Str();
-    if (p.is_relative()) p = dir / p;
-    if (!fs::exists(p)) top[key].Fail("file not found: " + p.string());
-    return p.lexically_normal().string();
+    return resolve_in(top, key);
   };
   s.robot_file = resolve("robot", "scenes/robot/rapr9.yaml");
   s.plant_robot_file = s.robot_file;
-  const bool scene_given = top.Has("scene");
-  s.scene_given = scene_given;
+  s.scene_given = top.Has("scene");
   s.scene_file = resolve("scene", "scenes/rapr9.xml");
   if (top.Has("period_us")) s.period_us = static_cast<int>(top["period_us"].Positive());
   if (top.Has("substeps")) {
@@ -276,14 +287,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
       top["drives"].Fail("expected ideal or canopen");
   }
 
-  // A robot file of the plant's or the controller's own (as-built plant vs nominal model): a path
-  // relative to the scenario file, as `robot`.
-  auto resolve_in = [&](Node n, const std::string& key) {
-    fs::path p = n[key].Str();
-    if (p.is_relative()) p = dir / p;
-    if (!fs::exists(p)) n[key].Fail("file not found: " + p.string());
-    return p.lexically_normal().string();
-  };
+  // A robot file of the plant's or the controller's own (as-built plant vs nominal model).
   if (top.Has("plant")) {
     Node pl = top["plant"];
     pl.Only({"joint_friction_scale", "robot_file"});
@@ -293,12 +297,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   }
   if (top.Has("controller") && top["controller"].Has("robot_file"))
     s.robot_file = resolve_in(top["controller"], "robot_file");
-  // The plant's scene: the one given, else the committed scene when the plant is the default
-  // robot, else generated from the plant's robot file when the run starts.
-  std::error_code ec;
-  const bool default_plant =
-      fs::equivalent(s.plant_robot_file, fs::path(source_dir) / "scenes/robot/rapr9.yaml", ec);
-  if (!scene_given && !default_plant) s.scene_file.clear();
+  SceneFollowsPlant(&s, source_dir);
 
   robot::RobotDescription robot;
   try {

@@ -15,7 +15,8 @@ void Quintic(double tau, double* s, double* ds, double* dds) noexcept;
 
 /// The pose, twist and acceleration of a Fourier segment at time t from its start pose `from`
 /// (FourierSpec). noexcept, no allocation: used by the tick and by `rapr excite`.
-void SampleFourier(const FourierSpec& f, const Pose& from, double t_s, control::Target* target) noexcept;
+void SampleFourier(const FourierSpec& f, const Pose& from, double t_s,
+                   control::Target* target) noexcept;
 
 class Trajectory final : public plugin::TargetSource {
  public:
@@ -38,7 +39,7 @@ class Trajectory final : public plugin::TargetSource {
     double rot_angle = 0;
     int axis = 0;
     double amplitude = 0, frequency_hz = 0;
-    FourierSpec fourier;  // kFourier (copied at construction)
+    FourierSpec fourier{};  // kFourier (copied at construction)
   };
   void AddMove(const Pose& to, double duration_s);
   void AddHold(double duration_s);

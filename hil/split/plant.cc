@@ -26,9 +26,9 @@ constexpr size_t kMaxFramesPerBus = 512;
 // its SYNC).
 class PlantDriver final : public sim::TickDriver {
  public:
-  PlantDriver(const SplitOptions& opt, const sim::Scenario& sc, sim::PlantHalf* plant,
-              drives::DriveBank* bank, LockstepBus* bus, uint32_t period_us)
-      : opt_(opt), sc_(sc), plant_(plant), bank_(bank), bus_(bus), period_us_(period_us) {
+  PlantDriver(const SplitOptions& opt, sim::PlantHalf* plant, drives::DriveBank* bank,
+              LockstepBus* bus, uint32_t period_us)
+      : opt_(opt), plant_(plant), bank_(bank), bus_(bus), period_us_(period_us) {
     inbox_.resize(static_cast<size_t>(bus->num_buses()));
     for (auto& v : inbox_) v.reserve(kMaxFramesPerBus);
     for (int k = 0; k < 9; ++k) {
@@ -144,7 +144,6 @@ class PlantDriver final : public sim::TickDriver {
   }
 
   const SplitOptions& opt_;
-  const sim::Scenario& sc_;
   sim::PlantHalf* plant_;
   drives::DriveBank* bank_;
   LockstepBus* bus_;
@@ -195,7 +194,7 @@ SplitResult RunPlant(const SplitOptions& opt) {
                  bus->num_buses());
   if (const std::string m = detail::MeetPeer(opt, bus.get(), "plant", "controller"); !m.empty())
     return fail(kExitInternal, m);
-  PlantDriver driver(opt, sc, plant.get(), bank.get(), bus.get(), dc.period_us);
+  PlantDriver driver(opt, plant.get(), bank.get(), bus.get(), dc.period_us);
   std::string why;
   if (const int rc = driver.Boot(&why)) return fail(rc, why);
   res.boot_cycles = driver.cycle();
