@@ -11,7 +11,9 @@ PKGS=(
   can-utils iproute2 clang libfuzzer-14-dev
   libzstd-dev zstd
   libpng-dev chromium ffmpeg
+  python3 python3-distributed python3-numpy python3-scipy python3-pandas python3-matplotlib python3-yaml
 )
+# python3-*: `rapr sweep` (scripts/rapr-sweep, hil/sweep): Dask distributed, the analysis and its plots.
 # libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
 # ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).
 # The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).

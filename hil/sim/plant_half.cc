@@ -132,8 +132,13 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
         }
         P.SetDriveSystem(std::move(ds));
       } else {
-        P.SetDriveSystem(std::make_unique<drives::IdealDriveSystem>(
-            tick::IdealDriveConfigFor(p->robot_, cfg->latency_cycles)));
+        drives::IdealDriveSystem::Config ic = tick::IdealDriveConfigFor(
+            p->robot_,
+            sc.drive_latency_cycles >= 0 ? sc.drive_latency_cycles : cfg->latency_cycles);
+        ic.torque_constant_scale = sc.torque_constant_scale;
+        ic.encoder_noise_counts = sc.encoder_noise_counts;
+        ic.noise_seed = sc.seed;
+        P.SetDriveSystem(std::make_unique<drives::IdealDriveSystem>(ic));
       }
     } catch (const std::exception& e) {
       *error = sc.plant_robot_file + ": the drives cannot be built: " + e.what();

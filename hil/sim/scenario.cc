@@ -290,9 +290,33 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   // A robot file of the plant's or the controller's own (as-built plant vs nominal model).
   if (top.Has("plant")) {
     Node pl = top["plant"];
-    pl.Only({"joint_friction_scale", "robot_file"});
+    pl.Only({"joint_friction_scale", "robot_file", "drive_latency_cycles", "torque_constant_scale",
+             "encoder_noise_counts"});
     if (pl.Has("joint_friction_scale"))
       s.joint_friction_scale = pl["joint_friction_scale"].NonNeg();
+    if (pl.Has("drive_latency_cycles")) {
+      double v = pl["drive_latency_cycles"].NonNeg();
+      if (v != std::floor(v) || v > 40)
+        pl["drive_latency_cycles"].Fail("expected a whole number 0..40");
+      s.drive_latency_cycles = static_cast<int>(v);
+    }
+    if (pl.Has("torque_constant_scale")) {
+      Node t = pl["torque_constant_scale"];
+      if (t.IsSeq()) {
+        if (t.Size() != 9) t.Fail("expected one number or a list of nine");
+        for (size_t k = 0; k < 9; ++k) s.torque_constant_scale[k] = t.At(k).Positive();
+      } else {
+        s.torque_constant_scale.fill(t.Positive());
+      }
+    }
+    if (pl.Has("encoder_noise_counts"))
+      s.encoder_noise_counts = pl["encoder_noise_counts"].NonNeg();
+    bool imperfect = s.drive_latency_cycles >= 0 || s.encoder_noise_counts > 0;
+    for (double v : s.torque_constant_scale) imperfect = imperfect || v != 1.0;
+    if (imperfect && s.drives != "ideal")
+      pl.Fail(
+          "drive_latency_cycles, torque_constant_scale and encoder_noise_counts need drives: "
+          "ideal");
     if (pl.Has("robot_file")) s.plant_robot_file = resolve_in(pl, "robot_file");
   }
   if (top.Has("controller") && top["controller"].Has("robot_file"))

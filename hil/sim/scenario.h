@@ -98,6 +98,14 @@ struct Scenario {
   /// Plant only: scales the robot file's joint friction (MuJoCo frictionloss and damping of the
   /// nine actuated joints); 1 = as the file says, 0 = frictionless (what-if runs).
   double joint_friction_scale = 1.0;
+  /// Plant only, ideal drives only (bench imperfections for robustness sweeps): the drives'
+  /// command-to-torque latency in cycles (`plant.drive_latency_cycles`, 0..40; -1 = the scene's
+  /// rapr_latency_cycles), the actual / nominal torque constant per joint
+  /// (`plant.torque_constant_scale`: one number or nine) and the standard deviation of Gaussian
+  /// encoder noise in counts (`plant.encoder_noise_counts`, seeded by `seed`).
+  int drive_latency_cycles = -1;
+  std::array<double, 9> torque_constant_scale{1, 1, 1, 1, 1, 1, 1, 1, 1};
+  double encoder_noise_counts = 0;
   control::ControllerConfig controller;
   std::vector<Phase> phases;
   std::vector<Assertion> assertions;

@@ -1,0 +1,1 @@
+"""rapr sweep: Monte Carlo robustness sweeps on Dask distributed (see hil/sweep/README.md)."""

@@ -1,0 +1,253 @@
+"""The sweep's analysis: per metric its distribution and failure rate against the base scenario's
+assertions, standardised regression coefficients (SRC) ranking which parameter errors matter, the
+thresholds' answers ("metric <= L for |error| up to Z"), PNG plots and OUT/sweep.md + summary.json.
+"""
+import json
+import math
+import os
+
+import numpy as np
+import pandas as pd
+
+
+def _frame(spec, rows):
+    recs = []
+    for r in rows:
+        d = {"id": r["id"], "rc": r["rc"], "hold": bool(r.get("assertions_hold", False))}
+        d.update({"err:" + k: v for k, v in r.get("errors", {}).items()})
+        d.update({k: v for k, v in (r.get("metrics") or {}).items()})
+        for a in r.get("assertions") or []:
+            d["pass:" + a["metric"]] = bool(a["pass"])
+        recs.append(d)
+    return pd.DataFrame.from_records(recs).sort_values("id").reset_index(drop=True)
+
+
+def _metrics_of(spec, df):
+    if spec.metrics:
+        return [m for m in spec.metrics if m in df]
+    ms = list((spec.scenario.get("assertions") or {}).keys()) + list(spec.thresholds.keys())
+    return [m for m in dict.fromkeys(ms) if m in df]
+
+
+def src(X, y):
+    """Standardised regression coefficients of y on the columns of X (least squares on z-scores)
+    and the regression's R^2. Columns without spread get NaN."""
+    X = np.asarray(X, float)
+    y = np.asarray(y, float)
+    sx = X.std(axis=0, ddof=1)
+    sy = y.std(ddof=1)
+    out = np.full(X.shape[1], np.nan)
+    if not (sy > 0) or len(y) < X.shape[1] + 2:
+        return out, float("nan")
+    keep = sx > 0
+    Z = (X[:, keep] - X[:, keep].mean(axis=0)) / sx[keep]
+    zy = (y - y.mean()) / sy
+    b, *_ = np.linalg.lstsq(np.column_stack([np.ones(len(zy)), Z]), zy, rcond=None)
+    out[keep] = b[1:]
+    pred = np.column_stack([np.ones(len(zy)), Z]) @ b
+    r2 = 1 - np.sum((zy - pred) ** 2) / np.sum((zy - zy.mean()) ** 2)
+    return out, float(r2)
+
+
+def _fmt(v, unit=""):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    a = abs(v)
+    if unit.endswith("_m") and a < 1:
+        return f"{v * 1e3:.3g} mm"
+    if a != 0 and (a < 1e-3 or a >= 1e5):
+        return f"{v:.3e}"
+    return f"{v:.4g}"
+
+
+def _err_text(p, e):
+    if p.mode == "relative":
+        return f"{e * 100:.1f} %"
+    return f"{e:.4g}"
+
+
+def _param_of(spec, col):
+    for p in spec.params:
+        if col in p.columns:
+            return p
+    return None
+
+
+def _limit_of(spec, m):
+    if m in spec.thresholds:
+        return spec.thresholds[m], "max"
+    a = (spec.scenario.get("assertions") or {}).get(m)
+    if isinstance(a, dict):
+        if a.get("max") is not None:
+            return float(a["max"]), "max"
+        if a.get("min") is not None:
+            return float(a["min"]), "min"
+    return None, None
+
+
+def answers(spec, df, metric, err_cols):
+    """For `metric` with its limit L (threshold, else the scenario's assertion): per parameter, the
+    largest |error| up to which every sample meets L (Z_ok) and the smallest |error| at which some
+    sample misses it (Z_fail); and the share of samples that miss L."""
+    lim, kind = _limit_of(spec, metric)
+    if lim is None or metric not in df:
+        return None
+    y = df[metric].to_numpy(float)
+    bad = (y > lim) if kind == "max" else (y < lim)
+    bad |= ~np.isfinite(y)
+    out = {"limit": lim, "kind": kind, "miss_share": float(bad.mean()), "per_param": {}}
+    for c in err_cols:
+        e = np.abs(df[c].to_numpy(float))
+        z_fail = float(e[bad].min()) if bad.any() else float("nan")
+        ok_below = e < z_fail if bad.any() else np.ones_like(e, bool)
+        z_ok = float(e[ok_below].max()) if ok_below.any() else float("nan")
+        out["per_param"][c[4:]] = {"z_fail": z_fail, "z_ok": z_ok}
+    return out
+
+
+def write(spec, rows, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    df = _frame(spec, rows)
+    ran = df[df["rc"].isin([0, 1])].copy()
+    err_cols = [c for c in df.columns if c.startswith("err:")]
+    metrics = _metrics_of(spec, ran)
+    summary = {"name": spec.name, "samples": int(len(df)), "ran": int(len(ran)),
+               "could_not_run": int(len(df) - len(ran)),
+               "failure_rate": float(1 - ran["hold"].mean()) if len(ran) else float("nan"),
+               "assertion_failure_rate": {}, "metrics": {}, "src": {}, "answers": {}}
+    for c in [c for c in ran.columns if c.startswith("pass:")]:
+        summary["assertion_failure_rate"][c[5:]] = float(1 - ran[c].astype(float).mean())
+    X = ran[err_cols].to_numpy(float)
+    for m in metrics:
+        y = ran[m].to_numpy(float)
+        q = np.nanpercentile(y, [5, 50, 95]) if len(y) else [np.nan] * 3
+        summary["metrics"][m] = {"mean": float(np.nanmean(y)), "std": float(np.nanstd(y, ddof=1)),
+                                 "min": float(np.nanmin(y)), "p5": float(q[0]), "p50": float(q[1]),
+                                 "p95": float(q[2]), "max": float(np.nanmax(y))}
+        b, r2 = src(X, y)
+        summary["src"][m] = {"r2": r2, "coef": {c[4:]: float(v) for c, v in zip(err_cols, b)}}
+        a = answers(spec, ran, m, err_cols)
+        if a:
+            summary["answers"][m] = a
+    # --- plots ---
+    figs = []
+    for m in metrics:
+        lim, kind = _limit_of(spec, m)
+        scale, unit = (1e3, "mm") if m.endswith("_m") else (1.0, "")
+        coefs = summary["src"][m]["coef"]
+        ranked = sorted(coefs, key=lambda k: -abs(coefs[k]) if math.isfinite(coefs[k]) else 0)
+        fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
+        y = ran[m].to_numpy(float) * scale
+        axs[0].hist(y, bins=min(30, max(5, len(y) // 4)), color="#4477aa")
+        if lim is not None:
+            axs[0].axvline(lim * scale, color="r", ls="--", label=f"limit {lim * scale:.4g} {unit}")
+            axs[0].legend(fontsize=8)
+        axs[0].set_xlabel(f"{m} [{unit}]" if unit else m)
+        axs[0].set_ylabel("samples")
+        axs[0].set_title("distribution")
+        top = ranked[0] if ranked else None
+        if top is not None:
+            p = _param_of(spec, top)
+            e = ran["err:" + top].to_numpy(float) * (100 if p and p.mode == "relative" else 1)
+            col = np.where(ran["hold"].to_numpy(bool), "#228833", "#cc3311")
+            axs[1].scatter(e, y, s=10, c=col)
+            if lim is not None:
+                axs[1].axhline(lim * scale, color="r", ls="--")
+            axs[1].set_xlabel(f"{top} error [{'%' if p and p.mode == 'relative' else 'abs'}]")
+            axs[1].set_ylabel(m)
+            axs[1].set_title("vs the top parameter (red: assertions fail)")
+        vals = [coefs[k] if math.isfinite(coefs[k]) else 0 for k in ranked][:12]
+        axs[2].barh(range(len(vals))[::-1], vals, color="#ee7733")
+        axs[2].set_yticks(range(len(vals))[::-1])
+        axs[2].set_yticklabels([k[:28] for k in ranked[:12]], fontsize=7)
+        axs[2].axvline(0, color="k", lw=0.5)
+        axs[2].set_title(f"SRC (R² = {summary['src'][m]['r2']:.2f})")
+        fig.suptitle(f"{spec.name}: {m}", fontsize=10)
+        fig.tight_layout()
+        fn = f"sweep_{m}.png"
+        fig.savefig(os.path.join(out, fn), dpi=90)
+        plt.close(fig)
+        figs.append((m, fn))
+    with open(os.path.join(out, "summary.json"), "w") as f:
+        json.dump(summary, f, indent=1, default=float)
+    # --- sweep.md ---
+    L = [f"# Sweep `{spec.name}`", "", spec.description, "",
+         f"Base scenario `{os.path.relpath(spec.scenario_file, spec.root)}`, plant base robot "
+         f"`{os.path.relpath(spec.robot_file, spec.root)}`, controller: {spec.controller} model; "
+         f"{summary['samples']} samples ({spec.sampling}, seed {spec.seed}); "
+         f"{summary['could_not_run']} could not run.", "",
+         f"**Failure rate against the scenario's assertions: "
+         f"{summary['failure_rate'] * 100:.1f} %** of {summary['ran']} runs.", ""]
+    if summary["assertion_failure_rate"]:
+        L += ["| assertion | failure rate |", "|---|---|"]
+        for k, v in summary["assertion_failure_rate"].items():
+            L.append(f"| `{k}` {_assert_text(spec, k)} | {v * 100:.1f} % |")
+        L.append("")
+    L += ["## Parameters", "", "| parameter | where | distribution | applied |", "|---|---|---|---|"]
+    for p in spec.params:
+        d = (f"normal(mean {p.mean:g}, σ {p.sigma:g})" if p.dist == "normal" else
+             f"uniform[{p.low:g}, {p.high:g}]" if p.dist == "uniform" else
+             f"lognormal(median {p.median:g}, σ {p.sigma:g})")
+        paths = sorted({_pattern(l) for l in p.leaves})
+        L.append(f"| `{p.name}` | {p.target}: `{'`, `'.join(paths)}` ({len(p.leaves)} leaves) | {d} "
+                 f"| {p.mode}{', per element' if p.per_element else ', one draw for all'} |")
+    L += ["", "## Metrics", "", "| metric | mean | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
+    for m, st in summary["metrics"].items():
+        L.append(f"| `{m}` | {_fmt(st['mean'], m)} | {_fmt(st['p5'], m)} | {_fmt(st['p50'], m)} | "
+                 f"{_fmt(st['p95'], m)} | {_fmt(st['max'], m)} |")
+    L += ["", "## Sensitivities (standardised regression coefficients)", "",
+          "SRC: the change of the metric, in standard deviations, per standard deviation of the "
+          "parameter's error (linear regression on all parameters at once); R² says how much of the "
+          "metric's variance the linear model explains (low R²: non-linear, see the plots).", ""]
+    for m in metrics:
+        c = summary["src"][m]["coef"]
+        ranked = sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:8]
+        L.append(f"- `{m}` (R² {summary['src'][m]['r2']:.2f}): " +
+                 ", ".join(f"`{k}` {c[k]:+.2f}" for k in ranked))
+    if summary["answers"]:
+        L += ["", "## Limits", ""]
+        for m, a in summary["answers"].items():
+            op = "≤" if a["kind"] == "max" else "≥"
+            L.append(f"- `{m}` {op} {_fmt(a['limit'], m)}: missed by {a['miss_share'] * 100:.1f} % "
+                     "of the samples.")
+            c = summary["src"][m]["coef"]
+            for k in sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:3]:
+                pp = a["per_param"].get(k)
+                p = _param_of(spec, k)
+                if pp is None or p is None:
+                    continue
+                if math.isfinite(pp["z_fail"]):
+                    L.append(f"  - `{k}`: every sample meets it up to |error| {_err_text(p, pp['z_ok'])};"
+                             f" the first miss at |error| {_err_text(p, pp['z_fail'])}")
+                else:
+                    L.append(f"  - `{k}`: met over the whole sampled range (|error| up to "
+                             f"{_err_text(p, pp['z_ok'])})")
+    L += ["", "## Plots", ""]
+    for m, fn in figs:
+        L += [f"![{m}]({fn})", ""]
+    L += ["Files: `results.csv` / `results.jsonl` (one row per sample: the errors `err:*`, the "
+          "values `val:*`, the metrics and assertions), `summary.json` (the figures above).", ""]
+    path = os.path.join(out, "sweep.md")
+    with open(path, "w") as f:
+        f.write("\n".join(L))
+    return path
+
+
+def _pattern(leaf):
+    s = ""
+    for t in leaf:
+        s += "[*]" if isinstance(t, int) else (("." if s else "") + t)
+    return s
+
+
+def _assert_text(spec, k):
+    a = (spec.scenario.get("assertions") or {}).get(k) or {}
+    parts = []
+    if a.get("min") is not None:
+        parts.append(f"≥ {a['min']}")
+    if a.get("max") is not None:
+        parts.append(f"≤ {a['max']}")
+    return " and ".join(parts)
