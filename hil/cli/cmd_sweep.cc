@@ -4,6 +4,8 @@
 // bad sweep file or option, 3 the environment (no python3, no Dask).
 #include <unistd.h>
 
+#include <cstdlib>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -41,6 +43,27 @@ CommandRegistrar reg(90, [](CLI::App& app, int* exit_code) {
     throw Exit{kExitInternal, "sweep: cannot run python3 (install python3, scripts/setup.sh)"};
   });
 });
+
+// `rapr bench sweep`: the driver's --bench on 8 samples of the 2 g sweep (samples per second on the
+// local cluster vs the same samples one after another, in the same run; the Dask overhead per
+// task).
+BenchRegistrar reg_bench("sweep",
+                         "rapr sweep: Dask LocalCluster vs serial samples/s (8 samples of "
+                         "scenes/sweeps/accel_2g_inertia.yaml)",
+                         [](int /*repetitions_scale*/) {
+                           namespace fs = std::filesystem;
+                           const fs::path root = SourceDir();
+                           std::error_code ec;
+                           const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+                           const std::string py =
+                               fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+                           const std::string cmd =
+                               py + " '" + (root / "scripts/rapr-sweep").string() + "' '" +
+                               (root / "scenes/sweeps/accel_2g_inertia.yaml").string() +
+                               "' --bench 8 --rapr '" + self + "'";
+                           int rc = std::system(cmd.c_str());
+                           return rc == 0 ? kExitOk : kExitFailed;
+                         });
 
 }  // namespace
 }  // namespace rapr::cli

@@ -85,23 +85,37 @@ def _limit_of(spec, m):
     return None, None
 
 
-def answers(spec, df, metric, err_cols):
-    """For `metric` with its limit L (threshold, else the scenario's assertion): per parameter, the
-    largest |error| up to which every sample meets L (Z_ok) and the smallest |error| at which some
-    sample misses it (Z_fail); and the share of samples that miss L."""
+def answers(spec, df, metric, err_cols, nominal_value):
+    """For `metric` with its limit L (threshold, else the scenario's assertion): the share of
+    samples that miss L; per parameter the slope of a linear fit in raw units (all parameters at
+    once), the error at which the fit crosses L with the other errors at nominal (starting from the
+    measured nominal run), and the metric's largest value among the samples whose |error| of that
+    parameter lies in each quarter of its sampled range."""
     lim, kind = _limit_of(spec, metric)
     if lim is None or metric not in df:
         return None
     y = df[metric].to_numpy(float)
     bad = (y > lim) if kind == "max" else (y < lim)
     bad |= ~np.isfinite(y)
-    out = {"limit": lim, "kind": kind, "miss_share": float(bad.mean()), "per_param": {}}
-    for c in err_cols:
-        e = np.abs(df[c].to_numpy(float))
-        z_fail = float(e[bad].min()) if bad.any() else float("nan")
-        ok_below = e < z_fail if bad.any() else np.ones_like(e, bool)
-        z_ok = float(e[ok_below].max()) if ok_below.any() else float("nan")
-        out["per_param"][c[4:]] = {"z_fail": z_fail, "z_ok": z_ok}
+    X = df[err_cols].to_numpy(float)
+    A = np.column_stack([np.ones(len(y)), X])
+    b, *_ = np.linalg.lstsq(A, y, rcond=None)
+    y0 = nominal_value if nominal_value is not None and math.isfinite(nominal_value) else b[0]
+    out = {"limit": lim, "kind": kind, "miss_share": float(bad.mean()), "nominal": y0,
+           "intercept": float(b[0]), "per_param": {}}
+    for j, c in enumerate(err_cols):
+        slope = float(b[j + 1])
+        cross = (lim - y0) / slope if slope != 0 else float("nan")
+        e = X[:, j]
+        edges = np.quantile(e, [0, 0.25, 0.5, 0.75, 1.0])
+        bins = []
+        for k in range(4):
+            sel = (e >= edges[k]) & (e <= edges[k + 1])
+            bins.append({"error_from": float(edges[k]), "error_to": float(edges[k + 1]),
+                         "metric_mean": float(np.nanmean(y[sel])) if sel.any() else float("nan"),
+                         "metric_max": float(np.nanmax(y[sel])) if sel.any() else float("nan"),
+                         "miss_share": float(bad[sel].mean()) if sel.any() else float("nan")})
+        out["per_param"][c[4:]] = {"slope": slope, "crossing_error": float(cross), "bins": bins}
     return out
 
 
@@ -111,13 +125,21 @@ def write(spec, rows, out):
     import matplotlib.pyplot as plt
 
     df = _frame(spec, rows)
+    nominal = df[df["id"] == -1]
+    nominal = nominal.iloc[0] if len(nominal) and nominal.iloc[0]["rc"] in (0, 1) else None
+    df = df[df["id"] >= 0]
     ran = df[df["rc"].isin([0, 1])].copy()
     err_cols = [c for c in df.columns if c.startswith("err:")]
     metrics = _metrics_of(spec, ran)
     summary = {"name": spec.name, "samples": int(len(df)), "ran": int(len(ran)),
                "could_not_run": int(len(df) - len(ran)),
                "failure_rate": float(1 - ran["hold"].mean()) if len(ran) else float("nan"),
-               "assertion_failure_rate": {}, "metrics": {}, "src": {}, "answers": {}}
+               "assertion_failure_rate": {}, "metrics": {}, "src": {}, "answers": {},
+               "nominal": ({m: float(nominal[m]) for m in df.columns
+                            if m in nominal and not m.startswith(("err:", "pass:"))
+                            and m not in ("id", "rc", "hold") and _isnum(nominal[m])}
+                           if nominal is not None else None),
+               "nominal_holds": bool(nominal["hold"]) if nominal is not None else None}
     for c in [c for c in ran.columns if c.startswith("pass:")]:
         summary["assertion_failure_rate"][c[5:]] = float(1 - ran[c].astype(float).mean())
     X = ran[err_cols].to_numpy(float)
@@ -129,7 +151,8 @@ def write(spec, rows, out):
                                  "p95": float(q[2]), "max": float(np.nanmax(y))}
         b, r2 = src(X, y)
         summary["src"][m] = {"r2": r2, "coef": {c[4:]: float(v) for c, v in zip(err_cols, b)}}
-        a = answers(spec, ran, m, err_cols)
+        a = answers(spec, ran, m, err_cols,
+                    summary["nominal"].get(m) if summary["nominal"] else None)
         if a:
             summary["answers"][m] = a
     # --- plots ---
@@ -157,7 +180,7 @@ def write(spec, rows, out):
             if lim is not None:
                 axs[1].axhline(lim * scale, color="r", ls="--")
             axs[1].set_xlabel(f"{top} error [{'%' if p and p.mode == 'relative' else 'abs'}]")
-            axs[1].set_ylabel(m)
+            axs[1].set_ylabel(f"{m} [{unit}]" if unit else m)
             axs[1].set_title("vs the top parameter (red: assertions fail)")
         vals = [coefs[k] if math.isfinite(coefs[k]) else 0 for k in ranked][:12]
         axs[2].barh(range(len(vals))[::-1], vals, color="#ee7733")
@@ -194,10 +217,15 @@ def write(spec, rows, out):
         paths = sorted({_pattern(l) for l in p.leaves})
         L.append(f"| `{p.name}` | {p.target}: `{'`, `'.join(paths)}` ({len(p.leaves)} leaves) | {d} "
                  f"| {p.mode}{', per element' if p.per_element else ', one draw for all'} |")
-    L += ["", "## Metrics", "", "| metric | mean | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
+    L += ["", "## Metrics", "",
+          "The nominal run has every parameter at its nominal value (assertions "
+          f"{'hold' if summary['nominal_holds'] else 'FAIL'} there)." if summary["nominal"] else
+          "No nominal run.", "",
+          "| metric | nominal run | mean | p5 | median | p95 | max |", "|---|---|---|---|---|---|---|"]
     for m, st in summary["metrics"].items():
-        L.append(f"| `{m}` | {_fmt(st['mean'], m)} | {_fmt(st['p5'], m)} | {_fmt(st['p50'], m)} | "
-                 f"{_fmt(st['p95'], m)} | {_fmt(st['max'], m)} |")
+        nv = summary["nominal"].get(m) if summary["nominal"] else None
+        L.append(f"| `{m}` | {_fmt(nv, m)} | {_fmt(st['mean'], m)} | {_fmt(st['p5'], m)} | "
+                 f"{_fmt(st['p50'], m)} | {_fmt(st['p95'], m)} | {_fmt(st['max'], m)} |")
     L += ["", "## Sensitivities (standardised regression coefficients)", "",
           "SRC: the change of the metric, in standard deviations, per standard deviation of the "
           "parameter's error (linear regression on all parameters at once); R² says how much of the "
@@ -208,23 +236,35 @@ def write(spec, rows, out):
         L.append(f"- `{m}` (R² {summary['src'][m]['r2']:.2f}): " +
                  ", ".join(f"`{k}` {c[k]:+.2f}" for k in ranked))
     if summary["answers"]:
-        L += ["", "## Limits", ""]
+        L += ["", "## Limits", "",
+              "Per parameter (the three with the largest |SRC|): the slope of a linear fit in raw units "
+              "(all parameters at once), the error at which that fit crosses the limit with the "
+              "other errors at nominal (from the nominal run's value), and the metric's mean, maximum "
+              "and miss share among the samples in each quarter of the parameter's sampled error "
+              "(the other parameters vary within each quarter).", ""]
         for m, a in summary["answers"].items():
             op = "≤" if a["kind"] == "max" else "≥"
-            L.append(f"- `{m}` {op} {_fmt(a['limit'], m)}: missed by {a['miss_share'] * 100:.1f} % "
-                     "of the samples.")
+            L.append(f"### `{m}` {op} {_fmt(a['limit'], m)}: missed by "
+                     f"{a['miss_share'] * 100:.1f} % of the samples (nominal run {_fmt(a['nominal'], m)})")
+            L += ["", "| parameter | slope | crosses the limit at | by quarter of the sampled error |",
+                  "|---|---|---|---|"]
             c = summary["src"][m]["coef"]
             for k in sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:3]:
                 pp = a["per_param"].get(k)
                 p = _param_of(spec, k)
                 if pp is None or p is None:
                     continue
-                if math.isfinite(pp["z_fail"]):
-                    L.append(f"  - `{k}`: every sample meets it up to |error| {_err_text(p, pp['z_ok'])};"
-                             f" the first miss at |error| {_err_text(p, pp['z_fail'])}")
-                else:
-                    L.append(f"  - `{k}`: met over the whole sampled range (|error| up to "
-                             f"{_err_text(p, pp['z_ok'])})")
+                rel = p.mode == "relative"
+                slope = (f"{_fmt(pp['slope'] * 0.1, m)} per +10 %" if rel else
+                         f"{_fmt(pp['slope'], m)} per +1")
+                cr = pp["crossing_error"]
+                crt = (_err_text(p, cr) if math.isfinite(cr) else "–")
+                bins = "<br>".join(
+                    f"{_err_text(p, bn['error_from'])}…{_err_text(p, bn['error_to'])}: mean "
+                    f"{_fmt(bn['metric_mean'], m)}, max {_fmt(bn['metric_max'], m)}, "
+                    f"{bn['miss_share'] * 100:.0f} % miss" for bn in pp["bins"])
+                L.append(f"| `{k}` | {slope} | {crt} | {bins} |")
+            L.append("")
     L += ["", "## Plots", ""]
     for m, fn in figs:
         L += [f"![{m}]({fn})", ""]
@@ -234,6 +274,13 @@ def write(spec, rows, out):
     with open(path, "w") as f:
         f.write("\n".join(L))
     return path
+
+
+def _isnum(v):
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
 
 
 def _pattern(leaf):

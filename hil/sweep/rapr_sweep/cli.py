@@ -228,7 +228,7 @@ def _make_client(args):
         return client, None
     n = args.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 
@@ -254,10 +254,13 @@ def run_sweep(spec, args, rapr, root, known=None):
         samples = samples[: args.limit]
     store = ResultStore(args.out, spec, args.fresh, known)
     todo = [s for s in samples if s["id"] not in store.rows]
+    n_todo = len(todo)
+    if -1 not in store.rows:  # the nominal run: every parameter at its nominal value
+        todo.append(spec_mod.nominal_sample(spec))
     print(f"sweep {spec.name}: {len(samples)} samples ({spec.sampling}, seed {spec.seed}), "
-          f"{len(samples) - len(todo)} already finished in {args.out}, {len(todo)} to run",
-          file=sys.stderr)
-    prog = Progress(len(samples), len(samples) - len(todo), args.quiet)
+          f"{len(samples) - n_todo} already finished in {args.out}, {n_todo} to run"
+          + (" + the nominal run" if len(todo) > n_todo else ""), file=sys.stderr)
+    prog = Progress(len(samples) + 1, len(samples) + 1 - len(todo), args.quiet)
     interrupted = False
     if todo:
         client, cluster = _make_client(args)
@@ -266,7 +269,7 @@ def run_sweep(spec, args, rapr, root, known=None):
         by_id = {s["id"]: s for s in todo}
         futs = []
         for s, job in _jobs(spec, todo, args, rapr, root):
-            futs.append(client.submit(runner.run_sample, job, key=f"rapr-sweep-{spec.hash}-{s['id']}",
+            futs.append(client.submit(runner.run_sample, job, key=f"rapr-sweep-{spec.hash}-{s['id'] if s['id'] >= 0 else 'nominal'}",
                                       pure=False, retries=args.retries))
         killed = {}
         try:
@@ -301,7 +304,7 @@ def run_sweep(spec, args, rapr, root, known=None):
         print(f"rapr sweep: interrupted; {len(store.rows)} samples kept in {args.out} "
               "(rerun to resume)", file=sys.stderr)
         return EXIT_INTERRUPTED, store
-    missing = [s["id"] for s in samples if s["id"] not in store.rows]
+    missing = [s["id"] for s in samples + [{"id": -1}] if s["id"] not in store.rows]
     if missing:
         print(f"rapr sweep: {len(missing)} samples have no result (ids {missing[:10]}...)",
               file=sys.stderr)

@@ -529,6 +529,23 @@ def _first_number(v):
     return v
 
 
+def nominal_sample(spec):
+    """The nominal run (id -1): the base robot file and scenario with the fixed changes and every
+    parameter at its nominal value (leaves the sweep creates get their `nominal`)."""
+    robot = copy.deepcopy(spec.robot)
+    scen = copy.deepcopy(spec.scenario)
+    errs, values = {}, {}
+    for p in spec.params:
+        doc = robot if p.target == "robot" else scen
+        for li, leaf in enumerate(p.leaves):
+            if not has_leaf(doc, leaf):
+                set_leaf(doc, leaf, int(p.nominal) if p.round else p.nominal)
+            name = p.columns[li] if p.per_element else p.columns[0]
+            errs.setdefault(name, 0.0)
+            values.setdefault(name, _first_number(get_leaf(doc, leaf)))
+    return {"id": -1, "errors": errs, "values": values, "robot": robot, "scenario": scen}
+
+
 def build_samples(spec):
     """The samples: per sample its id, the parameters' errors (the design columns) and the
     generated robot file and scenario (plain Python data)."""
