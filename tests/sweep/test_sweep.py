@@ -38,9 +38,10 @@ def sweep(rapr, *args, expect=0):
     return out
 
 
-def rows(out_dir):
+def rows(out_dir, nominal=False):
     with open(os.path.join(out_dir, "results.jsonl")) as f:
-        return [json.loads(l) for l in f if l.strip()]
+        r = [json.loads(l) for l in f if l.strip()]
+    return r if nominal else [x for x in r if x["id"] >= 0]
 
 
 def fresh(d):
@@ -102,6 +103,9 @@ def case_tiny(rapr, work):
     sweep(rapr, TINY, "--out", b, "--workers", "2", "--no-analysis")
     ra, rb = rows(a), rows(b)
     check(sorted(r["id"] for r in ra) == list(range(8)), "8 samples, each once")
+    nom = [r for r in rows(a, True) if r["id"] == -1]
+    check(len(nom) == 1 and all(v == 0 for v in nom[0]["errors"].values()),
+          "one nominal run (id -1), every error 0")
     check(all(r["rc"] in (0, 1) for r in ra), "every sample ran (exit 0 or 1)")
     ma = {r["id"]: r["metrics"] for r in ra}
     mb = {r["id"]: r["metrics"] for r in rb}
@@ -114,7 +118,7 @@ def case_tiny(rapr, work):
         check(os.path.exists(os.path.join(a, f)), f"wrote {f}")
     with open(os.path.join(a, "results.csv")) as f:
         lines = f.read().strip().split("\n")
-    check(len(lines) == 9, "results.csv: a header and 8 rows")
+    check(len(lines) == 10, "results.csv: a header, 8 samples and the nominal run")
     summ = json.load(open(os.path.join(a, "summary.json")))
     holds = sum(1 for r in ra if r["assertions_hold"])
     check(abs(summ["failure_rate"] - (1 - holds / 8)) < 1e-12, "failure rate = share of failed assertions")
@@ -129,7 +133,7 @@ def case_kill(rapr, work):
     if not os.path.exists(kf):
         return
     killed = json.load(open(kf))
-    ids = [int(k.rsplit("-", 1)[1]) for k in killed["keys"]]
+    ids = [int(k.rsplit("-", 1)[1]) for k in killed["keys"] if k.rsplit("-", 1)[1].isdigit()]
     check(len(ids) >= 1, f"the killed worker held tasks: samples {ids}")
     r = rows(d)
     check(sorted(x["id"] for x in r) == list(range(8)), "nothing lost, nothing duplicated")
@@ -147,19 +151,19 @@ def case_kill(rapr, work):
 
 def case_resume(rapr, work):
     d = fresh(os.path.join(work, "resume"))
-    sweep(rapr, TINY, "--out", d, "--workers", "2", "--no-analysis", "--limit", "4")
+    sweep(rapr, TINY, "--out", d, "--workers", "1", "--no-analysis", "--limit", "4")
     first = rows(d)
     check(sorted(x["id"] for x in first) == [0, 1, 2, 3], "--limit 4: the first four samples")
     with open(os.path.join(d, "results.jsonl"), "a") as f:
         f.write('{"id": 5, "rc": 0, "trunc')  # a line cut by a killed driver
-    out = sweep(rapr, TINY, "--out", d, "--workers", "2", "--no-analysis")
+    out = sweep(rapr, TINY, "--out", d, "--workers", "1", "--no-analysis")
     check("4 already finished" in out and "4 to run" in out, "the rerun skips the finished four")
     r = rows(d)
     check(sorted(x["id"] for x in r) == list(range(8)), "all 8, none twice")
     old = {x["id"]: (x["pid"], x["wall_s"]) for x in first}
     check(all((x["pid"], x["wall_s"]) == old[x["id"]] for x in r if x["id"] in old),
           "the finished samples were not run again")
-    out = sweep(rapr, TINY, "--out", d, "--workers", "2", "--no-analysis")
+    out = sweep(rapr, TINY, "--out", d, "--workers", "1", "--no-analysis")
     check("0 to run" in out, "a third run has nothing to do")
     other = os.path.join(work, "other.yaml")
     with open(TINY) as f:

@@ -115,7 +115,9 @@ def answers(spec, df, metric, err_cols, nominal_value):
                          "metric_mean": float(np.nanmean(y[sel])) if sel.any() else float("nan"),
                          "metric_max": float(np.nanmax(y[sel])) if sel.any() else float("nan"),
                          "miss_share": float(bad[sel].mean()) if sel.any() else float("nan")})
-        out["per_param"][c[4:]] = {"slope": slope, "crossing_error": float(cross), "bins": bins}
+        first_miss = float(np.abs(e[bad]).min()) if bad.any() else float("nan")
+        out["per_param"][c[4:]] = {"slope": slope, "crossing_error": float(cross), "bins": bins,
+                                   "first_miss_abs_error": first_miss}
     return out
 
 
@@ -231,6 +233,9 @@ def write(spec, rows, out):
           "parameter's error (linear regression on all parameters at once); R² says how much of the "
           "metric's variance the linear model explains (low R²: non-linear, see the plots).", ""]
     for m in metrics:
+        if not math.isfinite(summary["src"][m]["r2"]):
+            L.append(f"- `{m}`: no spread (or too few samples), no coefficients")
+            continue
         c = summary["src"][m]["coef"]
         ranked = sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:8]
         L.append(f"- `{m}` (R² {summary['src'][m]['r2']:.2f}): " +
@@ -246,8 +251,11 @@ def write(spec, rows, out):
             op = "≤" if a["kind"] == "max" else "≥"
             L.append(f"### `{m}` {op} {_fmt(a['limit'], m)}: missed by "
                      f"{a['miss_share'] * 100:.1f} % of the samples (nominal run {_fmt(a['nominal'], m)})")
-            L += ["", "| parameter | slope | crosses the limit at | by quarter of the sampled error |",
-                  "|---|---|---|---|"]
+            if a["miss_share"] == 0 and summary["metrics"][m]["std"] == 0:
+                L += ["", "Never missed (the metric does not vary).", ""]
+                continue
+            L += ["", "| parameter | slope | fit crosses the limit at | every sample meets it for "
+                  "\\|error\\| below | by quarter of the sampled error |", "|---|---|---|---|---|"]
             c = summary["src"][m]["coef"]
             for k in sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:3]:
                 pp = a["per_param"].get(k)
@@ -263,7 +271,9 @@ def write(spec, rows, out):
                     f"{_err_text(p, bn['error_from'])}…{_err_text(p, bn['error_to'])}: mean "
                     f"{_fmt(bn['metric_mean'], m)}, max {_fmt(bn['metric_max'], m)}, "
                     f"{bn['miss_share'] * 100:.0f} % miss" for bn in pp["bins"])
-                L.append(f"| `{k}` | {slope} | {crt} | {bins} |")
+                fm = pp["first_miss_abs_error"]
+                fmt = _err_text(p, fm) if math.isfinite(fm) else "the whole range"
+                L.append(f"| `{k}` | {slope} | {crt} | {fmt} | {bins} |")
             L.append("")
     L += ["", "## Plots", ""]
     for m, fn in figs:
