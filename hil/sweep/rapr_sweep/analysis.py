@@ -116,8 +116,10 @@ def answers(spec, df, metric, err_cols, nominal_value):
                          "metric_max": float(np.nanmax(y[sel])) if sel.any() else float("nan"),
                          "miss_share": float(bad[sel].mean()) if sel.any() else float("nan")})
         first_miss = float(np.abs(e[bad]).min()) if bad.any() else float("nan")
+        last_ok = float(np.abs(e[~bad]).max()) if (~bad).any() else float("nan")
         out["per_param"][c[4:]] = {"slope": slope, "crossing_error": float(cross), "bins": bins,
-                                   "first_miss_abs_error": first_miss}
+                                   "first_miss_abs_error": first_miss,
+                                   "last_ok_abs_error": last_ok}
     return out
 
 
@@ -152,7 +154,11 @@ def write(spec, rows, out):
                                  "min": float(np.nanmin(y)), "p5": float(q[0]), "p50": float(q[1]),
                                  "p95": float(q[2]), "max": float(np.nanmax(y))}
         b, r2 = src(X, y)
-        summary["src"][m] = {"r2": r2, "coef": {c[4:]: float(v) for c, v in zip(err_cols, b)}}
+        rank = lambda a: pd.DataFrame(a).rank().to_numpy(float)
+        br, r2r = src(rank(X), rank(y).ravel()) if len(y) else (b, float("nan"))
+        summary["src"][m] = {"r2": r2, "coef": {c[4:]: float(v) for c, v in zip(err_cols, b)},
+                             "rank_r2": r2r,
+                             "rank_coef": {c[4:]: float(v) for c, v in zip(err_cols, br)}}
         a = answers(spec, ran, m, err_cols,
                     summary["nominal"].get(m) if summary["nominal"] else None)
         if a:
@@ -164,32 +170,49 @@ def write(spec, rows, out):
         scale, unit = (1e3, "mm") if m.endswith("_m") else (1.0, "")
         coefs = summary["src"][m]["coef"]
         ranked = sorted(coefs, key=lambda k: -abs(coefs[k]) if math.isfinite(coefs[k]) else 0)
-        fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
         y = ran[m].to_numpy(float) * scale
-        axs[0].hist(y, bins=min(30, max(5, len(y) // 4)), color="#4477aa")
+        pos = y[np.isfinite(y) & (y > 0)]
+        logy = len(pos) == len(y) and len(y) > 0 and pos.max() > 30 * np.median(pos)
+        shown = ranked[:6]
+        ncol = 2 + len(shown)
+        rows_ = 1 if ncol <= 4 else 2
+        cols_ = ncol if rows_ == 1 else (ncol + 1) // 2
+        fig, axs = plt.subplots(rows_, cols_, figsize=(3.3 * cols_, 3.1 * rows_), squeeze=False)
+        axs = axs.ravel()
+        for ax in axs[ncol:]:
+            ax.axis("off")
+        if logy:
+            axs[0].hist(np.log10(y), bins=min(30, max(5, len(y) // 4)), color="#4477aa")
+            axs[0].set_xlabel(f"log10 {m} [{unit}]" if unit else f"log10 {m}")
+        else:
+            axs[0].hist(y, bins=min(30, max(5, len(y) // 4)), color="#4477aa")
+            axs[0].set_xlabel(f"{m} [{unit}]" if unit else m)
         if lim is not None:
-            axs[0].axvline(lim * scale, color="r", ls="--", label=f"limit {lim * scale:.4g} {unit}")
-            axs[0].legend(fontsize=8)
-        axs[0].set_xlabel(f"{m} [{unit}]" if unit else m)
+            axs[0].axvline(np.log10(lim * scale) if logy else lim * scale, color="r", ls="--",
+                           label=f"limit {lim * scale:.4g} {unit}")
+            axs[0].legend(fontsize=7)
         axs[0].set_ylabel("samples")
-        axs[0].set_title("distribution")
-        top = ranked[0] if ranked else None
-        if top is not None:
-            p = _param_of(spec, top)
-            e = ran["err:" + top].to_numpy(float) * (100 if p and p.mode == "relative" else 1)
-            col = np.where(ran["hold"].to_numpy(bool), "#228833", "#cc3311")
-            axs[1].scatter(e, y, s=10, c=col)
-            if lim is not None:
-                axs[1].axhline(lim * scale, color="r", ls="--")
-            axs[1].set_xlabel(f"{top} error [{'%' if p and p.mode == 'relative' else 'abs'}]")
-            axs[1].set_ylabel(f"{m} [{unit}]" if unit else m)
-            axs[1].set_title("vs the top parameter (red: assertions fail)")
+        axs[0].set_title("distribution", fontsize=9)
         vals = [coefs[k] if math.isfinite(coefs[k]) else 0 for k in ranked][:12]
-        axs[2].barh(range(len(vals))[::-1], vals, color="#ee7733")
-        axs[2].set_yticks(range(len(vals))[::-1])
-        axs[2].set_yticklabels([k[:28] for k in ranked[:12]], fontsize=7)
-        axs[2].axvline(0, color="k", lw=0.5)
-        axs[2].set_title(f"SRC (R² = {summary['src'][m]['r2']:.2f})")
+        axs[1].barh(range(len(vals))[::-1], vals, color="#ee7733")
+        axs[1].set_yticks(range(len(vals))[::-1])
+        axs[1].set_yticklabels([k[:20] for k in ranked[:12]], fontsize=7)
+        axs[1].axvline(0, color="k", lw=0.5)
+        axs[1].set_title(f"SRC (R² = {summary['src'][m]['r2']:.2f})", fontsize=9)
+        col = np.where(ran["hold"].to_numpy(bool), "#228833", "#cc3311")
+        for ax, k in zip(axs[2:], shown):
+            p = _param_of(spec, k)
+            rel = p is not None and p.mode == "relative"
+            e = ran["err:" + k].to_numpy(float) * (100 if rel else 1)
+            ax.scatter(e, y, s=8, c=col)
+            if logy:
+                ax.set_yscale("log")
+            if lim is not None:
+                ax.axhline(lim * scale, color="r", ls="--", lw=0.8)
+            ax.set_xlabel(f"{k} error [{'%' if rel else 'abs'}]", fontsize=8)
+            ax.set_ylabel(f"{m} [{unit}]" if unit else m, fontsize=8)
+            ax.tick_params(labelsize=7)
+        axs[2].set_title("red: assertions fail", fontsize=9)
         fig.suptitle(f"{spec.name}: {m}", fontsize=10)
         fig.tight_layout()
         fn = f"sweep_{m}.png"
@@ -231,18 +254,22 @@ def write(spec, rows, out):
     L += ["", "## Sensitivities (standardised regression coefficients)", "",
           "SRC: the change of the metric, in standard deviations, per standard deviation of the "
           "parameter's error (linear regression on all parameters at once); R² says how much of the "
-          "metric's variance the linear model explains (low R²: non-linear, see the plots).", ""]
+          "metric's variance the linear model explains (low R²: non-linear, see the plots). SRRC: the "
+          "same on ranks (monotone but non-linear effects).", ""]
     for m in metrics:
         if not math.isfinite(summary["src"][m]["r2"]):
             L.append(f"- `{m}`: no spread (or too few samples), no coefficients")
             continue
         c = summary["src"][m]["coef"]
         ranked = sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:8]
+        cr = summary["src"][m]["rank_coef"]
         L.append(f"- `{m}` (R² {summary['src'][m]['r2']:.2f}): " +
-                 ", ".join(f"`{k}` {c[k]:+.2f}" for k in ranked))
+                 ", ".join(f"`{k}` {c[k]:+.2f}" for k in ranked) +
+                 f"; on ranks (SRRC, R² {summary['src'][m]['rank_r2']:.2f}): " +
+                 ", ".join(f"`{k}` {cr[k]:+.2f}" for k in ranked))
     if summary["answers"]:
         L += ["", "## Limits", "",
-              "Per parameter (the three with the largest |SRC|): the slope of a linear fit in raw units "
+              "Per parameter (up to six, by |SRC|): the slope of a linear fit in raw units "
               "(all parameters at once), the error at which that fit crosses the limit with the "
               "other errors at nominal (from the nominal run's value), and the metric's mean, maximum "
               "and miss share among the samples in each quarter of the parameter's sampled error "
@@ -255,9 +282,10 @@ def write(spec, rows, out):
                 L += ["", "Never missed (the metric does not vary).", ""]
                 continue
             L += ["", "| parameter | slope | fit crosses the limit at | every sample meets it for "
-                  "\\|error\\| below | by quarter of the sampled error |", "|---|---|---|---|---|"]
+                  "\\|error\\| below | no sample meets it beyond \\|error\\| | by quarter of the "
+                  "sampled error |", "|---|---|---|---|---|---|"]
             c = summary["src"][m]["coef"]
-            for k in sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:3]:
+            for k in sorted(c, key=lambda k: -abs(c[k]) if math.isfinite(c[k]) else 0)[:6]:
                 pp = a["per_param"].get(k)
                 p = _param_of(spec, k)
                 if pp is None or p is None:
@@ -273,7 +301,11 @@ def write(spec, rows, out):
                     f"{bn['miss_share'] * 100:.0f} % miss" for bn in pp["bins"])
                 fm = pp["first_miss_abs_error"]
                 fmt = _err_text(p, fm) if math.isfinite(fm) else "the whole range"
-                L.append(f"| `{k}` | {slope} | {crt} | {fmt} | {bins} |")
+                lo = pp["last_ok_abs_error"]
+                lot = _err_text(p, lo) if math.isfinite(lo) else "–"
+                if a["miss_share"] == 0:
+                    lot = "–"
+                L.append(f"| `{k}` | {slope} | {crt} | {fmt} | {lot} | {bins} |")
             L.append("")
     L += ["", "## Plots", ""]
     for m, fn in figs:

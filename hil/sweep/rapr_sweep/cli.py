@@ -228,7 +228,7 @@ def _make_client(args):
         return client, None
     n = args.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
 
 
@@ -317,25 +317,52 @@ def run_sweep(spec, args, rapr, root, known=None):
     return EXIT_OK, store
 
 
+def _spin(n):
+    x = 0
+    for i in range(n):
+        x += i * i
+    return x
+
+
+def _parallelism(nw, n=3_000_000):
+    """What the machine gives right now: nw processes of a fixed CPU loop at once vs one alone
+    (throughput ratio; nw on an idle nw-core machine)."""
+    import multiprocessing as mp
+    t0 = time.monotonic()
+    _spin(n)
+    t1 = time.monotonic() - t0
+    with mp.get_context("fork").Pool(nw) as pool:
+        t0 = time.monotonic()
+        pool.map(_spin, [n] * nw)
+        tn = time.monotonic() - t0
+    return nw * t1 / tn
+
+
 def bench(spec, args, rapr, root):
     """Samples per second on the local cluster vs the same samples run one after another in this
-    process, in the same run; plus the Dask overhead per task (no-op tasks)."""
+    process, in the same run, interleaved (serial, dask, serial, dask) against the machine's load;
+    the Dask overhead per task (no-op tasks); the parallelism the machine offers meanwhile."""
     from distributed import as_completed
     n = args.bench
     samples = spec_mod.build_samples(spec)[:n]
     jobs = [j for _, j in _jobs(spec, samples, args, rapr, root)]
-    t0 = time.monotonic()
-    serial = [runner.run_sample(j) for j in jobs]
-    t_serial = time.monotonic() - t0
     tc = time.monotonic()
     client, cluster = _make_client(args)
     nw = len(client.scheduler_info()["workers"])
     client.submit(runner.noop, 0, pure=False).result()  # workers up and importing rapr_sweep
     t_start = time.monotonic() - tc
-    t0 = time.monotonic()
-    futs = [client.submit(runner.run_sample, j, pure=False) for j in jobs]
-    par = [f.result() for f in as_completed(futs)]
-    t_par = time.monotonic() - t0
+    t_serial = t_par = 0.0
+    serial, par, para = [], [], []
+    for rep in range(2):
+        para.append(_parallelism(nw))
+        t0 = time.monotonic()
+        serial = [runner.run_sample(j) for j in jobs]
+        t_serial += time.monotonic() - t0
+        t0 = time.monotonic()
+        futs = [client.submit(runner.run_sample, j, pure=False) for j in jobs]
+        par = [f.result() for f in as_completed(futs)]
+        t_par += time.monotonic() - t0
+    para.append(_parallelism(nw))
     m = 200
     t0 = time.monotonic()
     fs = client.map(runner.noop, range(m), pure=False)
@@ -348,16 +375,19 @@ def bench(spec, args, rapr, root):
     same = all(
         a["metrics"] == b["metrics"]
         for a, b in zip(sorted(serial, key=lambda r: r["id"]), sorted(par, key=lambda r: r["id"])))
-    overhead = (t_par * nw - task_sum) / n
-    print(f"rapr sweep --bench {spec.name}: {n} samples, {nw} workers")
-    print(f"  serial (one after another, this process): {t_serial:.2f} s = {n / t_serial:.3f} samples/s")
-    print(f"  dask LocalCluster:                        {t_par:.2f} s = {n / t_par:.3f} samples/s "
+    overhead = (t_par / 2 * nw - task_sum) / n
+    print(f"rapr sweep --bench {spec.name}: {n} samples x 2 rounds, {nw} workers "
+          f"(load average {os.getloadavg()[0]:.1f})")
+    print(f"  serial (one after another, this process): {t_serial:.2f} s = "
+          f"{2 * n / t_serial:.3f} samples/s")
+    print(f"  dask LocalCluster:                        {t_par:.2f} s = {2 * n / t_par:.3f} samples/s "
           f"(cluster start {t_start:.2f} s, not counted)")
     print(f"  speed-up: {t_serial / t_par:.2f}x (target >= 1.8x on 2 cores)")
+    print(f"  the machine meanwhile: {nw} CPU loops at once vs one = "
+          f"{', '.join(f'{p:.2f}x' for p in para)} (the most {nw} workers can get)")
     print(f"  dask overhead per task: {t_noop * 1e3:.2f} ms (no-op task round trip, {m} tasks); "
-          f"worker time not in a sample: {overhead:.2f} s per sample")
+          f"worker time outside a sample: {overhead:.3f} s per sample")
     print(f"  same metrics serial vs dask: {'yes' if same else 'NO'}")
-    print(f"  machine load average: {os.getloadavg()[0]:.1f}")
     return EXIT_OK if same else EXIT_FAILED
 
 
