@@ -100,8 +100,13 @@ def case_tiny(rapr, work):
     a = fresh(os.path.join(work, "tiny_a"))
     b = fresh(os.path.join(work, "tiny_b"))
     sweep(rapr, TINY, "--out", a, "--workers", "2")
-    sweep(rapr, TINY, "--out", b, "--workers", "2", "--no-analysis")
+    sweep(rapr, TINY, "--out", b, "--workers", "2", "--no-analysis", "--keep-logs")
     ra, rb = rows(a), rows(b)
+    logs = sorted(os.listdir(os.path.join(b, "logs")))
+    check(logs == ["nominal.csv.zst"] + [f"sample_{i:05d}.csv.zst" for i in range(8)],
+          "--keep-logs: every run's log came back from its worker")
+    check(all(open(os.path.join(b, "logs", f), "rb").read(4) == b"\x28\xb5\x2f\xfd" for f in logs),
+          "the logs are zstd frames")
     check(sorted(r["id"] for r in ra) == list(range(8)), "8 samples, each once")
     nom = [r for r in rows(a, True) if r["id"] == -1]
     check(len(nom) == 1 and all(v == 0 for v in nom[0]["errors"].values()),

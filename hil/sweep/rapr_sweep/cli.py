@@ -173,7 +173,8 @@ class ResultStore:
         if log is not None:
             d = os.path.join(self.out, "logs")
             os.makedirs(d, exist_ok=True)
-            with open(os.path.join(d, f"sample_{r['id']:05d}.csv.zst"), "wb") as f:
+            name = f"sample_{r['id']:05d}" if r["id"] >= 0 else "nominal"
+            with open(os.path.join(d, name + ".csv.zst"), "wb") as f:
                 f.write(log)
         self.rows[r["id"]] = r
         self.jf.write(json.dumps(r) + "\n")
