@@ -44,11 +44,11 @@ CommandRegistrar reg(90, [](CLI::App& app, int* exit_code) {
   });
 });
 
-// `rapr bench sweep`: the driver's --bench on 8 samples of the 2 g sweep (samples per second on the
+// `rapr bench sweep`: the driver's --bench on 24 samples of the 2 g sweep (samples per second on the
 // local cluster vs the same samples one after another, in the same run; the Dask overhead per
 // task).
 BenchRegistrar reg_bench("sweep",
-                         "rapr sweep: Dask LocalCluster vs serial samples/s (8 samples of "
+                         "rapr sweep: Dask LocalCluster vs serial samples/s (24 samples of "
                          "scenes/sweeps/accel_2g_inertia.yaml)",
                          [](int /*repetitions_scale*/) {
                            namespace fs = std::filesystem;
@@ -60,7 +60,7 @@ BenchRegistrar reg_bench("sweep",
                            const std::string cmd =
                                py + " '" + (root / "scripts/rapr-sweep").string() + "' '" +
                                (root / "scenes/sweeps/accel_2g_inertia.yaml").string() +
-                               "' --bench 8 --rapr '" + self + "'";
+                               "' --bench 24 --rapr '" + self + "'";
                            int rc = std::system(cmd.c_str());
                            return rc == 0 ? kExitOk : kExitFailed;
                          });
