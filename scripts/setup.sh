@@ -14,8 +14,9 @@ PKGS=(
 )
 # libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
 # ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).
-# The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).
-GUEST_PKGS=(qemu-system-x86 busybox-static cpio)
+# The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run). python3-can: the
+# independent CANopen master of the external-master test (tests/extmaster, copied into the guest).
+GUEST_PKGS=(qemu-system-x86 busybox-static cpio python3-can)
 if [[ "${1:-}" == "--with-vcan-guest" || "${RAPR_WITH_VCAN_GUEST:-0}" == "1" ]]; then
   PKGS+=("${GUEST_PKGS[@]}")
 fi

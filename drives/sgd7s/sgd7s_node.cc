@@ -39,7 +39,33 @@ uint32_t EmcyCobHook(void*, const OdEntry&, const uint8_t* d, size_t) {
 
 constexpr const char* kDeviceName = "SGD7S emulated (rapr-bench)";
 
+// Communication conditions behind 0x1001 bit 4 (each cleared when its cause has gone).
+enum CommCondition : uint8_t {
+  kCommPdoShort = 0x01,     ///< 0x8210: until an RPDO of the right length
+  kCommPdoLong = 0x02,      ///< 0x8220: until an RPDO of the right length
+  kCommSyncLength = 0x04,   ///< 0x8240: until a SYNC of the right length
+  kCommRpdoTimeout = 0x08,  ///< 0x8250: until the RPDO comes again
+  kCommSyncLost = 0x10,     ///< 0x8100 (EMCY only, no fault): until SYNC comes again
+  kCommHeartbeat = 0x20,    ///< 0x8130 (EMCY only, no fault): until the heartbeat is back
+};
+
 }  // namespace
+
+const char* PdoProfileName(PdoProfile p) noexcept {
+  return p == PdoProfile::kClassic ? "classic" : "fd";
+}
+
+bool ParsePdoProfile(const char* name, PdoProfile* out) noexcept {
+  if (std::strcmp(name, "fd") == 0) {
+    *out = PdoProfile::kFd;
+    return true;
+  }
+  if (std::strcmp(name, "classic") == 0) {
+    *out = PdoProfile::kClassic;
+    return true;
+  }
+  return false;
+}
 
 Sgd7sNode::Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config)
     : node_id_(node_id), cfg_(config), nmt_(node_id), sdo_(&od_, node_id), motor_(config.motor) {
@@ -117,18 +143,35 @@ void Sgd7sNode::BuildOd() {
     rpdo_[i].cob_id = DefaultRpdoCobId(i, n) | (i == 0 ? 0 : kCobIdInvalid);
     tpdo_[i].cob_id = DefaultTpdoCobId(i, n) | (i == 0 ? 0 : kCobIdInvalid);
   }
-  rpdo_[0].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x607A, 0, 32),
-                  PdoMapEntry(0x60FF, 0, 32), PdoMapEntry(0x6071, 0, 16),
-                  PdoMapEntry(0x6072, 0, 16), PdoMapEntry(0x6060, 0, 8)};
-  rpdo_[0].map_count = 6;
-  rpdo_[1].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x6071, 0, 16)};
-  rpdo_[1].map_count = 2;
-  tpdo_[0].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x6064, 0, 32),
-                  PdoMapEntry(0x6077, 0, 16), PdoMapEntry(0x6061, 0, 8)};
-  tpdo_[0].map_count = 4;
-  tpdo_[1].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x6064, 0, 32),
-                  PdoMapEntry(0x606C, 0, 32), PdoMapEntry(0x6077, 0, 16)};
-  tpdo_[1].map_count = 4;
+  if (cfg_.pdo_profile == PdoProfile::kClassic) {
+    // Every default PDO fits a classic 8-byte frame; the mode (0x6060) is set over SDO.
+    rpdo_[1].cob_id = DefaultRpdoCobId(1, n);
+    rpdo_[2].cob_id = DefaultRpdoCobId(2, n);
+    rpdo_[0].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x6071, 0, 16)};
+    rpdo_[0].map_count = 2;
+    rpdo_[1].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x607A, 0, 32)};
+    rpdo_[1].map_count = 2;
+    rpdo_[2].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x60FF, 0, 32)};
+    rpdo_[2].map_count = 2;
+    tpdo_[0].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x6064, 0, 32),
+                    PdoMapEntry(0x6077, 0, 16)};
+    tpdo_[0].map_count = 3;
+    tpdo_[1].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x606C, 0, 32)};
+    tpdo_[1].map_count = 2;
+  } else {
+    rpdo_[0].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x607A, 0, 32),
+                    PdoMapEntry(0x60FF, 0, 32), PdoMapEntry(0x6071, 0, 16),
+                    PdoMapEntry(0x6072, 0, 16), PdoMapEntry(0x6060, 0, 8)};
+    rpdo_[0].map_count = 6;
+    rpdo_[1].map = {PdoMapEntry(0x6040, 0, 16), PdoMapEntry(0x6071, 0, 16)};
+    rpdo_[1].map_count = 2;
+    tpdo_[0].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x6064, 0, 32),
+                    PdoMapEntry(0x6077, 0, 16), PdoMapEntry(0x6061, 0, 8)};
+    tpdo_[0].map_count = 4;
+    tpdo_[1].map = {PdoMapEntry(0x6041, 0, 16), PdoMapEntry(0x6064, 0, 32),
+                    PdoMapEntry(0x606C, 0, 32), PdoMapEntry(0x6077, 0, 16)};
+    tpdo_[1].map_count = 4;
+  }
   for (auto& p : rpdo_) p.Register(o, n);
   for (auto& p : tpdo_) p.Register(o, n);
 
@@ -202,6 +245,7 @@ void Sgd7sNode::ResetCommunication() noexcept {
   uint8_t keep = fault_reg_;
   emcy_.Reset();
   emcy_.error_register = keep;
+  comm_conditions_ = 0;  // the communication objects restart
   hb_producer_.Reset();
   hb_consumer_.Reset();
   hb_lost_ = false;
@@ -281,9 +325,10 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     if (st == NmtState::kStopped) return;
     SyncEvent ev = sync_.OnFrame(f);
     if (ev == SyncEvent::kBadLength) {
-      emcy_.Raise(kEmcySyncLength, kErrRegCommunication);
+      RaiseComm(kCommSyncLength, kEmcySyncLength);
       return;
     }
+    ClearComm(kCommSyncLength | kCommSyncLost);
     sync_seen_ = true;
     if (st == NmtState::kOperational) {
       for (auto& p : rpdo_) p.ApplySync();
@@ -306,10 +351,15 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
       if (!p.valid() || p.cob() != id) continue;
       switch (p.OnFrame(f)) {
         case Rpdo::Result::kTooShort:
-          emcy_.Raise(kEmcyPdoLength, kErrRegCommunication);
+          RaiseComm(kCommPdoShort, kEmcyPdoLength);
           break;
         case Rpdo::Result::kTooLong:
-          emcy_.Raise(kEmcyPdoLengthExceeded, kErrRegCommunication);
+          ClearComm(kCommPdoShort | kCommRpdoTimeout);
+          RaiseComm(kCommPdoLong, kEmcyPdoLengthExceeded);
+          break;
+        case Rpdo::Result::kBuffered:
+        case Rpdo::Result::kApplied:
+          ClearComm(kCommPdoShort | kCommPdoLong | kCommRpdoTimeout);
           break;
         default:
           break;
@@ -318,6 +368,21 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     }
   }
   // Not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
+}
+
+void Sgd7sNode::RaiseComm(uint8_t bit, uint16_t code) noexcept {
+  comm_conditions_ |= bit;
+  emcy_.Raise(code, kErrRegCommunication);
+}
+
+void Sgd7sNode::ClearComm(uint8_t bits) noexcept {
+  if ((comm_conditions_ & bits) == 0) return;
+  comm_conditions_ &= static_cast<uint8_t>(~bits);
+  if (comm_conditions_ != 0) return;
+  // A latched fault of the communication class (SYNC or heartbeat loss with power on) keeps the
+  // bit until its fault reset.
+  if ((fault_reg_ | (pending_fault_ ? pending_reg_ : 0)) & kErrRegCommunication) return;
+  emcy_.Clear(kErrRegCommunication);
 }
 
 void Sgd7sNode::RaiseFault(uint16_t code, uint8_t reg) noexcept {
@@ -384,22 +449,21 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     if (power)
       RaiseFault(kEmcyHeartbeat, kErrRegCommunication);
     else
-      emcy_.Raise(kEmcyHeartbeat, kErrRegCommunication);
+      RaiseComm(kCommHeartbeat, kEmcyHeartbeat);
   } else if (hb_lost_ && !hb_consumer_.any_lost()) {
     hb_lost_ = false;
-    if (pending_fault_ != kEmcyHeartbeat && error_code_ != kEmcyHeartbeat)
-      emcy_.Clear(kErrRegCommunication);
+    ClearComm(kCommHeartbeat);
   }
   if (nmt_.state() == NmtState::kOperational) {
     for (auto& p : rpdo_)
-      if (p.ProcessDeadline(elapsed_us)) emcy_.Raise(kEmcyRpdoTimeout, kErrRegCommunication);
+      if (p.ProcessDeadline(elapsed_us)) RaiseComm(kCommRpdoTimeout, kEmcyRpdoTimeout);
     for (auto& p : tpdo_) p.ProcessTimer(elapsed_us, tx);
   }
   if (sync_.Process(elapsed_us, nmt_.state() == NmtState::kOperational) == SyncEvent::kTimeout) {
     if (power)
       RaiseFault(kEmcyCommunication, kErrRegCommunication);
     else
-      emcy_.Raise(kEmcyCommunication, kErrRegCommunication);
+      RaiseComm(kCommSyncLost, kEmcyCommunication);
   }
   if (motor_.overspeed(motor_velocity_)) RaiseFault(kEmcyOverspeed, kErrRegProfile);
   if (motor_.overloaded()) RaiseFault(kEmcyOverload, kErrRegCurrent);
@@ -449,7 +513,9 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     error_code_ = 0;
     fault_reg_ = 0;
     pending_fault_ = 0;
-    emcy_.Clear(0xFF);
+    // Communication conditions still present keep their bit (CiA 301: the register shows what
+    // is present); the rest clears, EMCY 0x0000 once the register is 0.
+    emcy_.Clear(comm_conditions_ ? static_cast<uint8_t>(0xFF & ~kErrRegCommunication) : 0xFF);
   }
   if (sm_.state() != State::kOperationEnabled && sm_.state() != State::kQuickStopActive)
     vel_integral_ = 0;

@@ -28,8 +28,20 @@ struct DriveIdentity {
   uint32_t serial_base = 0x52000000;   ///< 0x1018:4 = serial_base + node-ID
 };
 
+/// Default PDO maps after power-on / reset communication (drives/README.md "PDO maps").
+enum class PdoProfile : uint8_t {
+  kFd,       ///< CAN FD (default): RPDO1 15 B (16 on the wire), TPDO1 9 B (12 on the wire)
+  kClassic,  ///< classic CAN, every default PDO <= 8 B: RPDO1 6040+6071 (CST), RPDO2 6040+607A
+             ///< (CSP), RPDO3 6040+60FF (CSV), TPDO1 6041+6064+6077 (8 B); TPDO2 6041+606C (off)
+};
+/// "fd" / "classic".
+const char* PdoProfileName(PdoProfile p) noexcept;
+/// Parses "fd" / "classic"; false for anything else.
+bool ParsePdoProfile(const char* name, PdoProfile* out) noexcept;
+
 struct Sgd7sConfig {
   DriveIdentity identity;
+  PdoProfile pdo_profile = PdoProfile::kFd;  ///< default PDO maps
   MotorConfig motor;
   bool main_power_on = true;  ///< statusword bit 4 (voltage enabled)
   /// Time in Fault reaction active (torque off, coasting) before Fault, µs.
@@ -94,6 +106,11 @@ class Sgd7sNode {
   void RaiseFault(uint16_t code, uint8_t reg) noexcept;
   double Demand(double dt_s) noexcept;
   void UpdateStatusword() noexcept;
+  /// CiA 301 error register: communication condition `bit` (kComm*) is present / has gone. When
+  /// no communication condition is left (and no latched fault holds the communication bit), the
+  /// bit clears; the register at 0 sends EMCY 0x0000 (error reset).
+  void RaiseComm(uint8_t bit, uint16_t code) noexcept;
+  void ClearComm(uint8_t bit) noexcept;
 
   uint8_t node_id_;
   Sgd7sConfig cfg_;
@@ -168,6 +185,8 @@ class Sgd7sNode {
   bool hb_lost_ = false;
   uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
+  /// Communication conditions present (kComm* bits): what keeps 0x1001 bit 4 set.
+  uint8_t comm_conditions_ = 0;
 };
 
 }  // namespace rapr::drives

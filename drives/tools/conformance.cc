@@ -242,6 +242,21 @@ class Suite {
     g->UploadU32(0x6040, 0, &cw);
     Check("pdo", "RPDO too short -> EMCY 0x8210, not applied",
           g->SawEmcy(kEmcyPdoLength) && cw == 0, "0x6040 = " + Hex(cw, 4));
+    // CiA 301: the error register shows what is present; the condition gone -> 0x1001 = 0 and
+    // EMCY 0x0000 (error reset).
+    uint32_t reg_set = 0, reg_after = 0;
+    g->UploadU32(0x1001, 0, &reg_set);
+    g->ClearRx();
+    uint8_t right[16] = {0x06};
+    g->Send(MakeFrame(Cob(0x200), right, 16));  // 15 mapped, FD-padded 16
+    g->SendSync();
+    g->Step();
+    const bool reset_emcy = g->SawEmcy(kEmcyNoError);
+    g->UploadU32(0x1001, 0, &reg_after);
+    Check("emcy", "0x1001 clears when the error is gone (valid RPDO) -> EMCY 0x0000",
+          (reg_set & kErrRegCommunication) && reg_after == 0 && reset_emcy,
+          "0x1001 " + Hex(reg_set, 2) + " -> " + Hex(reg_after, 2) +
+              (reset_emcy ? ", EMCY 0x0000" : ", no EMCY 0x0000"));
     g->ClearRx();
     uint8_t longer[24] = {0x06};
     g->Send(MakeFrame(Cob(0x200), longer, 24));  // 15 mapped, FD-padded 16: 24 is too long
@@ -256,6 +271,21 @@ class Suite {
     g->Step();
     Check("pdo", "SYNC with a counter byte while 0x1019 = 0 -> EMCY 0x8240",
           g->SawEmcy(kEmcySyncLength), "");
+    {
+      auto y = Fresh();
+      Operational(*y);
+      y->Send(MakeFrame(0x080, &one, 1));
+      y->Step();
+      uint32_t reg_bad = 0, reg_sync = 1;
+      y->UploadU32(0x1001, 0, &reg_bad);
+      y->ClearRx();
+      y->SendSync();
+      y->Step();
+      y->UploadU32(0x1001, 0, &reg_sync);
+      Check("emcy", "0x1001 clears at the next valid SYNC -> EMCY 0x0000",
+            (reg_bad & kErrRegCommunication) && reg_sync == 0 && y->SawEmcy(kEmcyNoError),
+            "0x1001 " + Hex(reg_bad, 2) + " -> " + Hex(reg_sync, 2));
+    }
     // Event-driven TPDO and RPDO deadline.
     auto e = Fresh();
     bool cfg = e->DownloadU32(0x1801, 1, 0x80000000u | Cob(0x280), 4) == 0 &&
@@ -484,17 +514,17 @@ class Suite {
       NotRun("fault", "I2t overload at peak torque: fault reset -> Switch on disabled, EMCY 0x0000",
              load);
     } else {
-    FaultCase(
-        "overspeed", kEmcyOverspeed, none,
-        [&](NodeHarness& h) {
-          h.motor_velocity_rad_per_s = 1.2 * opt_.node_config.motor.overspeed_rpm * M_PI / 30;
-          h.Cycle(0x0F, 0);
-        },
-        [](NodeHarness& h) { h.motor_velocity_rad_per_s = 0; }, 20);
-    FaultCase(
-        "I2t overload at peak torque", kEmcyOverload, none,
-        [](NodeHarness& h) { h.Cycle(0x0F, 3000, 10, 0, 0, 3000); },
-        [](NodeHarness& h) { h.Steps(10000); }, 30000);
+      FaultCase(
+          "overspeed", kEmcyOverspeed, none,
+          [&](NodeHarness& h) {
+            h.motor_velocity_rad_per_s = 1.2 * opt_.node_config.motor.overspeed_rpm * M_PI / 30;
+            h.Cycle(0x0F, 0);
+          },
+          [](NodeHarness& h) { h.motor_velocity_rad_per_s = 0; }, 20);
+      FaultCase(
+          "I2t overload at peak torque", kEmcyOverload, none,
+          [](NodeHarness& h) { h.Cycle(0x0F, 3000, 10, 0, 0, 3000); },
+          [](NodeHarness& h) { h.Steps(10000); }, 30000);
     }
     uint8_t op = 5;
     FaultCase(
@@ -546,7 +576,10 @@ std::string FormatConformanceTable(const std::vector<ConformanceCheck>& checks,
     not_run += c.not_run;
     if (failures_only && (c.pass || c.not_run)) continue;
     std::snprintf(line, sizeof(line), "%3d  %-*s  %-*s  %-4s  %s\n", i, static_cast<int>(wg),
-                  c.group.c_str(), static_cast<int>(wn), c.name.c_str(), c.pass ? "ok" : c.not_run ? "n/r" : "FAIL",
+                  c.group.c_str(), static_cast<int>(wn), c.name.c_str(),
+                  c.pass      ? "ok"
+                  : c.not_run ? "n/r"
+                              : "FAIL",
                   c.detail.c_str());
     o << line;
   }

@@ -74,7 +74,17 @@ bool NodeServer::WaitAndPoll(int64_t timeout_ns) {
 
 bool NodeServer::RunCycle(uint32_t us) {
   if (!Poll()) return false;
-  Cycle(us);
+  if (load.enabled) {
+    node_->Process(us, *io_.out);
+    load.Step(node_->applied_torque_Nm(), us * 1e-6);
+    plant.motor_angle_rad = load.angle_rad;
+    plant.motor_velocity_rad_per_s = load.velocity_rad_per_s;
+    node_->SamplePlant(plant.motor_angle_rad, plant.motor_velocity_rad_per_s);
+    node_->SendSyncTpdos(*io_.out);
+    ++steps_;
+  } else {
+    Cycle(us);
+  }
   if (!io_.flush()) {
     error_ = "sending the node's frames failed";
     return false;

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "drives/tools/marker_link.h"
+#include "drives/tools/node_load.h"
 
 namespace rapr::drives {
 
@@ -18,7 +19,8 @@ class NodeServer {
   /// Handles every frame receivable now (no waiting). Returns false once a marker with kStepExit
   /// was acknowledged or the bus failed (error()).
   bool Poll();
-  /// One cycle of `us` driven by the caller's clock (no marker): Process, SamplePlant, TPDOs, flush.
+  /// One cycle of `us` driven by the caller's clock (no marker): Process, SamplePlant, TPDOs,
+  /// flush.
   bool RunCycle(uint32_t us);
   /// Blocks up to `timeout_ns` for frames, then Poll().
   bool WaitAndPoll(int64_t timeout_ns);
@@ -30,6 +32,8 @@ class NodeServer {
   uint64_t power_cycles() const noexcept { return power_cycles_; }
   const char* error() const noexcept { return error_; }
   PlantSample plant;  ///< what the encoder samples (set by markers)
+  /// RunCycle (wall clock) only: a load the drive's torque moves (plant then follows it).
+  NodeLoad load;
 
  private:
   bool HandleMarker(const StepMarker& m);

@@ -61,6 +61,7 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     std::string rpdo = "full";
     bool classic = false, no_brs = false, sync_fd = false;
     int sync_len = 0;
+    std::string pdo_profile;  ///< "" (the --rpdo maps), fd or classic (the drive's profiles)
   };
   auto o = std::make_shared<Opts>();
   timing
@@ -91,7 +92,14 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
                    "send SYNC as a CAN FD frame (default: classic, CiA 301)");
   timing->add_option("--sync-len", o->sync_len, "SYNC payload bytes (0, or 1 with a counter)")
       ->check(CLI::Range(0, 1));
+  timing
+      ->add_option("--pdo-profile", o->pdo_profile,
+                   "The drives' default PDO profile (`rapr plant|node --pdo-profile`): fd (RPDO1 "
+                   "15 B, TPDO1 9 B, CAN FD) or classic (RPDO1 6040h,6071h = 4 B, TPDO1 "
+                   "6041h,6064h,6077h = 8 B, classic CAN frames); overrides --rpdo and --classic")
+      ->check(CLI::IsMember({"fd", "classic"}));
   timing->callback([o, exit_code]() {
+    if (o->pdo_profile == "classic") o->classic = true;
     std::vector<BusTopology> buses;
     if (!o->config.empty()) {
       try {
@@ -125,6 +133,18 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     CycleTraffic t;
     t.rpdo_len = o->rpdo == "full" ? kRpdoFullLen : kRpdoCompactLen;
     t.tpdo_len = kTpdoCompactLen;
+    std::string rpdo_desc = o->rpdo, tpdo_desc = "6041h,6064h,606Ch,6077h";
+    if (o->pdo_profile == "fd") {  // the FD profile's defaults as the drive has them
+      t.rpdo_len = kRpdoFullLen;
+      t.tpdo_len = 9;
+      rpdo_desc = "fd profile RPDO1";
+      tpdo_desc = "fd profile TPDO1 6041h,6064h,6077h,6061h";
+    } else if (o->pdo_profile == "classic") {
+      t.rpdo_len = kRpdoCompactLen;
+      t.tpdo_len = 8;
+      rpdo_desc = "classic profile RPDO1 6040h,6071h";
+      tpdo_desc = "classic profile TPDO1 6041h,6064h,6077h";
+    }
     t.sync_fd = o->sync_fd;
     t.sync_len = static_cast<uint8_t>(o->sync_len);
     bool fit = true;
@@ -149,9 +169,9 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
     }
     std::printf(
         "# per cycle and bus: 1 SYNC (%u B, %s) + per drive 1 RPDO (%s, %u B) + 1 TPDO "
-        "(6041h,6064h,606Ch,6077h, %u B)\n",
-        t.sync_len, t.sync_fd && !o->classic ? "FD" : "classic", o->rpdo.c_str(), t.rpdo_len,
-        t.tpdo_len);
+        "(%s, %u B)\n",
+        t.sync_len, t.sync_fd && !o->classic ? "FD" : "classic", rpdo_desc.c_str(), t.rpdo_len,
+        tpdo_desc.c_str(), t.tpdo_len);
     PrintTiming(buses, t, o->period_us, &fit);
     std::printf("%s\n", fit ? "all buses fit the cycle" : "a bus does NOT fit the cycle");
     *exit_code = fit ? kExitOk : kExitFailed;

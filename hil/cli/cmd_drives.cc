@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "drives/canopen_drive_system.h"
-#include "plugin/tick/drive_config.h"
 #include "drives/tools/conformance.h"
 #include "drives/tools/eds.h"
 #include "drives/tools/marker_link.h"
@@ -23,6 +22,7 @@
 #include "hil/bus/transport.h"
 #include "hil/cli/bus_frame_io.h"
 #include "hil/cli/command_registry.h"
+#include "plugin/tick/drive_config.h"
 
 // Allocation counter for `rapr bench drives`: a weak replacement of the global operator new, so a
 // stronger one elsewhere in `rapr` wins without a link error (the bench then says it cannot count).
@@ -60,8 +60,15 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
   auto* eds = app.add_subcommand("eds", "Write the CiA 306 EDS of the emulated SGD7S drive");
   auto out = std::make_shared<std::string>();
   eds->add_option("-o,--output", *out, "Output file (default: stdout)");
+  auto profile = std::make_shared<std::string>("fd");
+  eds->add_option("--pdo-profile", *profile,
+                  "fd (default, drives/sgd7s-emulated.eds) or classic "
+                  "(drives/sgd7s-emulated-classic.eds)")
+      ->check(CLI::IsMember({"fd", "classic"}));
   eds->callback([=]() {
-    std::string text = rapr::drives::Sgd7sEds();
+    rapr::drives::PdoProfile p = rapr::drives::PdoProfile::kFd;
+    rapr::drives::ParsePdoProfile(profile->c_str(), &p);
+    std::string text = rapr::drives::Sgd7sEds(p);
     if (out->empty()) {
       std::cout << text;
     } else {
@@ -91,14 +98,16 @@ CommandRegistrar reg_drives(70, [](CLI::App& app, int* exit_code) {
   conf->add_option("--expect-product", o->product, "Expected 0x1018:2 (default 0x02200301)");
   conf->add_option("--expect-revision", o->revision, "Expected 0x1018:3");
   conf->add_flag("--failures", o->failures_only, "Print only the failed checks");
-  conf->add_option("--bus", o->bus,
-                   "Test the node behind this bus (socketcan:<if>, dds:<bus>; it must answer step "
-                   "markers, e.g. `rapr node --bus SPEC --node N`); inproc:<name> runs that node in "
-                   "a second thread. Default: an emulated node in this process");
+  conf->add_option(
+      "--bus", o->bus,
+      "Test the node behind this bus (socketcan:<if>, dds:<bus>; it must answer step "
+      "markers, e.g. `rapr node --bus SPEC --node N`); inproc:<name> runs that node in "
+      "a second thread. Default: an emulated node in this process");
   conf->add_option("--timeout-ms", o->timeout_ms,
                    "With --bus: wall time the node has to answer one step (default 3000)")
       ->check(CLI::Range(10, 600000));
-  conf->add_flag("--stop-node", o->stop_node, "With --bus: ask the node process to exit at the end");
+  conf->add_flag("--stop-node", o->stop_node,
+                 "With --bus: ask the node process to exit at the end");
   conf->add_option("--clock", o->clock,
                    "With --bus: lockstep (default; the node answers step markers and carries the "
                    "bench's plant) or wall (any CANopen node, e.g. a real drive: wall-clock steps, "

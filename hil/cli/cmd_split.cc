@@ -10,6 +10,7 @@
 
 #include "hil/bus/bus_config.h"
 #include "hil/cli/command_registry.h"
+#include "hil/split/external_plant.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
 #include "hil/split/split_run.h"
@@ -25,6 +26,8 @@ struct SplitArgs {
   int peer_timeout_ms = 1000, start_timeout_ms = 30000, loss_cycles = 20;
   long long die_at_tick = -1;
   bool realtime = false, quiet = false;
+  // `rapr plant` for an external master.
+  std::string clock = "lockstep", physics_start = "all-enabled", pdo_profile = "fd";
 };
 
 void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
@@ -99,9 +102,52 @@ int Report(const split::SplitResult& r) {
 CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
   auto pa = std::make_shared<SplitArgs>();
   auto* plant = app.add_subcommand(
-      "plant", "Split HIL: MuJoCo + nine emulated drives on the buses; waits for a controller");
+      "plant",
+      "Split HIL: MuJoCo + nine emulated drives on the buses; waits for our controller "
+      "(--clock lockstep) or serves any CANopen master (--clock sync|wall)");
   AddSplitOptions(plant, pa.get());
-  plant->callback([=]() { *exit_code = Report(split::RunPlant(ToOptions(*pa))); });
+  plant
+      ->add_option("--clock", pa->clock,
+                   "lockstep: our `rapr controller` (cycle markers 0x7F0/0x7F1, default); sync: "
+                   "any CANopen master, the physics steps once per SYNC (deterministic); wall: any "
+                   "master, 2 kHz real time, the drives' own SYNC-loss and RPDO timeouts")
+      ->check(CLI::IsMember({"lockstep", "sync", "wall"}))
+      ->capture_default_str();
+  plant
+      ->add_option("--physics-start", pa->physics_start,
+                   "sync/wall: when the physics starts (until then frozen, the encoders read the "
+                   "initial pose): all-enabled (every drive in Operation enabled), any-enabled, "
+                   "immediate")
+      ->check(CLI::IsMember({"all-enabled", "any-enabled", "immediate"}))
+      ->capture_default_str();
+  plant
+      ->add_option("--pdo-profile", pa->pdo_profile,
+                   "sync/wall: the drives' default PDO maps: fd (CAN FD, 16/12-byte PDOs) or "
+                   "classic (every PDO <= 8 bytes)")
+      ->check(CLI::IsMember({"fd", "classic"}))
+      ->capture_default_str();
+  plant->callback([=]() {
+    if (pa->clock == "lockstep") {
+      if (pa->pdo_profile != "fd" || pa->physics_start != "all-enabled")
+        throw Exit{kExitBadInput,
+                   "plant: --pdo-profile and --physics-start are for --clock sync|wall (an "
+                   "external master); the lockstep plant serves `rapr controller`"};
+      *exit_code = Report(split::RunPlant(ToOptions(*pa)));
+      return;
+    }
+    if (pa->realtime)
+      throw Exit{kExitBadInput, "plant: --realtime is for --clock lockstep; use --clock wall"};
+    split::ExternalPlantOptions eo;
+    eo.split = ToOptions(*pa);
+    eo.clock = pa->clock == "sync" ? split::ExternalClock::kSync : split::ExternalClock::kWall;
+    eo.start = pa->physics_start == "immediate"     ? split::PhysicsStart::kImmediate
+               : pa->physics_start == "any-enabled" ? split::PhysicsStart::kAnyEnabled
+                                                    : split::PhysicsStart::kAllEnabled;
+    drives::ParsePdoProfile(pa->pdo_profile.c_str(), &eo.pdo_profile);
+    split::ExternalPlantResult r = split::RunExternalPlant(eo);
+    if (!r.commands_path.empty()) std::cout << "commands: " << r.commands_path << "\n";
+    *exit_code = Report(r.split);
+  });
 
   auto ca = std::make_shared<SplitArgs>();
   auto* ctl = app.add_subcommand(
@@ -133,6 +179,30 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
     std::string err = split::RunInProcessReference(*rs, SourceDir(), *ro);
     if (!err.empty()) throw Exit{kExitBadInput, "split reference: " + err};
     std::cout << "reference: " << *ro << "/log.csv (every column, exact)\n";
+    *exit_code = kExitOk;
+  });
+  struct ReplayArgs {
+    std::string scenario, commands, out = "runs/split-replay", profile = "fd";
+  };
+  auto ra = std::make_shared<ReplayArgs>();
+  auto* rep = sp->add_subcommand(
+      "replay",
+      "Replay the commands.csv of an external-master `rapr plant --clock sync` run through the "
+      "in-process path (our master, MemoryBus, the same drives and plant): OUT/plant.csv");
+  rep->add_option("scenario", ra->scenario, "Scenario file of the run")->required();
+  rep->add_option("commands", ra->commands, "commands.csv of the run")->required();
+  rep->add_option("--out", ra->out, "Output folder")->capture_default_str();
+  rep->add_option("--pdo-profile", ra->profile, "The drives' default PDO maps (fd, classic)")
+      ->check(CLI::IsMember({"fd", "classic"}))
+      ->capture_default_str();
+  rep->callback([=]() {
+    drives::PdoProfile p = drives::PdoProfile::kFd;
+    drives::ParsePdoProfile(ra->profile.c_str(), &p);
+    uint64_t ticks = 0;
+    const std::string err =
+        split::RunCommandReplay(ra->scenario, SourceDir(), ra->commands, ra->out, p, &ticks);
+    if (!err.empty()) throw Exit{kExitBadInput, "split replay: " + err};
+    std::cout << "replay: " << ticks << " ticks, " << ra->out << "/plant.csv (exact)\n";
     *exit_code = kExitOk;
   });
   auto ref = std::make_shared<std::string>();

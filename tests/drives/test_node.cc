@@ -274,3 +274,102 @@ TEST_CASE("NMT leaving operational in Operation enabled -> quick stop", "[drive]
   CHECK(h.node().state() == State::kSwitchOnDisabled);  // quick stop done at standstill
   CHECK(h.node().applied_torque_Nm() == 0);
 }
+
+TEST_CASE("error register 0x1001 follows the conditions present, EMCY 0x0000 when all are gone",
+          "[drive][emcy]") {
+  NodeHarness h(3);
+  EnableCst(h);
+  auto reg = [&] {
+    uint32_t v = 0xFF;
+    h.UploadU32(0x1001, 0, &v);
+    return v;
+  };
+  auto resets = [&] {
+    int n = 0;
+    for (const Frame& f : h.rx())
+      n += f.cob_id() == 0x083 && f.len == 8 && f.data[0] == 0 && f.data[1] == 0;
+    return n;
+  };
+  REQUIRE(reg() == 0);
+  // Two conditions at once: a short RPDO and a SYNC with a wrong length.
+  h.ClearRx();
+  uint8_t shortpdo[2] = {0x0F, 0};
+  h.Send(MakeFrame(0x203, shortpdo, 2));
+  uint8_t one = 1;
+  h.Send(MakeFrame(0x080, &one, 1));
+  h.Step();
+  CHECK(h.SawEmcy(kEmcyPdoLength));
+  CHECK(h.SawEmcy(kEmcySyncLength));
+  CHECK((reg() & kErrRegCommunication) != 0);
+  // A valid SYNC: the SYNC condition has gone, the RPDO one has not: the bit stays, no reset.
+  h.ClearRx();
+  h.SendSync();
+  h.Step();
+  CHECK((reg() & kErrRegCommunication) != 0);
+  CHECK(resets() == 0);
+  // A valid RPDO: nothing left -> 0x1001 = 0 and exactly one EMCY 0x0000.
+  h.Cycle(0x0F, 0);
+  h.Step();
+  CHECK(reg() == 0);
+  CHECK(resets() == 1);
+  CHECK(h.node().state() == State::kOperationEnabled);  // one-off errors do not fault
+  // A latched fault keeps its bits until the fault reset, even when the cause is gone.
+  h.ClearRx();
+  REQUIRE(h.DownloadU32(0x2F00, 0, 0x1234, 2) == 0);
+  h.Steps(10);
+  CHECK(h.node().state() == State::kFault);
+  CHECK((reg() & kErrRegManufacturer) != 0);
+  CHECK(resets() == 0);
+}
+
+TEST_CASE("classic PDO profile: every default PDO fits 8 bytes, CST without remapping",
+          "[drive][pdo]") {
+  Sgd7sConfig cfg;
+  cfg.pdo_profile = PdoProfile::kClassic;
+  NodeHarness h(2, cfg);
+  h.Boot();
+  REQUIRE(h.DownloadU32(0x6060, 0, 10, 1) == 0);
+  uint32_t n = 0;
+  for (uint16_t idx : {0x1600, 0x1601, 0x1602, 0x1A00}) {
+    REQUIRE(h.UploadU32(idx, 0, &n) == 0);
+    uint32_t bits = 0;
+    for (uint8_t s = 1; s <= n; ++s) {
+      uint32_t m = 0;
+      REQUIRE(h.UploadU32(idx, s, &m) == 0);
+      bits += m & 0xFF;
+    }
+    INFO(std::hex << idx);
+    CHECK(bits <= 64);
+    CHECK(bits > 0);
+  }
+  h.Nmt(1, 2);
+  h.Step();
+  auto cycle = [&](uint16_t cw, int16_t tq) {
+    uint8_t d[4];
+    PutU16(d, cw);
+    PutU16(d + 2, static_cast<uint16_t>(tq));
+    h.Send(MakeFrame(0x202, d, 4));
+    h.SendSync();
+    h.Step();
+  };
+  h.ClearRx();
+  cycle(0x06, 0);
+  cycle(0x07, 0);
+  cycle(0x0F, 0);
+  cycle(0x0F, 200);
+  cycle(0x0F, 200);
+  h.Steps(20);
+  CHECK(h.node().state() == State::kOperationEnabled);
+  CHECK_FALSE(h.SawEmcy(kEmcyPdoLength));
+  CHECK_FALSE(h.SawEmcy(kEmcyPdoLengthExceeded));
+  const Frame* t = h.Last(0x182);
+  REQUIRE(t != nullptr);
+  CHECK(t->len == 8);
+  CHECK_FALSE(t->is_fd());
+  CHECK(h.node().applied_torque_Nm() == Approx(1.0).epsilon(1e-3));  // 200 per mille of 5 N m
+  // The FD profile's RPDO1 is 15 bytes: a classic frame cannot carry it.
+  NodeHarness fd(4);
+  fd.Boot();
+  REQUIRE(fd.UploadU32(0x1600, 0, &n) == 0);
+  CHECK(n == 6);
+}

@@ -39,6 +39,24 @@ TEST_CASE("EDS: committed file equals the generator's output", "[eds]") {
   CHECK(ss.str() == Sgd7sEds());
 }
 
+TEST_CASE("EDS: the classic profile's committed file, its PDO maps and frame format", "[eds]") {
+  std::ifstream f(std::string(RAPR_DRIVES_DIR) + "/sgd7s-emulated-classic.eds", std::ios::binary);
+  REQUIRE(f.good());
+  std::stringstream ss;
+  ss << f.rdbuf();
+  CHECK(ss.str() == Sgd7sEds(PdoProfile::kClassic));
+  auto ini = ParseIni(Sgd7sEds(PdoProfile::kClassic));
+  CHECK(ini["FileInfo"]["FileName"] == "sgd7s-emulated-classic.eds");
+  CHECK(ini["1600sub0"]["DefaultValue"] == "0x02");
+  CHECK(ini["1600sub2"]["DefaultValue"] == "0x60710010");
+  CHECK(ini["1401sub1"]["DefaultValue"] == "$NODEID+0x300");  // CSP RPDO valid
+  CHECK(ini["1A00sub0"]["DefaultValue"] == "0x03");
+  CHECK(ini["Comments"]["Line2"].find("classic CAN") != std::string::npos);
+  auto fd = ParseIni(Sgd7sEds());
+  CHECK(fd["Comments"]["Line2"].find("CAN FD") != std::string::npos);
+  CHECK(fd["DeviceInfo"]["BaudRate_1000"] == "1");
+}
+
 TEST_CASE("EDS: well-formed CiA 306 content", "[eds]") {
   auto ini = ParseIni(Sgd7sEds());
   CHECK(ini["DeviceInfo"]["VendorNumber"] == "0x00000539");

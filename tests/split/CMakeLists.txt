@@ -4,7 +4,7 @@
 if(NOT TARGET rapr_split OR NOT TARGET rapr)
   return()
 endif()
-add_executable(test_split test_split.cc)
+add_executable(test_split test_split.cc test_extmaster.cc)
 target_link_libraries(test_split PRIVATE rapr::split Catch2::Catch2 rapr::warnings)
 target_compile_definitions(test_split PRIVATE RAPR_EXE="$<TARGET_FILE:rapr>"
                                               RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
@@ -23,3 +23,9 @@ add_test(NAME split.vcan.guest
                  --include ${PROJECT_SOURCE_DIR}/scenes/robot/rapr9.yaml
                  -- $<TARGET_FILE:test_split> "[vcan]" --durations yes)
 set_tests_properties(split.vcan.guest PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 600)
+# An external CANopen master that is not ours (tests/extmaster/ext_master.py: python3-can on
+# SocketCAN) against `rapr plant --clock sync|wall` over vcan0..2 in the QEMU guest.
+add_test(NAME split.vcan.extmaster
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/extmaster/run_vcan.sh $<TARGET_FILE:rapr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/vcan-guest)
+set_tests_properties(split.vcan.extmaster PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 900)
