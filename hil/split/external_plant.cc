@@ -42,9 +42,17 @@ struct CommandRow {
 // Platform hold and drive figures of a plant-only run (the controller's estimate is not here).
 class PlantMetrics final : public sim::SessionObserver {
  public:
+  explicit PlantMetrics(const drives::DriveBank* bank) : bank_(bank) {}
   void OnTick(sim::Session&, const sim::TickRow& r) noexcept override {
     if (ticks_ == 0) p0_ = r.pose_true;
     ++ticks_;
+    bool enabled = true;
+    for (int k = 0; k < drives::kNumJoints; ++k)
+      enabled &= bank_->drive(k).state() == cia402::State::kOperationEnabled;
+    if (enabled) {
+      ++enabled_ticks_;
+      drift_enabled_ = std::fmax(drift_enabled_, (r.pose_true.p_WP_W - p0_.p_WP_W).norm());
+    }
     drift_ = std::fmax(drift_, (r.pose_true.p_WP_W - p0_.p_WP_W).norm());
     const Eigen::AngleAxisd aa(p0_.R_WB.transpose() * r.pose_true.R_WB);
     rot_ = std::fmax(rot_, std::fabs(aa.angle()) * 180.0 / M_PI);
@@ -57,6 +65,8 @@ class PlantMetrics final : public sim::SessionObserver {
   std::map<std::string, double> Finish() const {
     return {{"ticks", static_cast<double>(ticks_)},
             {"platform_drift_max_m", drift_},
+            {"platform_drift_max_all_enabled_m", drift_enabled_},
+            {"ticks_all_enabled", static_cast<double>(enabled_ticks_)},
             {"platform_drift_final_m", last_drift_},
             {"platform_rotation_max_deg", rot_},
             {"peak_applied_torque_Nm", peak_},
@@ -66,9 +76,10 @@ class PlantMetrics final : public sim::SessionObserver {
   }
 
  private:
-  uint64_t ticks_ = 0, fault_ticks_ = 0, no_sync_ = 0;
+  const drives::DriveBank* bank_;
+  uint64_t ticks_ = 0, fault_ticks_ = 0, no_sync_ = 0, enabled_ticks_ = 0;
   sim::Pose p0_;
-  double drift_ = 0, rot_ = 0, peak_ = 0, closure_ = 0, last_drift_ = 0;
+  double drift_enabled_ = 0, drift_ = 0, rot_ = 0, peak_ = 0, closure_ = 0, last_drift_ = 0;
 };
 
 // The buses for an external master: one endpoint per spec, the nodes split evenly, receiving
@@ -134,7 +145,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
     commands_.reserve(max_ticks + 1);
     if (o.clock == ExternalClock::kWall) {
       rt_.used = true;
-      rt_.latency_name = "SYNC received -> TPDOs sent (plant)";
+      rt_.latency_name = "SYNC received -> its TPDOs sent (plant)";
       rt_.wake_late_ns.Reserve(max_ticks + 200000);
       rt_.period_ns.Reserve(max_ticks + 200000);
       rt_.sync_to_feedback_ns.Reserve(max_ticks + 200000);
@@ -166,12 +177,11 @@ class ExternalPlantDriver final : public sim::TickDriver {
         const int r = WaitSyncCycle(o_.split.start_timeout_ms);
         if (r < 0) continue;  // no SYNC yet: the pre-SYNC wall clock ran the drives
         RunCycle(false, nullptr);
-        ++boot_syncs_;
       } else {
         WallWait();
         RunCycle(false, nullptr);
-        if (sync_this_cycle_) ++boot_syncs_;
       }
+      boot_syncs_ = syncs_;
     }
   }
 
@@ -306,11 +316,22 @@ class ExternalPlantDriver final : public sim::TickDriver {
     }
   }
 
+  // Wall clock: a SYNC is answered at once, as a real drive does: the encoders are sampled (the
+  // plant's state after its last step) and the drives that saw it send their SYNC TPDOs.
+  void AnswerSyncs() noexcept {
+    if (sync_first_ns_ == 0) return;
+    bank_->Sample(state_, tx_);
+    buses_->FlushAll(static_cast<int64_t>(std::llround(plant_->time_s() * 1e9)));
+    rt_.sync_to_feedback_ns.Add(time::MonotonicNs() - sync_first_ns_);
+    sync_first_ns_ = 0;
+  }
+
   // Wall clock: frames as they come until the next deadline.
   void WallWait() noexcept {
     int rr = 0;
     for (;;) {
       for (int b = 0; b < buses_->size(); ++b) Drain(b, false);
+      AnswerSyncs();
       const int64_t left = pacer_->deadline_ns() - time::MonotonicNs();
       if (left <= 0) break;
       buses_->Wait(rr++ % buses_->size(), std::min<int64_t>(left, 200'000));
@@ -323,6 +344,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
     last_wake_ns_ = now;
     ++rt_.cycles;
     for (int b = 0; b < buses_->size(); ++b) Drain(b, false);
+    AnswerSyncs();
   }
 
   // One drive cycle; with `physics` one plant step and a log row.
@@ -357,10 +379,10 @@ class ExternalPlantDriver final : public sim::TickDriver {
       }
       plant_->JointState(&state_);
     }
+    // Sync clock: the cycle's TPDOs (sampled after the step). Wall clock: the encoders follow the
+    // plant; the TPDOs went out when their SYNC came (AnswerSyncs), so none is due here.
     bank_->Sample(state_, tx_);
     buses_->FlushAll(static_cast<int64_t>(std::llround(plant_->time_s() * 1e9)));
-    if (o_.clock == ExternalClock::kWall && sync_this_cycle_ && rt_.used)
-      rt_.sync_to_feedback_ns.Add(time::MonotonicNs() - sync_first_ns_);
     sync_this_cycle_ = false;
     sync_first_ns_ = 0;
     std::fill(synced_.begin(), synced_.end(), false);
@@ -523,7 +545,7 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
   if (!o.split.quiet)
     std::fprintf(stderr, "plant: physics starts after %llu SYNC cycles\n",
                  static_cast<unsigned long long>(driver.boot_syncs()));
-  PlantMetrics metrics;
+  PlantMetrics metrics(bank.get());
   sim::Session session(sc, &driver);
   session.AddObserver(&log);
   session.AddObserver(&metrics);

@@ -150,9 +150,10 @@ TEST_CASE("a node that stops answering: the step that was not acknowledged is na
   CHECK(link.error().find("after 11 steps") != std::string::npos);
 }
 
-TEST_CASE("conformance suite over the in-process transport, node in a second thread: all pass, "
-          "same table as in-process",
-          "[conformance]") {
+TEST_CASE(
+    "conformance suite over the in-process transport, node in a second thread: all pass, "
+    "same table as in-process",
+    "[conformance]") {
   bus::InProcessHub hub;
   NodeThread node(hub, "inproc:leg0", 5);
   cli::BusEndpoint tester("inproc:leg0", "tester", &hub);
@@ -242,4 +243,90 @@ TEST_CASE("a node without the bench: plant and 0x2F00 checks reported not run, t
   }
   CHECK(overspeed_failed);
   CHECK(failed_with_bench >= 1);
+}
+
+TEST_CASE("node load: J w' = tau - b w - c sign(w) against the closed form, stiction",
+          "[link][load]") {
+  NodeLoad l;
+  l.enabled = true;
+  l.inertia_kgm2 = 0.006;
+  l.coulomb_Nm = 0.04;
+  l.viscous_Nms_per_rad = 0.01;
+  const double tau = 0.5, dt = 500e-6;
+  for (int i = 0; i < 2000; ++i) l.Step(tau, dt);  // 1 s
+  // w(t) = (tau - c)/b (1 - exp(-b t / J)); theta = integral.
+  const double a = (tau - l.coulomb_Nm) / l.viscous_Nms_per_rad, k = l.viscous_Nms_per_rad / 0.006;
+  const double w = a * (1 - std::exp(-k * 1.0)), th = a * (1.0 - (1 - std::exp(-k * 1.0)) / k);
+  CHECK(l.velocity_rad_per_s == Approx(w).epsilon(2e-3));
+  CHECK(l.angle_rad == Approx(th).epsilon(2e-3));
+  // Below the Coulomb torque a resting load stays; a moving one is stopped by friction.
+  NodeLoad s = l;
+  s.velocity_rad_per_s = 0;
+  const double th0 = s.angle_rad;
+  for (int i = 0; i < 100; ++i) s.Step(0.03, dt);
+  CHECK(s.velocity_rad_per_s == 0);
+  CHECK(s.angle_rad == th0);
+  for (int i = 0; i < 200000 && l.velocity_rad_per_s != 0; ++i) l.Step(0.0, dt);
+  CHECK(l.velocity_rad_per_s == 0);
+}
+
+TEST_CASE("rapr node --clock wall --load: CST moves the load, CSV regulates its speed",
+          "[link][load]") {
+  bus::InProcessHub hub;
+  cli::BusEndpoint nep("inproc:load", "node", &hub);
+  cli::BusEndpoint tep("inproc:load", "tester", &hub);
+  Sgd7sConfig cfg;
+  cfg.pdo_profile = PdoProfile::kClassic;
+  NodeServer server(5, cfg, nep.io());
+  server.load.enabled = true;
+  server.load.inertia_kgm2 = 0.0051 + 0.0245 / (2.1176 * 2.1176);  // rotor + joint side / N^2
+  server.load.coulomb_Nm = 0.08 / 2.1176;
+  server.load.viscous_Nms_per_rad = 0.02 / (2.1176 * 2.1176);
+  drives::FrameIo t = tep.io();
+  auto send = [&](uint16_t id, std::initializer_list<uint8_t> d) {
+    canopen::Frame f;
+    f.can_id = id;
+    f.len = static_cast<uint8_t>(d.size());
+    std::copy(d.begin(), d.end(), f.data);
+    t.out->Send(f);
+    t.flush();
+  };
+  auto cycles = [&](int n) {
+    for (int i = 0; i < n; ++i) REQUIRE(server.RunCycle(500));
+  };
+  cycles(1);
+  send(0x605, {0x2F, 0x60, 0x60, 0, 10, 0, 0, 0});  // 0x6060 = 10 (CST)
+  send(0x000, {0x01, 5});                           // NMT start
+  cycles(2);
+  for (uint16_t cw : {0x06, 0x07, 0x0F}) {
+    send(0x205, {static_cast<uint8_t>(cw), 0, 0, 0});
+    send(0x080, {});
+    cycles(1);
+  }
+  REQUIRE(server.node().state() == cia402::State::kOperationEnabled);
+  // CST: 200 per mille of 5 N m = 1 N m for 0.2 s accelerates the load.
+  send(0x205, {0x0F, 0, 200, 0});
+  for (int i = 0; i < 400; ++i) {
+    send(0x080, {});
+    cycles(1);
+  }
+  const double J = server.load.inertia_kgm2, c = server.load.coulomb_Nm,
+               b = server.load.viscous_Nms_per_rad;
+  const double w_cst = server.load.velocity_rad_per_s;
+  // w(0.2 s) = (tau - c)/b (1 - exp(-b t / J)); the drive's 250 us torque lag and the RPDO's one
+  // cycle cost < 0.5 %.
+  CHECK(w_cst == Approx((1.0 - c) / b * (1 - std::exp(-b * 0.2 / J))).epsilon(0.01));
+  CHECK(server.load.angle_rad > 0.5 * w_cst * 0.2 * 0.9);
+  // CSV at 3 rad/s (motor side): the drive's velocity loop regulates the load to it.
+  send(0x605, {0x2F, 0x60, 0x60, 0, 9, 0, 0, 0});
+  const int32_t v = static_cast<int32_t>(std::lround(3.0 * (1 << 20) / (2 * M_PI)));
+  send(0x405, {0x0F, 0, static_cast<uint8_t>(v), static_cast<uint8_t>(v >> 8),
+               static_cast<uint8_t>(v >> 16), static_cast<uint8_t>(v >> 24)});
+  for (int i = 0; i < 2000; ++i) {
+    send(0x080, {});
+    cycles(1);
+  }
+  CHECK(server.load.velocity_rad_per_s == Approx(3.0).epsilon(0.02));
+  // The encoder reports the load: 0x606C in the TPDO-free way, over the plant sample.
+  CHECK(server.plant.motor_velocity_rad_per_s == server.load.velocity_rad_per_s);
 }

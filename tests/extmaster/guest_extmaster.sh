@@ -23,7 +23,9 @@ t0=$(cut -d' ' -f1 /proc/uptime)
 ppid=$!
 sleep 1
 /usr/bin/python3 "$PY" --torques "$TORQ" --hold-s "$HOLD" --timeout-s 30
-check "ext_master.py (sync clock): boot, walk, hold, quick stop" $?
+mrc=$?
+check "ext_master.py (sync clock): boot, walk, hold, quick stop" $mrc
+[ $mrc = 0 ] || kill $ppid  # a master that failed leaves the plant waiting
 wait $ppid
 check "rapr plant --clock sync exits 0 after the master's NMT Stop" $?
 cat $OUT/plant-sync.log
@@ -33,7 +35,12 @@ echo "sync run took $(awk -v a=$t0 -v b=$t1 'BEGIN{print b-a}') s in the guest"
 check "rapr split replay of the run's commands" $?
 "$RAPR" split compare $OUT/sync/plant.csv $OUT/replay/plant.csv --tolerance 1e-9 --prefix
 check "the run's log equals the in-process replay to 1e-9" $?
-grep -E '"platform_drift_max_m"|"ticks"' $OUT/sync/metrics.json
+grep -E '"platform_drift|"ticks' $OUT/sync/metrics.json
+# The platform holds while the master keeps all nine enabled: < 1 mm from where it started.
+d=$(sed -n 's/.*"platform_drift_max_all_enabled_m": \([^,]*\),*/\1/p' $OUT/sync/metrics.json)
+n=$(sed -n 's/.*"ticks_all_enabled": \([^,]*\),*/\1/p' $OUT/sync/metrics.json)
+awk -v d="$d" -v n="$n" 'BEGIN { exit !(d != "" && d < 0.001 && n >= 4000) }'
+check "the platform holds (drift $d m over $n ticks with all drives enabled)" $?
 
 # Wall clock (demonstration under TCG): no SYNC monitoring (0x1006 = 0), a short hold.
 "$RAPR" plant --clock wall --pdo-profile classic $B --start-timeout-ms 200000 \
@@ -42,6 +49,7 @@ ppid=$!
 sleep 1
 /usr/bin/python3 "$PY" --torques "$TORQ" --hold-s 0.25 --sync-monitor-us 0 --timeout-s 30
 wrc=$?
+[ $wrc = 0 ] || kill $ppid
 wait $ppid
 prc=$?
 cat $OUT/plant-wall.log

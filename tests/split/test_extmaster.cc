@@ -133,7 +133,7 @@ struct MasterOutcome {
 
 // The master's whole run: boot, SDO, walk, hold, quick stop, NMT Stop.
 MasterOutcome RunRawMaster(rapr::bus::InProcessHub* hub, int hold_cycles, bool slow,
-                           int16_t torque_bump = 0) {
+                           uint32_t sync_monitor_us = 500) {
   MasterOutcome out;
   RawMaster m(hub);
   m.slow_ = slow;
@@ -149,7 +149,7 @@ MasterOutcome RunRawMaster(rapr::bus::InProcessHub* hub, int hold_cycles, bool s
   }
   out.booted = booted == 9;
   for (int n = 1; n <= 9; ++n)
-    out.booted &= m.Sdo(n, 0x6060, 0, 10, 1) && m.Sdo(n, 0x1006, 0, 500, 4);
+    out.booted &= m.Sdo(n, 0x6060, 0, 10, 1) && m.Sdo(n, 0x1006, 0, sync_monitor_us, 4);
   const uint8_t start[2] = {0x01, 0};
   for (int b = 0; b < 3; ++b) m.Send(b, Make(0x000, start, 2));
   uint16_t cw[9], sw[9] = {};
@@ -167,7 +167,7 @@ MasterOutcome RunRawMaster(rapr::bus::InProcessHub* hub, int hold_cycles, bool s
   std::memcpy(pos0, pos, sizeof pos);
   for (int k = 0; k < 9; ++k) {
     cw[k] = 0x0F;
-    tq[k] = static_cast<int16_t>(kGravityPerMille[k % 3] + (k == 4 ? torque_bump : 0));
+    tq[k] = kGravityPerMille[k % 3];
   }
   out.held_cycles_ok = true;
   for (int i = 0; i < hold_cycles; ++i) {
@@ -206,7 +206,7 @@ struct Run {
 };
 
 Run RunPair(const std::string& out, int hold, bool slow,
-            rapr::drives::PdoProfile profile = rapr::drives::PdoProfile::kClassic) {
+            rapr::split::ExternalClock clock = rapr::split::ExternalClock::kSync) {
   rapr::bus::InProcessHub hub;
   for (int b = 0; b < 3; ++b) hub.Get("leg" + std::to_string(b));
   rapr::split::ExternalPlantOptions o;
@@ -217,12 +217,13 @@ Run RunPair(const std::string& out, int hold, bool slow,
   o.split.hub = &hub;
   o.split.quiet = true;
   o.split.peer_timeout_ms = 5000;
-  o.clock = rapr::split::ExternalClock::kSync;
-  o.pdo_profile = profile;
+  o.clock = clock;
+  o.pdo_profile = rapr::drives::PdoProfile::kClassic;
   Run r;
   std::thread t([&] { r.plant = rapr::split::RunExternalPlant(o); });
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the plant opens its buses
-  r.master = RunRawMaster(&hub, hold, slow);
+  // Wall clock: no SYNC monitoring (a test thread on a loaded machine is no real-time master).
+  r.master = RunRawMaster(&hub, hold, slow, clock == rapr::split::ExternalClock::kWall ? 0 : 500);
   t.join();
   return r;
 }
@@ -318,6 +319,27 @@ TEST_CASE("external master, sync clock: deterministic whatever the master's pace
   INFO(c.error << " worst " << c.worst);
   CHECK(c.ok);
   CHECK(c.rows == fast.plant.split.ticks);
+}
+
+TEST_CASE("external master, wall clock: the drives run on the 2 kHz clock, figures reported",
+          "[split][extmaster]") {
+  const std::string dir = OutDir("wall");
+  Run r = RunPair(dir, 400, false, rapr::split::ExternalClock::kWall);
+  INFO(r.plant.split.message);
+  REQUIRE(r.plant.split.exit_code == 0);
+  CHECK(r.master.enabled);
+  CHECK(r.master.held_cycles_ok);
+  CHECK(r.master.quick_stopped == 9);
+  CHECK(r.plant.split.ticks > 0);
+  const rapr::time::RtReport& rt = r.plant.split.rt;
+  CHECK(rt.used);
+  CHECK(rt.cycles >= r.plant.split.ticks);      // boot cycles and physics ticks on the pacer
+  CHECK(rt.sync_to_feedback_ns.size() >= 440);  // a latency sample per SYNC answered
+  CHECK(MaxDrift(dir + "/plant.csv", 100) < 1e-3);
+  std::ifstream mj(dir + "/metrics.json");
+  std::stringstream ss;
+  ss << mj.rdbuf();
+  CHECK_THAT(ss.str(), Catch::Contains("sync_to_tpdo_us"));
 }
 
 TEST_CASE("external plant: bad inputs are refused with the reason", "[split][extmaster]") {
