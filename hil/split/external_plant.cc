@@ -274,6 +274,9 @@ class ExternalPlantDriver final : public sim::TickDriver {
     while (!(stop_at_sync && synced_[static_cast<size_t>(b)]) && buses_->port(b).Receive(&f)) {
       any = true;
       if (Deliver(b, f)) {
+        // From the first SYNC on, the drives' time is SYNC time only (no more wall-clock
+        // Process before a cycle: a drive that saw a SYNC would time it out on a slow master).
+        any_sync_ever_ = true;
         if (sync_first_ns_ == 0) sync_first_ns_ = time::MonotonicNs();
         sync_this_cycle_ = true;
         synced_[static_cast<size_t>(b)] = true;
@@ -349,10 +352,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
 
   // One drive cycle; with `physics` one plant step and a log row.
   bool RunCycle(bool physics, sim::TickRow* row) noexcept {
-    if (sync_this_cycle_) {
-      any_sync_ever_ = true;
-      ++syncs_;
-    }
+    if (sync_this_cycle_) ++syncs_;
     bank_->Process(period_us_, tx_, &applied_);
     if (physics) {
       if (commands_.size() < commands_.capacity()) {

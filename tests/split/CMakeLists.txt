@@ -29,3 +29,10 @@ add_test(NAME split.vcan.extmaster
          COMMAND ${PROJECT_SOURCE_DIR}/tests/extmaster/run_vcan.sh $<TARGET_FILE:rapr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/vcan-guest)
 set_tests_properties(split.vcan.extmaster PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# The classic PDO profile in the bus timing model, and `rapr plant` option misuse (exit 2).
+add_test(NAME split.cli.bus_timing_classic_profile
+         COMMAND sh -c "out=$($<TARGET_FILE:rapr> bus timing --pdo-profile classic); rc=$?; echo \"$out\"; test $rc -eq 1 && echo \"$out\" | grep -q 'leg0 .* 4 .* 8 .*745.000 .*149.0%  NO' && $<TARGET_FILE:rapr> bus timing --pdo-profile classic --period-us 1000 | grep -q '745.000 .*74.5%  yes'")
+add_test(NAME split.cli.plant_option_misuse_exits_2
+         COMMAND sh -c "$<TARGET_FILE:rapr> plant --pdo-profile classic ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2 && { $<TARGET_FILE:rapr> plant --clock bogus ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2; } && { $<TARGET_FILE:rapr> split replay ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml /nonexistent/commands.csv 2>&1 | grep -q 'cannot be read'; }")
+set_tests_properties(split.cli.bus_timing_classic_profile split.cli.plant_option_misuse_exits_2
+                     PROPERTIES LABELS "unit")

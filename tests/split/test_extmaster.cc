@@ -101,7 +101,7 @@ class RawMaster {
         p_[b]->Send(Make(0x200 + n, d, 4));
       }
       p_[b]->Flush();
-      if (slow_) std::this_thread::sleep_for(std::chrono::microseconds(300));
+      if (slow_) std::this_thread::sleep_for(std::chrono::microseconds(1500));
     }
     for (int b = 0; b < 3; ++b) {
       int got = 0;
@@ -314,6 +314,9 @@ TEST_CASE("external master, sync clock: deterministic whatever the master's pace
   Run slow = RunPair(b, 200, true);
   REQUIRE(fast.plant.split.exit_code == 0);
   REQUIRE(slow.plant.split.exit_code == 0);
+  // 1.5 ms between the buses' SYNCs (3 x 0x1006): the drives' time is SYNC time, no SYNC loss.
+  CHECK(slow.master.emcy == 0);
+  CHECK(fast.master.emcy == 0);
   rapr::split::LogComparison c =
       rapr::split::CompareLogs(a + "/plant.csv", b + "/plant.csv", 0.0, true);
   INFO(c.error << " worst " << c.worst);
