@@ -549,6 +549,7 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
   sim::Session session(sc, &driver);
   session.AddObserver(&log);
   session.AddObserver(&metrics);
+  for (sim::SessionObserver* ob : o.observers) session.AddObserver(ob);
   const sim::SessionResult run = session.Run(sim::SessionOptions{});
   sr.ticks = run.ticks;
   std::string le;

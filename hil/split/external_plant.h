@@ -25,8 +25,10 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "drives/sgd7s/sgd7s_node.h"
+#include "hil/sim/session.h"
 #include "hil/split/split_run.h"
 
 namespace rapr::split {
@@ -44,6 +46,8 @@ struct ExternalPlantOptions {
   ExternalClock clock = ExternalClock::kSync;
   PhysicsStart start = PhysicsStart::kAllEnabled;
   drives::PdoProfile pdo_profile = drives::PdoProfile::kFd;
+  /// More observers of the plant's session (tests: allocation counting on the plant's thread).
+  std::vector<sim::SessionObserver*> observers;
 };
 
 struct ExternalPlantResult {

@@ -5,7 +5,7 @@ if(NOT TARGET rapr_split OR NOT TARGET rapr)
   return()
 endif()
 add_executable(test_split test_split.cc test_extmaster.cc)
-target_link_libraries(test_split PRIVATE rapr::split Catch2::Catch2 rapr::warnings)
+target_link_libraries(test_split PRIVATE rapr::split rapr::test_common Catch2::Catch2 rapr::warnings)
 target_compile_definitions(test_split PRIVATE RAPR_EXE="$<TARGET_FILE:rapr>"
                                               RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_split rapr)

@@ -20,6 +20,7 @@
 #include "hil/sim/log_reader.h"
 #include "hil/split/external_plant.h"
 #include "hil/split/log_compare.h"
+#include "tests/common/alloc_counter.h"
 
 namespace {
 
@@ -205,8 +206,19 @@ struct Run {
   MasterOutcome master;
 };
 
+// Counts the plant thread's heap allocations from its 10th tick to its last.
+struct TickAllocations final : rapr::sim::SessionObserver {
+  void OnTick(rapr::sim::Session&, const rapr::sim::TickRow& r) noexcept override {
+    if (r.tick == 10) at10 = rapr::test::ThreadAllocationCount();
+    if (r.tick >= 10) last = rapr::test::ThreadAllocationCount();
+    ticks = r.tick;
+  }
+  uint64_t at10 = 0, last = 0, ticks = 0;
+};
+
 Run RunPair(const std::string& out, int hold, bool slow,
-            rapr::split::ExternalClock clock = rapr::split::ExternalClock::kSync) {
+            rapr::split::ExternalClock clock = rapr::split::ExternalClock::kSync,
+            TickAllocations* allocs = nullptr) {
   rapr::bus::InProcessHub hub;
   for (int b = 0; b < 3; ++b) hub.Get("leg" + std::to_string(b));
   rapr::split::ExternalPlantOptions o;
@@ -219,6 +231,7 @@ Run RunPair(const std::string& out, int hold, bool slow,
   o.split.peer_timeout_ms = 5000;
   o.clock = clock;
   o.pdo_profile = rapr::drives::PdoProfile::kClassic;
+  if (allocs) o.observers.push_back(allocs);
   Run r;
   std::thread t([&] { r.plant = rapr::split::RunExternalPlant(o); });
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the plant opens its buses
@@ -310,7 +323,10 @@ TEST_CASE("external master (raw frames, classic PDOs): boot, walk, hold, quick s
 TEST_CASE("external master, sync clock: deterministic whatever the master's pace",
           "[split][extmaster]") {
   const std::string a = OutDir("fast"), b = OutDir("slow");
-  Run fast = RunPair(a, 200, false);
+  TickAllocations allocs;
+  Run fast = RunPair(a, 200, false, rapr::split::ExternalClock::kSync, &allocs);
+  CHECK(allocs.ticks == fast.plant.split.ticks);
+  CHECK(allocs.last - allocs.at10 == 0);  // the plant's tick allocates nothing
   Run slow = RunPair(b, 200, true);
   REQUIRE(fast.plant.split.exit_code == 0);
   REQUIRE(slow.plant.split.exit_code == 0);
