@@ -44,9 +44,11 @@ void AddSplitOptions(CLI::App* sub, SplitArgs* a) {
                   "must be 1..9 split evenly in order over the buses");
   sub->add_option("--out", a->out, "Output folder (default runs/split-<scenario name>)");
   sub->add_option("--peer-timeout-ms", a->peer_timeout_ms,
-                  "Lockstep: wall-clock wait for the peer's cycle before it is declared lost")
+                  "Lockstep: wall-clock wait for the peer's cycle before it is declared lost; "
+                  "--clock sync: no SYNC for this long after the physics started = master lost")
       ->capture_default_str();
-  sub->add_option("--start-timeout-ms", a->start_timeout_ms, "Wait for the peer to appear")
+  sub->add_option("--start-timeout-ms", a->start_timeout_ms,
+                  "Wait for the peer to appear (--clock sync|wall: for the physics to start)")
       ->capture_default_str();
   sub->add_option("--loss-cycles", a->loss_cycles,
                   "Cycles run (and logged) after a peer loss; real time: cycles without feedback "
