@@ -4,8 +4,8 @@
 if(NOT TARGET rapr_split OR NOT TARGET rapr)
   return()
 endif()
-add_executable(test_split test_split.cc)
-target_link_libraries(test_split PRIVATE rapr::split Catch2::Catch2 rapr::warnings)
+add_executable(test_split test_split.cc test_extmaster.cc)
+target_link_libraries(test_split PRIVATE rapr::split rapr::test_common Catch2::Catch2 rapr::warnings)
 target_compile_definitions(test_split PRIVATE RAPR_EXE="$<TARGET_FILE:rapr>"
                                               RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_split rapr)
@@ -23,3 +23,16 @@ add_test(NAME split.vcan.guest
                  --include ${PROJECT_SOURCE_DIR}/scenes/robot/rapr9.yaml
                  -- $<TARGET_FILE:test_split> "[vcan]" --durations yes)
 set_tests_properties(split.vcan.guest PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 600)
+# An external CANopen master that is not ours (tests/extmaster/ext_master.py: python3-can on
+# SocketCAN) against `rapr plant --clock sync|wall` over vcan0..2 in the QEMU guest.
+add_test(NAME split.vcan.extmaster
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/extmaster/run_vcan.sh $<TARGET_FILE:rapr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/vcan-guest)
+set_tests_properties(split.vcan.extmaster PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# The classic PDO profile in the bus timing model, and `rapr plant` option misuse (exit 2).
+add_test(NAME split.cli.bus_timing_classic_profile
+         COMMAND sh -c "out=$($<TARGET_FILE:rapr> bus timing --pdo-profile classic); rc=$?; echo \"$out\"; test $rc -eq 1 && echo \"$out\" | grep -q 'leg0 .* 4 .* 8 .*745.000 .*149.0%  NO' && $<TARGET_FILE:rapr> bus timing --pdo-profile classic --period-us 1000 | grep -q '745.000 .*74.5%  yes'")
+add_test(NAME split.cli.plant_option_misuse_exits_2
+         COMMAND sh -c "$<TARGET_FILE:rapr> plant --pdo-profile classic ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2 && { $<TARGET_FILE:rapr> plant --clock bogus ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2; } && { $<TARGET_FILE:rapr> split replay ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml /nonexistent/commands.csv 2>&1 | grep -q 'cannot be read'; }")
+set_tests_properties(split.cli.bus_timing_classic_profile split.cli.plant_option_misuse_exits_2
+                     PROPERTIES LABELS "unit")
