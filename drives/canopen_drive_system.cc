@@ -35,14 +35,16 @@ void CanopenDriveSystem::DeliverToDrives() noexcept {
   Frame f;
   for (int k = 0; k < kNumJoints; ++k) {
     MemoryBus::Port& p = bus_.port(k + 1);
-    while (p.Receive(&f)) drives_.Deliver(k, f, p);
+    while (p.Receive(&f))
+      if (!tap_ || tap_(tap_ctx_, k + 1, &f)) drives_.Deliver(k, f, p);
   }
 }
 
 void CanopenDriveSystem::DeliverToMaster() noexcept {
   Frame f;
   MemoryBus::Port& p = bus_.port(0);
-  while (p.Receive(&f)) master_.master().OnFrame(f, p);
+  while (p.Receive(&f))
+    if (!tap_ || tap_(tap_ctx_, 0, &f)) master_.master().OnFrame(f, p);
 }
 
 void CanopenDriveSystem::WriteCommand(const JointCommand& command) noexcept {

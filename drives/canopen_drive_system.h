@@ -53,6 +53,15 @@ class CanopenDriveSystem final : public DriveSystem {
   /// Power-on of every drive, master boot over the bus (simulated time, at most boot_max_cycles).
   void Reset() noexcept override;
 
+  /// Fault injection on the wire (hil/sim/faults.h): called for every frame a receiver takes off
+  /// the bus (receiver port 0 = the master, k + 1 = joint k's drive) before it is handed over;
+  /// false loses the frame, *f may be altered. nullptr (default): no tap. Set after the boot.
+  using WireTap = bool (*)(void* ctx, int receiver_port, canopen::Frame* f);
+  void SetWireTap(WireTap tap, void* ctx) noexcept {
+    tap_ = tap;
+    tap_ctx_ = ctx;
+  }
+
   /// True when the last Reset() reached Operation enabled on all nodes.
   bool booted() const noexcept { return booted_; }
   Master& master() noexcept { return master_.master(); }
@@ -73,6 +82,8 @@ class CanopenDriveSystem final : public DriveSystem {
   std::array<canopen::FrameSink*, kNumJoints> drive_ports_{};
   PlantJointState last_state_{};
   bool booted_ = false;
+  WireTap tap_ = nullptr;
+  void* tap_ctx_ = nullptr;
 };
 
 }  // namespace rapr::drives

@@ -36,8 +36,13 @@ class DriveBank {
   void PowerOn() noexcept;
   /// Hands a bus frame to joint k's drive; its answers go to `tx`.
   void Deliver(int joint, const canopen::Frame& f, canopen::FrameSink& tx) noexcept {
-    drives_[static_cast<size_t>(joint)]->OnFrame(f, tx);
+    if (powered_[static_cast<size_t>(joint)]) drives_[static_cast<size_t>(joint)]->OnFrame(f, tx);
   }
+  /// Fault injection (hil/sim/faults.h): joint k's drive loses (false) or regains (true) its
+  /// supply. Unpowered, it takes no frames, sends none and applies no torque; power back is a
+  /// power-on (boot-up). PowerOn() powers every drive.
+  void SetPowered(int joint, bool on) noexcept;
+  bool powered(int joint) const noexcept { return powered_[static_cast<size_t>(joint)]; }
   /// Advances every drive by `elapsed_us`; tx[k] is joint k's bus. *applied: the joint-side
   /// torque the drives apply during the next plant step.
   void Process(uint32_t elapsed_us, const std::array<canopen::FrameSink*, kNumJoints>& tx,
@@ -59,6 +64,7 @@ class DriveBank {
   DriveBankConfig cfg_;
   std::array<std::unique_ptr<Sgd7sNode>, kNumJoints> drives_;
   std::array<JointEncoder, kNumJoints> encoders_;
+  std::array<bool, kNumJoints> powered_{};
 };
 
 }  // namespace rapr::drives

@@ -16,11 +16,15 @@ class SyncConsumer {
   uint32_t cob_id = 0x80;        ///< 0x1005 (bit 30 = this node produces; ignored here)
   uint32_t period_us = 0;        ///< 0x1006, 0 = not monitored
   uint8_t counter_overflow = 0;  ///< 0x1019, 0 = SYNC without counter
+  /// SYNCs that may be missed in a row before kTimeout (a device setting, not in the OD): the
+  /// window is (1.5 + missing_tolerated) periods. 0: 1.5 periods.
+  uint8_t missing_tolerated = 0;
 
   bool Matches(const Frame& f) const noexcept { return f.cob_id() == (cob_id & 0x7FF); }
   /// A SYNC frame: kSync (counter() updated) or kBadLength (EMCY 0x8240, frame ignored).
   SyncEvent OnFrame(const Frame& f) noexcept;
-  /// Advances the timeout monitor; kTimeout once when no SYNC came for 1.5 periods after the first.
+  /// Advances the timeout monitor; kTimeout once when no SYNC came for 1.5 (+ missing_tolerated)
+  /// periods after the first.
   SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept;
   void Reset() noexcept {
     since_us_ = 0;

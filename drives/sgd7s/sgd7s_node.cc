@@ -46,6 +46,7 @@ Sgd7sNode::Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config)
   if (node_id < 1 || node_id > 127) throw std::logic_error("sgd7s: node-ID must be 1..127");
   BuildOd();
   sdo_.SetWrittenCallback(&Sgd7sNode::Written, this);
+  sync_.missing_tolerated = cfg_.sync_missing_tolerated;
   PowerOn();
 }
 

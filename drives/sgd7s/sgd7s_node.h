@@ -34,6 +34,9 @@ struct Sgd7sConfig {
   bool main_power_on = true;  ///< statusword bit 4 (voltage enabled)
   /// Time in Fault reaction active (torque off, coasting) before Fault, µs.
   uint32_t fault_reaction_time_us = 2000;
+  /// SYNCs the drive may miss in a row before its SYNC-loss fault (0x8100): the window is
+  /// (1.5 + this) × 0x1006. 0 (default): 1.5 periods. A drive parameter, not in the OD.
+  uint8_t sync_missing_tolerated = 0;
 };
 
 /// Modes of operation (0x6060 / 0x6061); bus values.

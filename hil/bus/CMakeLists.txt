@@ -6,6 +6,7 @@ add_library(rapr_bus STATIC
   socketcan_transport.cc
   bus_spec.cc
   transport_port.cc
+  fault_transport.cc
   bus_config.cc)
 add_library(rapr::bus ALIAS rapr_bus)
 target_include_directories(rapr_bus PUBLIC ${PROJECT_SOURCE_DIR})

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "drives/canopen_drive_system.h"
+#include "hil/sim/faults.h"
 
 namespace rapr::sim {
 
@@ -17,14 +18,16 @@ std::unique_ptr<InProcessDriver> InProcessDriver::Create(const Scenario& sc,
   if (!p->plant_) return nullptr;
   plugin::HilPlugin& P = *p->plant_->plugin();
   p->ctrl_ = std::make_unique<ControllerHalf>(sc, &P.controller_side(), P.robot().home);
-  p->canopen_ = dynamic_cast<drives::CanopenDriveSystem*>(&P.drive_system());
+  p->canopen_ = p->plant_->faults() ? p->plant_->faults()->canopen()
+                                    : dynamic_cast<drives::CanopenDriveSystem*>(&P.drive_system());
   return p;
 }
 
 void InProcessDriver::BeginPhase(size_t pi, const Phase& phase) {
   ctrl_->BeginPhase(pi, plant_->time_s());
   plant_->BeginPhase(phase);
-  plant_->plugin()->SetTargetSource(ctrl_.get());
+  FaultInjection* f = plant_->faults();
+  plant_->plugin()->SetTargetSource(f ? f->WrapTarget(ctrl_.get()) : ctrl_.get());
 }
 
 TickStatus InProcessDriver::Tick(TickRow* row) noexcept {

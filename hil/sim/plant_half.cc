@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include "hil/sim/faults.h"
 #include "hil/sim/operator.h"
 #include "plugin/mujoco/plant_probe.h"
 #include "plugin/mujoco/rapr_plugin.h"
 #include "plugin/scene/scene_generator.h"
+#include "plugin/tick/controller_side.h"
 #include "plugin/tick/drive_config.h"
 
 namespace rapr::sim {
@@ -113,6 +115,11 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
   p->force_adr_ = fs_id >= 0 ? m->sensor_adr[fs_id] : -1;
   p->torque_adr_ = ts_id >= 0 ? m->sensor_adr[ts_id] : -1;
   p->ft_site_ = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  if (!sc.faults.empty() && !opt.install_plugin) {
+    *error =
+        sc.file + ": key 'faults': fault injection runs in-process only (rapr run, rapr faults)";
+    return nullptr;
+  }
   if (opt.install_plugin) {
     p->plugin_ = plugin::CreateInstalled(m, p->d_, *cfg, &sc.controller, error);
     if (!p->plugin_) return nullptr;
@@ -130,10 +137,21 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
                    std::string(ds->master().error());
           return nullptr;
         }
-        P.SetDriveSystem(std::move(ds));
+        drives::CanopenDriveSystem* canopen = ds.get();
+        std::unique_ptr<drives::DriveSystem> sys = std::move(ds);
+        if (!sc.faults.empty()) {
+          p->faults_ = std::make_unique<FaultInjection>(sc, p->platform_body_, p->handle_body_);
+          sys = p->faults_->Wrap(std::move(sys), canopen, tick::JointEncoders(p->robot_));
+        }
+        P.SetDriveSystem(std::move(sys));
       } else {
-        P.SetDriveSystem(std::make_unique<drives::IdealDriveSystem>(
-            tick::IdealDriveConfigFor(p->robot_, cfg->latency_cycles)));
+        std::unique_ptr<drives::DriveSystem> sys = std::make_unique<drives::IdealDriveSystem>(
+            tick::IdealDriveConfigFor(p->robot_, cfg->latency_cycles));
+        if (!sc.faults.empty()) {
+          p->faults_ = std::make_unique<FaultInjection>(sc, p->platform_body_, p->handle_body_);
+          sys = p->faults_->Wrap(std::move(sys), nullptr, tick::JointEncoders(p->robot_));
+        }
+        P.SetDriveSystem(std::move(sys));
       }
     } catch (const std::exception& e) {
       *error = sc.plant_robot_file + ": the drives cannot be built: " + e.what();
@@ -167,6 +185,7 @@ void PlantHalf::BeginPhase(const Phase& ph) noexcept {
 void PlantHalf::ApplyOperator(double tp, TickRow* row) noexcept {
   ApplyOperatorWrench(m_, d_, *op_, handle_body_, handle_start_, R_grip_, tp, &row->op_force_N,
                       &row->op_torque_Nm);
+  if (faults_) faults_->BeginTick(row->tick, m_, d_, &row->op_force_N);
 }
 
 void PlantHalf::JointState(drives::PlantJointState* s) const noexcept {

@@ -27,6 +27,8 @@ struct rapr_plugin;
 
 namespace rapr::sim {
 
+class FaultInjection;
+
 /// Applies the scenario's plant settings to a loaded scene: the timestep (period / substeps), the
 /// energy computation (for the passivity metric) and the joint-friction scale of the nine actuated
 /// joints at `dof_adr` (robot order).
@@ -63,10 +65,13 @@ class PlantHalf {
   int platform_body() const noexcept { return platform_body_; }
   int handle_body() const noexcept { return handle_body_; }
   double time_s() const noexcept { return d_->time; }
+  /// The scenario's fault injection (faults.h), null when it lists no faults.
+  FaultInjection* faults() const noexcept { return faults_.get(); }
 
   /// A phase begins: the operator's grip holds the handle's present orientation.
   void BeginPhase(const Phase& phase) noexcept;
-  /// The operator's wrench at phase time `tp` (into xfrc_applied); the row's op_* columns.
+  /// The operator's wrench at phase time `tp` (into xfrc_applied); the row's op_* columns. With
+  /// faults: then FaultInjection::BeginTick(row->tick) (faults start and end, plant faults).
   void ApplyOperator(double tp, TickRow* row) noexcept;
   /// The joint state the encoders sample (the state after the previous step).
   void JointState(drives::PlantJointState* state) const noexcept;
@@ -91,6 +96,7 @@ class PlantHalf {
   const OperatorSpec* op_ = nullptr;
   Vector3d handle_start_ = Vector3d::Zero();
   Eigen::Matrix3d R_grip_ = Eigen::Matrix3d::Identity();
+  std::unique_ptr<FaultInjection> faults_;
 };
 
 }  // namespace rapr::sim

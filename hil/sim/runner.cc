@@ -9,6 +9,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "hil/sim/fault_metrics.h"
+#include "hil/sim/faults.h"
 #include "hil/sim/inprocess_driver.h"
 #include "hil/sim/metrics.h"
 #include "hil/sim/run_log.h"
@@ -132,6 +134,11 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   session.AddObserver(&metrics);
   Progress progress(opt.progress, sc.name, session.total_ticks());
   session.AddObserver(&progress, 20);
+  std::unique_ptr<FaultMetrics> fault_metrics;
+  if (FaultInjection* f = driver->plant()->faults()) {
+    fault_metrics = std::make_unique<FaultMetrics>(*f);
+    session.AddObserver(fault_metrics.get());
+  }
   for (const auto& [o, n] : opt.observers) session.AddObserver(o, n);
 
   SessionOptions so;
@@ -154,6 +161,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
   const bool stopped = !sr.completed;
   res.metrics = metrics.Finish();
   auto& M = res.metrics;
+  if (fault_metrics) {
+    for (const auto& [k, v] : fault_metrics->Finish()) M[k] = v;
+    res.fault_reaction = fault_metrics->reaction();
+  }
   res.assertions_hold = true;
   for (const Assertion& a : sc.assertions) {
     RunResult::Check c{a.metric, NAN, a.min, a.max, false};

@@ -55,6 +55,8 @@ struct RunResult {
   std::string log_path, metrics_path;
   std::vector<std::string> warnings;  ///< e.g. scene settings the scenario overrides
   time::RtReport realtime;            ///< filled when RunOptions::realtime
+  /// Fault runs: what reacted first to the injected fault (fault_metrics.h), "" when nothing did.
+  std::string fault_reaction;
 };
 
 /// @return the result; never throws for a bad model or a run-time fault (see `error`).

@@ -3,10 +3,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 
+#include "hil/bus/fault_transport.h"
 #include "plugin/robot/workspace.h"
 #include "plugin/robot/workspace_scan.h"
 
@@ -18,31 +21,19 @@ ScenarioError::ScenarioError(const std::string& file, const std::string& key, in
                          (key.empty() ? std::string() : ": key '" + key + "'") + ": " + what) {}
 
 const std::vector<std::string>& KnownMetrics() {
-  static const std::vector<std::string> names = {"tracking_error_max_m",
-                                                 "tracking_error_rms_m",
-                                                 "orientation_error_max_deg",
-                                                 "final_position_error_m",
-                                                 "final_orientation_error_deg",
-                                                 "drift_max_m",
-                                                 "wall_penetration_max_m",
-                                                 "wall_force_max_N",
-                                                 "peak_torque_Nm",
-                                                 "saturation_share",
-                                                 "peak_linear_accel_mps2",
-                                                 "peak_angular_accel_rad_per_s2",
-                                                 "passivity_excess_J",
-                                                 "fault_ticks",
-                                                 "closure_violation_max_m",
-                                                 "fk_error_max_m",
-                                                 "replay_error_max_m",
-                                                 "force_velocity_phase_deg",
-                                                 "admittance_mass_kg",
-                                                 "admittance_damping_Ns_per_m",
-                                                 "max_tilt_reached_deg",
-                                                 "max_torsion_reached_deg",
-                                                 "max_horizontal_offset_m",
-                                                 "max_vertical_offset_m",
-                                                 "ticks"};
+  static const std::vector<std::string> names = {
+      "tracking_error_max_m", "tracking_error_rms_m", "orientation_error_max_deg",
+      "final_position_error_m", "final_orientation_error_deg", "drift_max_m",
+      "wall_penetration_max_m", "wall_force_max_N", "peak_torque_Nm", "saturation_share",
+      "peak_linear_accel_mps2", "peak_angular_accel_rad_per_s2", "passivity_excess_J",
+      "fault_ticks", "closure_violation_max_m", "fk_error_max_m", "replay_error_max_m",
+      "force_velocity_phase_deg", "admittance_mass_kg", "admittance_damping_Ns_per_m",
+      "max_tilt_reached_deg", "max_torsion_reached_deg", "max_horizontal_offset_m",
+      "max_vertical_offset_m", "ticks",
+      // fault_metrics.h
+      "fault_detected", "fault_detect_cycles", "fault_safe", "fault_safe_cycles",
+      "fault_zero_torque_cycles", "fault_travel_m", "fault_travel_100ms_m", "fault_peak_speed_mps",
+      "fault_master_safe_stop", "fault_drives_faulted", "fault_peak_torque_after_Nm"};
   return names;
 }
 
@@ -120,6 +111,7 @@ class Node {
     }
   }
   const std::string& path() const { return path_; }
+  const YAML::Node& raw() const { return n_; }
 
  private:
   YAML::Node n_;
@@ -212,6 +204,229 @@ OperatorSpec ReadOperator(const Node& n) {
   return o;
 }
 
+// `target:` of a fault: joint:K (0..8) or a joint name, leg:L (0..2), all, master.
+void ReadTarget(const Node& n, const std::array<std::string, 9>& names, FaultSpec* f) {
+  const std::string t = n.Str();
+  auto index = [&](const std::string& v, int hi) {
+    char* end = nullptr;
+    const long k = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || k < 0 || k > hi)
+      n.Fail("expected " + t.substr(0, t.find(':')) + ":0.." + std::to_string(hi));
+    return static_cast<int>(k);
+  };
+  if (t == "all") return;
+  if (t == "master") {
+    f->master = true;
+    return;
+  }
+  if (t.rfind("joint:", 0) == 0) {
+    f->joint = index(t.substr(6), 8);
+    f->leg = f->joint / 3;
+    return;
+  }
+  if (t.rfind("leg:", 0) == 0) {
+    f->leg = index(t.substr(4), 2);
+    return;
+  }
+  for (int k = 0; k < 9; ++k)
+    if (t == names[k]) {
+      f->joint = k;
+      f->leg = k / 3;
+      return;
+    }
+  n.Fail("expected all, master, joint:0..8, leg:0..2 or a joint name (" + names[0] + " ...)");
+}
+
+uint32_t ReadFrameClasses(const Node& n) {
+  const std::string v = n.Str();
+  if (v == "any") return bus::kAllFrameClasses;
+  if (v == "sync") return bus::ClassBit(bus::FrameClass::kSync);
+  if (v == "rpdo") return bus::ClassBit(bus::FrameClass::kRpdo);
+  if (v == "tpdo") return bus::ClassBit(bus::FrameClass::kTpdo);
+  if (v == "pdo")
+    return bus::ClassBit(bus::FrameClass::kRpdo) | bus::ClassBit(bus::FrameClass::kTpdo);
+  if (v == "heartbeat") return bus::ClassBit(bus::FrameClass::kHeartbeat);
+  if (v == "emcy") return bus::ClassBit(bus::FrameClass::kEmcy);
+  n.Fail("expected any, sync, rpdo, tpdo, pdo, heartbeat or emcy");
+}
+
+void ReadFaults(const Node& list, Scenario& s, const std::array<std::string, 9>& names) {
+  if (!list.IsSeq()) list.Fail("expected a list of faults {at_s | at_tick, kind, ...}");
+  const double T = s.period_us * 1e-6;
+  const uint64_t total = static_cast<uint64_t>(std::llround(s.duration_s() / T));
+  for (size_t i = 0; i < list.Size(); ++i) {
+    Node n = list.At(i);
+    if (!n.IsMap()) n.Fail("expected a fault {at_s | at_tick, kind, ...}");
+    FaultSpec f;
+    f.key = n.path();
+    f.kind_name = n["kind"].Str();
+    using K = FaultSpec::Kind;
+    struct KindInfo {
+      const char* name;
+      K kind;
+      bool canopen;
+      std::initializer_list<const char*> keys;
+    };
+    static const KindInfo kinds[] = {
+        {"drive_fault", K::kDriveFault, true, {"cause", "code"}},
+        {"drive_power_loss", K::kDrivePowerLoss, true, {}},
+        {"encoder_freeze", K::kEncoderFreeze, false, {}},
+        {"encoder_noise", K::kEncoderNoise, false, {"sigma_counts"}},
+        {"encoder_spike", K::kEncoderSpike, false, {"counts"}},
+        {"encoder_jump", K::kEncoderJump, false, {"counts"}},
+        {"frame_loss", K::kFrameLoss, true, {"rate", "frames"}},
+        {"frame_corruption", K::kFrameCorruption, true, {"rate", "frames"}},
+        {"bus_off", K::kBusOff, true, {}},
+        {"sync_jitter", K::kSyncJitter, true, {"jitter_us"}},
+        {"sync_loss", K::kSyncLoss, true, {}},
+        {"heartbeat_loss", K::kHeartbeatLoss, true, {}},
+        {"overrun", K::kOverrun, false, {"ticks"}},
+        {"torque_limit", K::kTorqueLimit, true, {"max_torque_per_mille"}},
+        {"payload", K::kPayload, false, {"mass_kg"}},
+        {"impulse", K::kImpulse, false, {"force_N"}},
+        {"nan", K::kNan, false, {"into"}},
+    };
+    const KindInfo* info = nullptr;
+    for (const KindInfo& k : kinds)
+      if (f.kind_name == k.name) info = &k;
+    if (!info) {
+      std::string all;
+      for (const KindInfo& k : kinds) all += std::string(all.empty() ? "" : ", ") + k.name;
+      n["kind"].Fail("unknown fault kind; expected one of " + all);
+    }
+    f.kind = info->kind;
+    // Only the common keys and the kind's own.
+    if (!n.IsMap()) n.Fail("expected a mapping");
+    {
+      YAML::Node raw = n.raw();
+      for (const auto& kv : raw) {
+        const std::string k = kv.first.as<std::string>();
+        bool ok = k == "kind" || k == "at_s" || k == "at_tick" || k == "duration_s" ||
+                  k == "duration_ticks" || k == "target" || k == "expect";
+        for (const char* a : info->keys) ok |= (k == a);
+        if (!ok) n.Fail("unknown key for kind " + f.kind_name, k);
+      }
+    }
+    if (info->canopen && s.drives != "canopen")
+      n["kind"].Fail(f.kind_name +
+                     " acts on the CANopen drives or their bus: needs `drives: canopen`");
+    if (n.Has("at_s") == n.Has("at_tick")) n.Fail("give at_s or at_tick (one of them)");
+    if (n.Has("at_s")) {
+      const double t = n["at_s"].NonNeg();
+      f.start_tick = static_cast<uint64_t>(std::ceil(t / T - 1e-9)) + 1;
+    } else {
+      const double v = n["at_tick"].Positive();
+      if (v != std::floor(v)) n["at_tick"].Fail("expected a whole number >= 1");
+      f.start_tick = static_cast<uint64_t>(v);
+    }
+    if (f.start_tick > total)
+      n.Fail("after the end of the run (" + std::to_string(total) + " ticks)");
+    if (n.Has("duration_s") && n.Has("duration_ticks"))
+      n.Fail("give duration_s or duration_ticks, not both");
+    if (n.Has("duration_s"))
+      f.duration_ticks =
+          static_cast<uint64_t>(std::max(1.0, std::round(n["duration_s"].Positive() / T)));
+    if (n.Has("duration_ticks")) {
+      const double v = n["duration_ticks"].Positive();
+      if (v != std::floor(v)) n["duration_ticks"].Fail("expected a whole number >= 1");
+      f.duration_ticks = static_cast<uint64_t>(v);
+    }
+    if (n.Has("expect")) f.expect = n["expect"].Str();
+    if (n.Has("target")) ReadTarget(n["target"], names, &f);
+    switch (f.kind) {
+      case K::kDriveFault:
+        if (n.Has("cause") == n.Has("code")) n.Fail("give cause or code (one of them)");
+        if (n.Has("cause")) {
+          const std::string c = n["cause"].Str();
+          if (c == "overcurrent")
+            f.code = 0x2300;
+          else if (c == "i2t")
+            f.code = 0x2310;
+          else if (c == "overtemperature")
+            f.code = 0x4310;
+          else
+            n["cause"].Fail("expected overcurrent, i2t or overtemperature");
+        } else {
+          const double v = n["code"].Positive();
+          if (v != std::floor(v) || v > 0xFFFF) n["code"].Fail("expected an EMCY code 1..0xFFFF");
+          f.code = static_cast<uint16_t>(v);
+        }
+        break;
+      case K::kEncoderNoise:
+        f.sigma_counts = n["sigma_counts"].Positive();
+        break;
+      case K::kEncoderSpike:
+      case K::kEncoderJump:
+        f.counts = n["counts"].Num();
+        if (f.counts == 0 || std::abs(f.counts) > 1e12)
+          n["counts"].Fail("expected a non-zero count below 1e12");
+        if (f.kind == K::kEncoderSpike && f.duration_ticks == 0) f.duration_ticks = 1;
+        break;
+      case K::kFrameLoss:
+      case K::kFrameCorruption:
+        if (n.Has("rate")) {
+          f.rate = n["rate"].Num();
+          if (!(f.rate > 0 && f.rate <= 1)) n["rate"].Fail("expected a probability in (0, 1]");
+        }
+        if (n.Has("frames")) f.frame_classes = ReadFrameClasses(n["frames"]);
+        break;
+      case K::kSyncJitter:
+        f.jitter_us = n["jitter_us"].Positive();
+        if (f.jitter_us >= s.period_us)
+          n["jitter_us"].Fail("must be below the period (" + std::to_string(s.period_us) + " us)");
+        break;
+      case K::kOverrun: {
+        const double v = n["ticks"].Positive();
+        if (v != std::floor(v) || v > 100000) n["ticks"].Fail("expected a whole number 1..100000");
+        f.ticks = static_cast<int>(v);
+        f.duration_ticks = static_cast<uint64_t>(f.ticks);
+        break;
+      }
+      case K::kTorqueLimit: {
+        const double v = n["max_torque_per_mille"].NonNeg();
+        if (v != std::floor(v) || v > 3000)
+          n["max_torque_per_mille"].Fail("expected a whole number 0..3000 (per mille of rated)");
+        f.max_torque_per_mille = static_cast<int>(v);
+        break;
+      }
+      case K::kPayload:
+        f.mass_kg = n["mass_kg"].Num();
+        if (f.mass_kg == 0 || std::abs(f.mass_kg) > 100)
+          n["mass_kg"].Fail("expected a non-zero mass within +-100 kg");
+        break;
+      case K::kImpulse:
+        f.force_N = n["force_N"].Vec<3>();
+        if (f.duration_ticks == 0)
+          f.duration_ticks = static_cast<uint64_t>(std::max(1.0, std::round(0.02 / T)));
+        break;
+      case K::kNan: {
+        const std::string v = n["into"].Str();
+        if (v == "target")
+          f.nan_target = true;
+        else if (v != "encoder")
+          n["into"].Fail("expected encoder or target");
+        if (!f.nan_target && f.joint < 0) n.Fail("a NaN encoder sample needs target: joint:K");
+        break;
+      }
+      default:
+        break;
+    }
+    // Targets each kind takes.
+    const bool one_joint =
+        f.kind == K::kEncoderFreeze || f.kind == K::kEncoderSpike || f.kind == K::kEncoderJump;
+    if (one_joint && f.joint < 0) n.Fail(f.kind_name + " needs target: joint:K");
+    if (f.kind == K::kBusOff && f.leg < 0) n.Fail("bus_off needs target: leg:L");
+    if (f.kind == K::kHeartbeatLoss && !f.master && f.joint < 0)
+      n.Fail("heartbeat_loss needs target: master or joint:K");
+    if (f.master && f.kind != K::kHeartbeatLoss)
+      n["target"].Fail("only heartbeat_loss takes target: master");
+    if (f.joint < 0 && f.leg >= 0 &&
+        (f.kind == K::kDriveFault || f.kind == K::kTorqueLimit || f.kind == K::kEncoderNoise))
+      n["target"].Fail(f.kind_name + " takes all or joint:K");
+    s.faults.push_back(f);
+  }
+  if (s.faults.size() > 16) list.Fail("at most 16 faults per scenario");
+}
 }  // namespace
 
 namespace {
@@ -254,7 +469,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   Node top(root, path, "");
   if (!top.IsMap()) top.Fail("expected a mapping at the top level");
   top.Only({"name", "description", "robot", "scene", "period_us", "substeps", "seed", "drives",
-            "controller", "plant", "phases", "assertions"});
+            "controller", "plant", "phases", "assertions", "faults"});
   namespace fs = std::filesystem;
   fs::path dir = fs::path(path).parent_path();
   s.name = top["name"].Str();
@@ -482,6 +697,7 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     }
     s.phases.push_back(ph);
   }
+  if (top.Has("faults")) ReadFaults(top["faults"], s, robot::JointNames(robot));
   if (top.Has("assertions")) {
     Node a = top["assertions"];
     if (!a.IsMap()) a.Fail("expected a mapping metric: {min: v, max: v}");

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/sim/fault_spec.h"
 #include "plugin/control/controller.h"
 
 namespace rapr::sim {
@@ -101,6 +102,9 @@ struct Scenario {
   control::ControllerConfig controller;
   std::vector<Phase> phases;
   std::vector<Assertion> assertions;
+  /// Faults injected during the run (`faults:`; faults.h). Bus and drive faults need
+  /// `drives: canopen`; in-process runs (`rapr run`) only.
+  std::vector<FaultSpec> faults;
   double duration_s() const {
     double t = 0;
     for (const auto& p : phases) t += p.duration_s;

@@ -1,5 +1,7 @@
 #include "plugin/tick/controller_side.h"
 
+#include <cmath>
+
 namespace rapr::tick {
 
 std::array<drives::JointEncoder, 9> JointEncoders(const robot::RobotDescription& robot) {
@@ -20,6 +22,10 @@ ControllerSide::ControllerSide(const robot::RobotDescription& robot,
       controller_(std::make_unique<control::Controller>(robot, config)),
       encoders_(JointEncoders(robot)) {
   velocity_.Configure(period_s, velocity_filter_hz);
+  // The SGD7S's overspeed trip (drives/sgd7s/motor_model.h: 550 rpm, motor side) on the joint
+  // side, twice, over one period: no real motion moves a joint this far in one tick.
+  constexpr double kOverspeedMotorRadPerS = 550.0 * 2 * M_PI / 60;
+  max_step_rad_ = 2 * kOverspeedMotorRadPerS / robot.actuation.belt_ratio * period_s;
   Reset();
 }
 
@@ -27,6 +33,7 @@ void ControllerSide::Reset() noexcept {
   velocity_.Reset();
   hold_target_set_ = false;
   out_ = control::ControllerOutput{};
+  have_prev_ = stopped_ = false;
 }
 
 void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target* target,
@@ -46,9 +53,20 @@ void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target
     }
     target_ = hold_target_;
   }
+  bool implausible = false;
+  if (have_prev_)
+    for (int k = 0; k < 9; ++k) implausible |= !(std::abs(q_[k] - q_prev_[k]) <= max_step_rad_);
+  q_prev_ = q_;
+  have_prev_ = true;
   controller_->StepFromJoints(qv, qdv, target_, &out_);
+  if (implausible) out_.flags |= kFlagEncoderImplausible;
+  if (implausible || (out_.flags & control::kFlagNotFinite)) stopped_ = true;
+  if (stopped_) {
+    out_.flags |= kFlagSideStopped;
+    out_.tau_Nm.setZero();
+  }
   for (int k = 0; k < 9; ++k) cmd->torque_Nm[k] = out_.tau_Nm[k];
-  cmd->enable = true;
+  cmd->enable = !stopped_;
 }
 
 }  // namespace rapr::tick

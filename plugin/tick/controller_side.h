@@ -16,6 +16,17 @@
 
 namespace rapr::tick {
 
+/// ControllerOutput::flags bits set by ControllerSide (beside control::ControllerFlag's).
+enum ControllerSideFlag : uint32_t {
+  /// The controller side stopped: zero torque and `enable = false` to the drives (a torque-free
+  /// state), latched until Reset(). Causes: the controller's kFlagNotFinite (a NaN/Inf input), or
+  /// kFlagEncoderImplausible.
+  kFlagSideStopped = 1u << 8,
+  /// A joint angle moved more in one tick than the drives' overspeed allows (twice that speed):
+  /// a corrupted or jumping encoder reading, not motion.
+  kFlagEncoderImplausible = 1u << 9,
+};
+
 /// The nine joints' encoders as a robot file describes them (belt ratio, zero offsets).
 std::array<drives::JointEncoder, 9> JointEncoders(const robot::RobotDescription& robot);
 
@@ -29,6 +40,9 @@ class ControllerSide {
   void Reset() noexcept;
 
   /// One tick. `target` null: hold the pose estimated at the first tick after Reset().
+  /// Guards: a non-finite input (the controller's kFlagNotFinite) or an
+  /// implausible encoder step stops the controller side (kFlagSideStopped, latched): zero torque
+  /// and enable = false, which the drives turn into a torque-free state.
   void Tick(const drives::JointFeedback& feedback, const control::Target* target,
             drives::JointCommand* command) noexcept;
 
@@ -41,6 +55,9 @@ class ControllerSide {
   const std::array<double, 9>& qdot_est_rad_per_s() const noexcept { return velocity_.value(); }
   const control::ControllerOutput& output() const noexcept { return out_; }
   const control::Target& target() const noexcept { return target_; }
+  bool stopped() const noexcept { return stopped_; }
+  /// Largest plausible joint step per tick, rad (2 x the drives' overspeed over one period).
+  double max_step_rad() const noexcept { return max_step_rad_; }
 
  private:
   robot::RobotDescription robot_;
@@ -51,6 +68,9 @@ class ControllerSide {
   control::Target target_, hold_target_;
   bool hold_target_set_ = false;
   control::ControllerOutput out_;
+  std::array<double, 9> q_prev_{};
+  bool have_prev_ = false, stopped_ = false;
+  double max_step_rad_ = 0;
 };
 
 }  // namespace rapr::tick

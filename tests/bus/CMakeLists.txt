@@ -1,7 +1,8 @@
 # tests/bus: one Catch2 binary for rapr::bus. Labels: unit (host), dds (Cyclone DDS on loopback),
 # vcan (SocketCAN over vcan inside the QEMU guest; skipped with the reason when the guest cannot boot).
 set(_src test_main.cc alloc_counter.cc transport_checks.cc test_can_timing.cc test_inproc.cc
-         test_socketcan.cc test_alloc.cc test_split.cc test_bus_config.cc)
+         test_socketcan.cc test_alloc.cc test_split.cc test_bus_config.cc
+         test_fault_transport.cc)
 if(RAPR_WITH_DDS)
   list(APPEND _src test_dds.cc)
 endif()

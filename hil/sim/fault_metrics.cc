@@ -1,0 +1,91 @@
+#include "hil/sim/fault_metrics.h"
+
+#include <bitset>
+#include <cmath>
+#include <cstdio>
+
+#include "drives/canopen_drive_system.h"
+#include "hil/sim/faults.h"
+#include "plugin/tick/controller_side.h"
+
+namespace rapr::sim {
+
+FaultMetrics::FaultMetrics(const FaultInjection& faults)
+    : inj_(faults), ticks_100ms_(std::llround(0.1 / (faults.scenario().period_us * 1e-6))) {}
+
+void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
+  const uint64_t t0 = inj_.first_fault_tick();
+  if (t0 == 0 || row.tick < t0) return;
+  const int64_t dt = static_cast<int64_t>(row.tick - t0);
+  if (!started_) {
+    started_ = true;
+    p0_ = row.pose_true.p_WP_W;
+  }
+  drives::CanopenDriveSystem* c = inj_.canopen();
+  const int operational = static_cast<int>(drives::MasterState::kOperational);
+  const bool side = (row.controller_flags & tick::kFlagSideStopped) != 0;
+  bool reacted = side;
+  int drive_out = -1;
+  bool all_safe = true, zero = true;
+  for (int k = 0; k < drives::kNumJoints; ++k) {
+    const double tau = std::abs(row.tau_applied_Nm[k]);
+    peak_tau_ = std::max(peak_tau_, tau);
+    zero &= tau < 1e-3;
+  }
+  if (c) {
+    const drives::MasterState ms = c->master().state();
+    reacted |= row.master_state != operational;
+    safe_stop_ |= ms == drives::MasterState::kSafeStop;
+    for (int k = 0; k < drives::kNumJoints; ++k) {
+      const bool powered = c->drive_bank().powered(k);
+      const cia402::State s = c->drive(k).state();
+      const bool enabled = powered && s == cia402::State::kOperationEnabled;
+      if (powered && (s == cia402::State::kFault || s == cia402::State::kFaultReactionActive))
+        faulted_mask_ |= 1u << k;
+      if (!enabled && drive_out < 0) drive_out = k;
+      reacted |= !enabled;
+      all_safe &= !enabled;
+    }
+  } else {
+    all_safe = zero;
+  }
+  if (reacted && detect_ < 0) {
+    detect_ = dt;
+    if (c && c->master().state() != drives::MasterState::kOperational) {
+      std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
+                    drives::MasterStateName(c->master().state()), c->master().error());
+    } else if (side) {
+      std::snprintf(reaction_, sizeof reaction_, "controller stopped: %s",
+                    (row.controller_flags & tick::kFlagEncoderImplausible)
+                        ? "implausible encoder step"
+                        : "non-finite input");
+    } else if (c && drive_out >= 0) {
+      const drives::Sgd7sNode& n = c->drive(drive_out);
+      std::snprintf(reaction_, sizeof reaction_, "drive %d: %s%s, 0x603F = 0x%04X", drive_out,
+                    c->drive_bank().powered(drive_out) ? "" : "no supply, ",
+                    cia402::StateName(n.state()), n.error_code());
+    }
+  }
+  if (all_safe && safe_ < 0) safe_ = dt;
+  if (zero && zero_ < 0) zero_ = dt;
+  const double travel = (row.pose_true.p_WP_W - p0_).norm();
+  travel_ = std::max(travel_, travel);
+  if (dt <= ticks_100ms_) travel_100ms_ = std::max(travel_100ms_, travel);
+  speed_ = std::max(speed_, row.V_WP_W.head<3>().norm());
+}
+
+std::map<std::string, double> FaultMetrics::Finish() const {
+  return {{"fault_detected", detect_ >= 0 ? 1.0 : 0.0},
+          {"fault_detect_cycles", static_cast<double>(detect_)},
+          {"fault_safe", safe_ >= 0 ? 1.0 : 0.0},
+          {"fault_safe_cycles", static_cast<double>(safe_)},
+          {"fault_zero_torque_cycles", static_cast<double>(zero_)},
+          {"fault_travel_m", travel_},
+          {"fault_travel_100ms_m", travel_100ms_},
+          {"fault_peak_speed_mps", speed_},
+          {"fault_master_safe_stop", safe_stop_ ? 1.0 : 0.0},
+          {"fault_drives_faulted", static_cast<double>(std::bitset<32>(faulted_mask_).count())},
+          {"fault_peak_torque_after_Nm", peak_tau_}};
+}
+
+}  // namespace rapr::sim

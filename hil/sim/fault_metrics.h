@@ -1,0 +1,54 @@
+// The metrics of a fault run (the `fault_*` names of KnownMetrics()), measured tick by tick from
+// the session's rows and the drives' own states, from the first injected fault on:
+//
+//   fault_detected / fault_detect_cycles   the bench reacted: the master left Operational, a drive
+//                                          faulted or left Operation enabled, or the controller
+//                                          side stopped (tick::kFlagSideStopped); cycles from the
+//                                          fault's first tick (0: in that tick), -1 when never
+//   fault_safe / fault_safe_cycles         the safe state: every drive out of Operation enabled
+//                                          (quick stop active, switch-on disabled, fault, ...) or
+//                                          without supply; with the ideal drive, every applied
+//                                          torque zero; -1 when never reached
+//   fault_zero_torque_cycles               every drive's applied torque below 1 mN·m (joint side)
+//   fault_travel_m, fault_peak_speed_mps   platform (MuJoCo) after the fault: the largest distance
+//                                          from where it was at the fault, the largest speed
+//   fault_travel_100ms_m                   the same within the first 100 ms after the fault (the
+//                                          reaction's own motion, before a torque-free robot sinks)
+//   fault_master_safe_stop                 1 when the master was in kSafeStop at some tick
+//   fault_drives_faulted                   how many drives were in Fault at some tick
+//   fault_peak_torque_after_Nm             the largest applied joint torque after the fault
+// OnTick: noexcept, no allocation.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "hil/sim/session.h"
+
+namespace rapr::sim {
+
+class FaultInjection;
+
+class FaultMetrics final : public SessionObserver {
+ public:
+  /// `faults`: the run's injection (drive states; the first fault's tick).
+  explicit FaultMetrics(const FaultInjection& faults);
+  void OnTick(Session& session, const TickRow& row) noexcept override;
+  std::map<std::string, double> Finish() const;
+  /// What reacted first ("" when nothing did): the master's safe-stop reason, the controller
+  /// side's stop, or a drive leaving Operation enabled.
+  const char* reaction() const noexcept { return reaction_; }
+
+ private:
+  const FaultInjection& inj_;
+  bool started_ = false;
+  int64_t ticks_100ms_ = 200;
+  robot::Vector3d p0_ = robot::Vector3d::Zero();
+  int64_t detect_ = -1, safe_ = -1, zero_ = -1;
+  double travel_ = 0, travel_100ms_ = 0, speed_ = 0, peak_tau_ = 0;
+  bool safe_stop_ = false;
+  uint32_t faulted_mask_ = 0;
+  char reaction_[320] = "";
+};
+
+}  // namespace rapr::sim

@@ -1,0 +1,18 @@
+# The SYNC instants jitter by up to +-100 us (uniform) for 0.5 s.
+name: fault_sync_jitter
+description: The SYNC instants jitter by up to +-100 us (uniform) for 0.5 s.
+drives: canopen
+phases:
+  - name: move
+    mode: task
+    duration_s: 1.0
+    trajectory:
+      - move: {offset_m: [0.03, 0, 0], duration_s: 0.6}
+      - hold: 0.4
+faults:
+  - {at_s: 0.3, duration_s: 0.5, kind: sync_jitter, jitter_us: 100, expect: 'ride through'}
+assertions:
+  fault_detected: {max: 0}
+  fault_safe: {max: 0}
+  tracking_error_max_m: {max: 0.005}
+  fault_peak_speed_mps: {max: 0.2}
