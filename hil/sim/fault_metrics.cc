@@ -61,9 +61,11 @@ void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
                         : "non-finite input");
     } else if (c && drive_out >= 0) {
       const drives::Sgd7sNode& n = c->drive(drive_out);
-      std::snprintf(reaction_, sizeof reaction_, "drive %d: %s%s, 0x603F = 0x%04X", drive_out,
-                    c->drive_bank().powered(drive_out) ? "" : "no supply, ",
-                    cia402::StateName(n.state()), n.error_code());
+      if (!c->drive_bank().powered(drive_out))
+        std::snprintf(reaction_, sizeof reaction_, "drive %d: no supply", drive_out);
+      else
+        std::snprintf(reaction_, sizeof reaction_, "drive %d: %s, 0x603F = 0x%04X", drive_out,
+                      cia402::StateName(n.state()), n.error_code());
     }
   }
   if (all_safe && safe_ < 0) safe_ = dt;
