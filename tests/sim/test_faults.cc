@@ -174,3 +174,23 @@ TEST_CASE("faults: a drive fault quick-stops every drive, one lost TPDO cycle do
   CHECK(none.metrics.at("tracking_error_max_m") ==
         Approx(ride.metrics.at("tracking_error_max_m")).margin(1e-4));
 }
+
+TEST_CASE("faults: with the ideal drive, an encoder spike stops the controller side at zero torque",
+          "[faults][alloc]") {
+  Scenario sc = LoadScenario(kSrc + "/scenes/faults/encoder_spike.yaml", kSrc);
+  sc.drives = "ideal";
+  AllocationProbe probe;
+  RunOptions o;
+  o.progress = false;
+  o.write_log = false;
+  o.observers = {{&probe, 1}};
+  const RunResult r = RunScenario(sc, o);
+  REQUIRE(r.completed);
+  const uint64_t worst = probe.worst;
+  CHECK(worst == 0);
+  CHECK(r.metrics.at("fault_detect_cycles") == 0);
+  // The ideal drive's safe state is zero applied torque: one cycle of command latency.
+  CHECK(r.metrics.at("fault_safe_cycles") == 1);
+  CHECK(r.metrics.at("fault_zero_torque_cycles") == 1);
+  CHECK(r.fault_reaction == "controller stopped: implausible encoder step");
+}
