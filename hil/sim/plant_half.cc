@@ -131,6 +131,11 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
         drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(p->robot_, sc.period_us);
         // The master converts with the controller's belief (as the split `rapr controller`).
         dc.master_belt_ratio = P.robot().actuation.belt_ratio;
+        // In-process, one lost SYNC frame is ridden through (the drive holds its last command for
+        // a cycle); two in a row fault the drive (0x8100), as the master tolerates
+        // max_missed_tpdo_cycles = 2. The split `rapr plant` keeps the 1.5-period window (its
+        // vanished-peer test expects the fault at the first cycle without SYNC).
+        dc.drive.sync_missing_tolerated = 1;
         auto ds = std::make_unique<drives::CanopenDriveSystem>(dc);
         if (!ds->booted()) {
           *error = "the CANopen master did not bring the nine drives to Operation enabled: " +

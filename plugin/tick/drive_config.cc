@@ -13,9 +13,6 @@ drives::CanopenDriveSystemConfig CanopenConfigFor(const robot::RobotDescription&
   c.drive.motor.rated_torque_Nm = act.motor_rated_torque_Nm;
   c.drive.motor.peak_torque_Nm = act.motor_peak_torque_Nm;
   c.drive.motor.rotor_inertia_kgm2 = act.rotor_inertia_kgm2;
-  // One lost SYNC frame is ridden through (the drive holds its last command for a cycle); two in
-  // a row fault the drive (0x8100). The master tolerates max_missed_tpdo_cycles = 2 likewise.
-  c.drive.sync_missing_tolerated = 1;
   const auto enc = tick::JointEncoders(robot);
   for (int k = 0; k < 9; ++k) c.encoder_zero_offset_rad[k] = enc[k].zero_offset_rad;
   return c;
