@@ -17,6 +17,7 @@
 
 #include "hil/cli/command_registry.h"
 #include "hil/fit/dynamics_fit.h"
+#include "hil/fit/kinematics_fit.h"
 #include "hil/sim/log_reader.h"
 #include "hil/sim/scenario.h"
 #include "hil/sim/trajectory.h"
@@ -55,8 +56,46 @@ std::string PlantRobotFile(const std::string& run_dir) {
   return {};
 }
 
+// The controller's robot file named by a run's sidecar (log.json), or "" when none.
+std::string ControllerRobotFile(const std::string& run_dir) {
+  std::ifstream f(fs::path(run_dir) / "log.json");
+  if (!f) return {};
+  json j;
+  try {
+    f >> j;
+  } catch (const std::exception&) {
+    return {};
+  }
+  if (j.contains("controller_robot_file") && j["controller_robot_file"].is_string())
+    return j["controller_robot_file"];
+  return {};
+}
+
+// q_meas of a run carries the encoder zero offsets of the run's controller file; the fit's joint
+// angles are q_enc + the offsets of `robot` (a kinematically calibrated file, say): the difference
+// per joint (zero when the sidecar names no controller file or the same offsets).
+robot::Vector9d OffsetShift(const std::string& run, const robot::RobotDescription& robot) {
+  robot::Vector9d d = robot::Vector9d::Zero();
+  robot::RobotDescription ctrl = robot;
+  const std::string file = ControllerRobotFile(run);
+  if (!file.empty()) {
+    try {
+      ctrl = robot::LoadRobotDescription(file);
+    } catch (const std::exception& e) {
+      std::cerr << "rapr fit: the run's controller file " << file << " not used: " << e.what()
+                << "\n";
+    }
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k)
+      d[3 * i + k] = robot.legs[i].joints[k].encoder_zero_offset_rad -
+                     ctrl.legs[i].joints[k].encoder_zero_offset_rad;
+  return d;
+}
+
 fit::ProcessedSamples LoadRun(const std::string& run, const std::array<std::string, 9>& joints,
-                              const fit::PreprocessOptions& pre) {
+                              const fit::PreprocessOptions& pre,
+                              const robot::Vector9d& q_shift = robot::Vector9d::Zero()) {
   sim::LogTable t;
   try {
     t = sim::ReadLog(run);
@@ -64,7 +103,8 @@ fit::ProcessedSamples LoadRun(const std::string& run, const std::array<std::stri
     throw Exit{kExitBadInput, e.what()};
   }
   try {
-    const fit::JointSamples s = fit::SamplesFromColumns({t.path, &t.names, &t.columns}, joints);
+    fit::JointSamples s = fit::SamplesFromColumns({t.path, &t.names, &t.columns}, joints);
+    for (auto& q : s.q_rad) q += q_shift;
     return fit::Preprocess(s, pre);
   } catch (const fit::FitInputError& e) {
     throw Exit{kExitBadInput, e.what()};
@@ -101,12 +141,16 @@ void RunFitDynamics(const FitArgs& a, int* exit_code) {
     throw Exit{kExitBadInput, "--loss must be none, huber or cauchy"};
   o.solver.loss_scale = a.loss_scale;
   std::vector<fit::ProcessedSamples> data, val;
-  for (const auto& r : a.runs) data.push_back(LoadRun(r, joints, o.preprocess));
-  for (const auto& r : a.validate) val.push_back(LoadRun(r, joints, o.preprocess));
+  for (const auto& r : a.runs)
+    data.push_back(LoadRun(r, joints, o.preprocess, OffsetShift(r, nominal)));
+  for (const auto& r : a.validate)
+    val.push_back(LoadRun(r, joints, o.preprocess, OffsetShift(r, nominal)));
   fit::DynamicsFit f;
   try {
     f = fit::FitDynamics(nominal, data, o);
   } catch (const fit::FitInputError& e) {
+    throw Exit{kExitBadInput, e.what()};
+  } catch (const std::invalid_argument& e) {  // a robot file the regressor cannot take
     throw Exit{kExitBadInput, e.what()};
   }
   if (!f.result.IsSolutionUsable())
@@ -279,6 +323,218 @@ void RunFitDynamics(const FitArgs& a, int* exit_code) {
   std::cout << "\n  wrote " << a.out << ", " << (dir / "fit.json").string() << ", "
             << (dir / "fit.md").string() << "\n";
   for (const auto& w : warnings) std::cout << "  note: " << w << "\n";
+  *exit_code = kExitOk;
+}
+
+// ---- rapr fit kinematics -------------------------------------------------------------------
+
+struct KinArgs {
+  std::vector<std::string> runs, validate;
+  std::string robot = DefaultRobotPath(), out, truth;
+  int poses = 200;
+  uint64_t seed = 1;
+  double sigma_p_um = 20, sigma_deg = 0.01, skip_s = 0.5;
+  bool no_lengths = false;
+};
+
+// Poses of a run: the encoder angles (q_meas minus the offsets of the run's controller file, the
+// sidecar's, else `ctrl`) and the tracker's measurement of the plant's true pose. q_meas of row n
+// pairs with p_true of the same row: measured on the as-built excitation, the scatter of p_est -
+// p_true about its pose-dependent bias is smallest at lag 0 (248 um; 274 um at lag +-1). `poses`
+// rows evenly spread after `skip_s`.
+std::vector<fit::PoseSample> PoseSamples(const std::string& run,
+                                         const robot::RobotDescription& ctrl, const KinArgs& a,
+                                         uint64_t seed_offset) {
+  sim::LogTable t;
+  try {
+    t = sim::ReadLog(run);
+  } catch (const sim::LogReadError& e) {
+    throw Exit{kExitBadInput, e.what()};
+  }
+  const auto joints = robot::JointNames(ctrl);
+  std::vector<const std::vector<double>*> q(9), pc(7);
+  try {
+    for (int k = 0; k < 9; ++k) q[k] = &t.col("q_meas_" + joints[k] + "_rad");
+    const char* pn[7] = {"x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"};
+    for (int c = 0; c < 7; ++c) pc[c] = &t.col(std::string("p_true_") + pn[c]);
+  } catch (const sim::LogReadError& e) {
+    throw Exit{kExitBadInput, std::string(e.what()) +
+                                  " (rapr fit kinematics needs q_meas_* and the p_true_* pose)"};
+  }
+  const std::vector<double>& time = t.col("time_s");
+  const size_t rows = t.rows();
+  size_t first = 1;
+  while (first < rows && time[first] < time[0] + a.skip_s) ++first;
+  if (rows < first + 4 || a.poses < 4)
+    throw Exit{kExitBadInput, t.path + ": too short for " + std::to_string(a.poses) + " poses"};
+  fit::TrackerNoise noise{a.sigma_p_um * 1e-6, a.sigma_deg * M_PI / 180, a.seed};
+  const robot::Vector9d shift = OffsetShift(run, ctrl);  // the run's controller offsets, if named
+  std::vector<fit::PoseSample> out;
+  for (int n = 0; n < a.poses; ++n) {
+    const size_t r = first + (rows - 1 - first) * static_cast<size_t>(n) / (a.poses - 1);
+    fit::PoseSample s;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k)
+        s.q_encoder_rad[3 * i + k] =
+            (*q[3 * i + k])[r] + shift[3 * i + k] - ctrl.legs[i].joints[k].encoder_zero_offset_rad;
+    robot::Pose truth;
+    truth.p_WP_W = robot::Vector3d((*pc[0])[r], (*pc[1])[r], (*pc[2])[r]);
+    Eigen::Quaterniond qt((*pc[3])[r], (*pc[4])[r], (*pc[5])[r], (*pc[6])[r]);
+    truth.R_WB = qt.normalized().toRotationMatrix();
+    if (!s.q_encoder_rad.allFinite() || !truth.p_WP_W.allFinite() || !truth.R_WB.allFinite())
+      throw Exit{kExitBadInput, t.path + ": line " + std::to_string(r + 2) +
+                                    ": a non-finite encoder angle or pose"};
+    s.measured = fit::NoisyMeasurement(truth, noise, seed_offset + static_cast<uint64_t>(n));
+    out.push_back(s);
+  }
+  return out;
+}
+
+void RunFitKinematics(const KinArgs& a, int* exit_code) {
+  robot::RobotDescription nominal;
+  try {
+    nominal = robot::LoadRobotDescription(a.robot);
+  } catch (const robot::RobotFileError& e) {
+    throw Exit{kExitBadInput, e.what()};
+  }
+  std::vector<fit::PoseSample> data, val;
+  uint64_t off = 0;
+  for (const auto& r : a.runs) {
+    auto s = PoseSamples(r, nominal, a, off);
+    off += 1000003;
+    data.insert(data.end(), s.begin(), s.end());
+  }
+  for (const auto& r : a.validate) {
+    auto s = PoseSamples(r, nominal, a, off);
+    off += 1000003;
+    val.insert(val.end(), s.begin(), s.end());
+  }
+  fit::KinematicsFitOptions o;
+  o.fit_lengths = !a.no_lengths;
+  o.noise = {a.sigma_p_um * 1e-6, a.sigma_deg * M_PI / 180, a.seed};
+  fit::KinematicsFit f;
+  try {
+    f = fit::FitKinematics(nominal, data, o);
+  } catch (const std::invalid_argument& e) {
+    throw Exit{kExitBadInput, e.what()};
+  }
+  if (!f.usable)
+    throw Exit{kExitFailed, "the Ceres solve did not give a usable solution: " + f.message};
+  const robot::RobotDescription fitted = fit::WithKinematicParameters(nominal, f.fitted);
+  std::string truth_file = a.truth.empty() ? PlantRobotFile(a.runs.front()) : a.truth;
+  Eigen::VectorXd truth;
+  if (!truth_file.empty()) {
+    try {
+      truth = fit::KinematicParametersOf(robot::LoadRobotDescription(truth_file));
+    } catch (const std::exception& e) {
+      std::cerr << "rapr fit: truth file " << truth_file << " not used: " << e.what() << "\n";
+      truth_file.clear();
+    }
+  }
+  const fit::PoseErrors before = fit::PoseErrorsOf(nominal, data),
+                        after = fit::PoseErrorsOf(fitted, data);
+  const fit::PoseErrors vb = fit::PoseErrorsOf(nominal, val), va = fit::PoseErrorsOf(fitted, val);
+  fs::path outp(a.out);
+  const fs::path dir = outp.has_parent_path() ? outp.parent_path() : fs::path(".");
+  fs::create_directories(dir);
+  std::string runs_text;
+  for (const auto& r : a.runs) runs_text += " " + r;
+  {
+    std::ofstream yf(outp);
+    yf << robot::WriteRobotDescription(
+        fitted, "Calibrated by `rapr fit kinematics" + runs_text + " --robot " + a.robot +
+                    "`.\nEncoder zero offsets" +
+                    std::string(o.fit_lengths ? " and leg lengths" : "") +
+                    " fitted to the tracker poses; everything else is the --robot file's.");
+    if (!yf) throw Exit{kExitInternal, "cannot write " + outp.string()};
+  }
+  json j;
+  j["command"] = "rapr fit kinematics";
+  j["runs"] = a.runs;
+  j["validate"] = a.validate;
+  j["robot"] = a.robot;
+  j["truth"] = truth_file;
+  j["poses"] = f.samples;
+  j["tracker"] = {{"sigma_position_m", o.noise.sigma_position_m},
+                  {"sigma_angle_deg", a.sigma_deg},
+                  {"seed", a.seed}};
+  j["ceres"] = {
+      {"termination", f.termination}, {"message", f.message}, {"iterations", f.iterations}};
+  j["reduced_chi2"] = f.reduced_chi2;
+  j["rank"] = f.identifiability.rank;
+  auto pe = [](const fit::PoseErrors& e) {
+    return json{{"position_rms_m", e.position_rms_m},
+                {"position_max_m", e.position_max_m},
+                {"angle_rms_deg", e.angle_rms_rad * 180 / M_PI},
+                {"angle_max_deg", e.angle_max_rad * 180 / M_PI},
+                {"poses", e.samples}};
+  };
+  j["pose_error"] = {{"fit_before", pe(before)}, {"fit_after", pe(after)}};
+  if (!val.empty())
+    j["pose_error"]["validation_before"] = pe(vb), j["pose_error"]["validation_after"] = pe(va);
+  std::ostringstream md;
+  md << "# Kinematic calibration\n\n`rapr fit kinematics" << runs_text << " --robot " << a.robot
+     << " --out " << a.out << "`\n\n- poses: " << f.samples << " (tracker noise " << a.sigma_p_um
+     << " um, " << a.sigma_deg << " deg per axis, seed " << a.seed
+     << ")\n- Ceres: " << f.termination << ", " << f.iterations << " iterations; reduced chi^2 "
+     << G(f.reduced_chi2, 4) << "\n- rank " << f.identifiability.rank << " of "
+     << fit::kNumKinematicParameters << " (held: the unidentifiable ones, at nominal)\n\n";
+  auto row = [&](const char* what, const fit::PoseErrors& e) {
+    md << "| " << what << " | " << e.samples << " | " << G(e.position_rms_m * 1e6, 4) << " | "
+       << G(e.position_max_m * 1e6, 4) << " | " << G(e.angle_rms_rad * 180 / M_PI, 4) << " | "
+       << G(e.angle_max_rad * 180 / M_PI, 4) << " |\n";
+  };
+  md << "| pose error (FK vs tracker) | poses | position RMS µm | max µm | angle RMS deg | max deg "
+        "|\n"
+        "|---|---|---|---|---|---|\n";
+  row("fit poses, nominal", before);
+  row("fit poses, calibrated", after);
+  if (!val.empty()) {
+    row("held-out poses, nominal", vb);
+    row("held-out poses, calibrated", va);
+  }
+  md << "\n| parameter | nominal | fitted | σ | truth | error / σ |\n|---|---|---|---|---|---|\n";
+  json params = json::array();
+  for (int c = 0; c < fit::kNumKinematicParameters; ++c) {
+    const double tv = truth.size() ? truth[c] : std::nan("");
+    json pj = {{"name", f.names[c]},
+               {"nominal", f.nominal[c]},
+               {"fitted", f.fitted[c]},
+               {"sigma", f.sigma[c]},
+               {"held", bool(f.held[c])}};
+    if (truth.size()) pj["truth"] = tv;
+    params.push_back(pj);
+    md << "| " << f.names[c] << " | " << G(f.nominal[c], 8) << " | "
+       << (f.held[c] ? std::string("held") : G(f.fitted[c], 8)) << " | "
+       << (f.held[c] ? std::string("—") : G(f.sigma[c], 3)) << " | " << G(tv, 8) << " | "
+       << (f.held[c] || !truth.size() ? std::string("—") : G((f.fitted[c] - tv) / f.sigma[c], 3))
+       << " |\n";
+  }
+  j["parameters"] = params;
+  {
+    std::ofstream jf(dir / "kinematics_fit.json");
+    jf << j.dump(2) << "\n";
+    std::ofstream mf(dir / "kinematics_fit.md");
+    mf << md.str();
+    if (!jf || !mf)
+      throw Exit{kExitInternal, "cannot write kinematics_fit.json / .md in " + dir.string()};
+  }
+  std::printf("rapr fit kinematics: %d poses, rank %d of %d, reduced chi^2 %.3g (%s)\n", f.samples,
+              f.identifiability.rank, fit::kNumKinematicParameters, f.reduced_chi2,
+              f.termination.c_str());
+  std::printf(
+      "  pose error fit poses: %.1f um / %.4f deg RMS nominal -> %.1f um / %.4f deg calibrated\n",
+      before.position_rms_m * 1e6, before.angle_rms_rad * 180 / M_PI, after.position_rms_m * 1e6,
+      after.angle_rms_rad * 180 / M_PI);
+  if (!val.empty())
+    std::printf(
+        "  held-out poses:       %.1f um / %.4f deg RMS nominal -> %.1f um / %.4f deg calibrated "
+        "(max %.1f um)\n",
+        vb.position_rms_m * 1e6, vb.angle_rms_rad * 180 / M_PI, va.position_rms_m * 1e6,
+        va.angle_rms_rad * 180 / M_PI, va.position_max_m * 1e6);
+  std::printf("  wrote %s, %s, %s\n", outp.string().c_str(),
+              (dir / "kinematics_fit.json").string().c_str(),
+              (dir / "kinematics_fit.md").string().c_str());
   *exit_code = kExitOk;
 }
 
@@ -463,6 +719,26 @@ CommandRegistrar reg_fit(75, [](CLI::App& app, int* exit_code) {
       ->check(CLI::PositiveNumber);
   dyn->add_flag("--no-offsets", a->no_offsets, "Do not fit per-joint torque offsets");
   dyn->callback([a, exit_code]() { RunFitDynamics(*a, exit_code); });
+  auto k = std::make_shared<KinArgs>();
+  auto* kin = fit_cmd->add_subcommand(
+      "kinematics",
+      "Calibrate the encoder zero offsets (and the leg lengths) to logged encoder angles and a "
+      "tracker's pose measurement (the plant's true pose + seeded noise); writes CALIBRATED.yaml, "
+      "kinematics_fit.json, kinematics_fit.md");
+  kin->add_option("runs", k->runs, "Run directories (or log.csv files) to fit")->required();
+  kin->add_option("--robot", k->robot,
+                  "The controller's robot file of the runs (its offsets are taken out of q_meas)");
+  kin->add_option("--out", k->out, "Calibrated robot file to write")->required();
+  kin->add_option("--validate", k->validate, "Held-out run(s): pose error before and after");
+  kin->add_option("--truth", k->truth, "The plant's robot file (default: the sidecar's)");
+  kin->add_option("--poses", k->poses, "Tracker poses per run")->check(CLI::Range(4, 100000));
+  kin->add_option("--seed", k->seed, "Seed of the tracker noise");
+  kin->add_option("--sigma-position-um", k->sigma_p_um, "Tracker noise per axis, um")
+      ->check(CLI::PositiveNumber);
+  kin->add_option("--sigma-angle-deg", k->sigma_deg, "Tracker noise per axis, deg")
+      ->check(CLI::PositiveNumber);
+  kin->add_flag("--no-lengths", k->no_lengths, "Fit the encoder offsets only");
+  kin->callback([k, exit_code]() { RunFitKinematics(*k, exit_code); });
 });
 
 }  // namespace

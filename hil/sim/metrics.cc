@@ -29,6 +29,16 @@ std::vector<double> ReplayCheckTimes(const Phase& ph, double t0, size_t taught, 
   return out;
 }
 
+std::vector<double> HoldEndTimes(const Phase& ph, double t0, double T) {
+  std::vector<double> out;
+  double tt = t0;
+  for (const Segment& s : ph.trajectory) {
+    tt += s.duration_s;
+    if (s.kind == Segment::Kind::kHold) out.push_back(tt - T);
+  }
+  return out;
+}
+
 RunMetrics::RunMetrics(const Scenario& scenario, const Pose& home, double period_s)
     : sc_(scenario), home_(home), T_(period_s) {}
 
@@ -41,6 +51,7 @@ void RunMetrics::OnPhaseBegin(Session& session, size_t pi) {
             : Vector3d::Zero();
   const double t0 = session.driver().time_s();
   BeginPhase(ph, p0, ReplayCheckTimes(ph, t0, ctrl ? ctrl->taught().size() : 0, T_));
+  hold_checks_ = HoldEndTimes(ph, t0, T_);
 }
 
 void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
@@ -49,6 +60,9 @@ void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start
   p_phase_start_ = p_platform_start;
   replay_checks_ = std::move(replay_check_times_s);
   replay_idx_ = 0;
+  hold_checks_.clear();
+  hold_idx_ = 0;
+  R_phase_start_set_ = false;
   S0_set_ = false;
   W_op_ = 0;
   if (phase.op.kind == OperatorSpec::Kind::kSinusoid) {
@@ -97,6 +111,12 @@ void RunMetrics::Add(const TickRow& r) noexcept {
       replay_max_ = std::max(replay_max_, pe.norm());
       ++replay_idx_;
     }
+    while (hold_idx_ < hold_checks_.size() && r.time_after_s >= hold_checks_[hold_idx_]) {
+      hold_pos_max_ = std::max(hold_pos_max_, pe.norm());
+      hold_ori_max_ =
+          std::max(hold_ori_max_, AngleBetween(r.pose_true.R_WB, r.pose_target.R_WB) * kRadToDeg);
+      ++hold_idx_;
+    }
   } else {
     // Passivity seen from the operator port: storage = kinetic energy + the controller's spring
     // energy (gravity is compensated); it may not grow by more than the operator's work.
@@ -108,8 +128,15 @@ void RunMetrics::Add(const TickRow& r) noexcept {
     // Operator power: F · v + τ · ω of the handle (twist [v; ω]).
     W_op_ += (r.op_force_N.dot(r.V_WH_W.head<3>()) + r.op_torque_Nm.dot(r.V_WH_W.tail<3>())) * T_;
     passivity_excess_ = std::max(passivity_excess_, S - S0_ - W_op_);
-    if (op.kind == OperatorSpec::Kind::kNone)
+    if (!R_phase_start_set_) {
+      R_phase_start_ = r.pose_true.R_WB;
+      R_phase_start_set_ = true;
+    }
+    if (op.kind == OperatorSpec::Kind::kNone) {
       drift_max_ = std::max(drift_max_, (p - p_phase_start_).norm());
+      drift_rot_max_ =
+          std::max(drift_rot_max_, AngleBetween(R_phase_start_, r.pose_true.R_WB) * kRadToDeg);
+    }
     if (ph.mode == control::ControlMode::kVirtualWall) {
       const double pen =
           (p.head<2>() - sc_.controller.wall.centre_xy_m).norm() - sc_.controller.wall.radius_m;
@@ -153,6 +180,9 @@ std::map<std::string, double> RunMetrics::Finish() const {
   M["closure_violation_max_m"] = closure_max_;
   M["fk_error_max_m"] = fk_max_;
   M["replay_error_max_m"] = replay_max_;
+  M["hold_orientation_error_max_deg"] = hold_ori_max_;
+  M["hold_position_error_max_m"] = hold_pos_max_;
+  M["drift_rotation_max_deg"] = drift_rot_max_;
   M["max_tilt_reached_deg"] = tilt_max_;
   M["max_torsion_reached_deg"] = torsion_max_;
   M["max_horizontal_offset_m"] = horiz_max_;

@@ -39,13 +39,18 @@ class RunMetrics final : public SessionObserver {
   Vector3d p_phase_start_ = Vector3d::Zero();
   std::vector<double> replay_checks_;
   size_t replay_idx_ = 0;
+  std::vector<double> hold_checks_;  // bench times at the end of the phase's hold segments
+  size_t hold_idx_ = 0;
+  robot::Matrix3d R_phase_start_ = robot::Matrix3d::Identity();
+  bool R_phase_start_set_ = false;
   double S0_ = 0, W_op_ = 0;
   bool S0_set_ = false;
   // Accumulators.
   double track_max_ = 0, track_sum2_ = 0, orient_max_ = 0, drift_max_ = 0, pen_max_ = 0,
          wall_force_max_ = 0, peak_tau_ = 0, peak_lin_ = 0, peak_ang_ = 0, closure_max_ = 0,
          fk_max_ = 0, replay_max_ = 0, tilt_max_ = 0, torsion_max_ = 0, horiz_max_ = 0,
-         vert_max_ = 0, passivity_excess_ = -1e300, final_pos_ = 0, final_ori_ = 0;
+         vert_max_ = 0, passivity_excess_ = -1e300, final_pos_ = 0, final_ori_ = 0,
+         hold_ori_max_ = 0, hold_pos_max_ = 0, drift_rot_max_ = 0;
   long track_n_ = 0, sat_ticks_ = 0, fault_ticks_ = 0;
   // Admittance fit of the last sinusoidal push: F = m a + d v along the push axis.
   std::vector<double> fit_F_, fit_v_, fit_a_, fit_t_;
@@ -55,5 +60,9 @@ class RunMetrics final : public SessionObserver {
 /// Bench times at which the replay of taught pose k must have arrived (end of its hold), for a
 /// phase starting at t0 with `taught` poses taught so far.
 std::vector<double> ReplayCheckTimes(const Phase& phase, double t0, size_t taught, double period_s);
+
+/// Bench times at the end of each `hold` segment of a phase starting at t0 (the last tick of the
+/// hold): where hold_orientation_error_max_deg / hold_position_error_max_m are taken.
+std::vector<double> HoldEndTimes(const Phase& phase, double t0, double period_s);
 
 }  // namespace rapr::sim

@@ -23,6 +23,25 @@ Vector3d HandPosition(const OperatorSpec& op, const Vector3d& start, double t, V
   return start + from;
 }
 
+Vector3d HandRotation(const OperatorSpec& op, double t, Vector3d* omega) {
+  Vector3d from = Vector3d::Zero();
+  double t0 = 0;
+  omega->setZero();
+  for (size_t i = 0; i < op.hand_path.size() && i < op.hand_rotation_rad.size(); ++i) {
+    const double dur = op.hand_path[i].second;
+    const Vector3d& to = op.hand_rotation_rad[i];
+    if (t < t0 + dur) {
+      double s, ds, dds;
+      Quintic((t - t0) / dur, &s, &ds, &dds);
+      *omega = (ds / dur) * (to - from);
+      return from + s * (to - from);
+    }
+    from = to;
+    t0 += dur;
+  }
+  return from;
+}
+
 void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, int handle_body,
                          const Vector3d& handle_start, const Eigen::Matrix3d& R_grip, double tp,
                          Vector3d* force_N, Vector3d* torque_Nm) noexcept {
@@ -51,11 +70,18 @@ void ApplyOperatorWrench(const mjModel* m, mjData* d, const OperatorSpec& op, in
         break;
       }
     }
-    // The grip: the hand holds the handle's orientation like a wrist.
+    // The grip: the hand holds the handle's orientation like a wrist (a hand turns it along its
+    // path).
     Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rh(d->xmat + 9 * handle_body);
-    Eigen::AngleAxisd aa(Eigen::Matrix3d(R_grip * Rh.transpose()));
+    Vector3d w_hand = Vector3d::Zero();
+    Eigen::Matrix3d R_target = R_grip;
+    if (op.kind == OperatorSpec::Kind::kHand) {
+      const Vector3d phi = HandRotation(op, tp - op.start_s, &w_hand);
+      if (phi.norm() > 0) R_target = Eigen::AngleAxisd(phi.norm(), phi.normalized()) * R_grip;
+    }
+    Eigen::AngleAxisd aa(Eigen::Matrix3d(R_target * Rh.transpose()));
     Tq = op.wrist_stiffness_Nm_per_rad * aa.angle() * aa.axis() -
-         op.wrist_damping_Nms_per_rad * Vector3d(v6[0], v6[1], v6[2]);
+         op.wrist_damping_Nms_per_rad * (Vector3d(v6[0], v6[1], v6[2]) - w_hand);
   }
   if (handle_body >= 0)
     for (int c = 0; c < 3; ++c) {

@@ -35,6 +35,9 @@ const std::vector<std::string>& KnownMetrics() {
                                                  "closure_violation_max_m",
                                                  "fk_error_max_m",
                                                  "replay_error_max_m",
+                                                 "hold_orientation_error_max_deg",
+                                                 "hold_position_error_max_m",
+                                                 "drift_rotation_max_deg",
                                                  "force_velocity_phase_deg",
                                                  "admittance_mass_kg",
                                                  "admittance_damping_Ns_per_m",
@@ -197,8 +200,11 @@ OperatorSpec ReadOperator(const Node& n) {
     if (!path.IsSeq() || path.Size() == 0) path.Fail("expected a list of {offset_m, duration_s}");
     for (size_t i = 0; i < path.Size(); ++i) {
       Node w = path.At(i);
-      w.Only({"offset_m", "duration_s"});
+      w.Only({"offset_m", "rotation_deg", "duration_s"});
       o.hand_path.emplace_back(w["offset_m"].Vec<3>(), w["duration_s"].Positive());
+      o.hand_rotation_rad.push_back(w.Has("rotation_deg")
+                                        ? Vector3d(w["rotation_deg"].Vec<3>() * (M_PI / 180))
+                                        : Vector3d::Zero());
     }
   } else {
     n["type"].Fail("expected none, constant, sinusoid or hand");
@@ -316,7 +322,21 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
   if (top.Has("controller")) {
     Node c = top["controller"];
     c.Only({"robot_file", "include_link_gravity", "include_link_inertia", "saturation",
-            "velocity_filter_hz", "collaborative_damping", "gains", "wall", "tau0_Nm"});
+            "velocity_filter_hz", "collaborative_damping", "gains", "wall", "tau0_Nm",
+            "friction_compensation", "friction_smoothing_rad_per_s", "friction_velocity"});
+    if (c.Has("friction_compensation"))
+      s.controller.friction.enabled = c["friction_compensation"].Bool();
+    if (c.Has("friction_smoothing_rad_per_s"))
+      s.controller.friction.smoothing_rad_per_s = c["friction_smoothing_rad_per_s"].Positive();
+    if (c.Has("friction_velocity")) {
+      std::string v = c["friction_velocity"].Str();
+      if (v == "target_in_task")
+        s.controller.friction.velocity = control::FrictionVelocity::kTargetInTask;
+      else if (v == "measured")
+        s.controller.friction.velocity = control::FrictionVelocity::kMeasured;
+      else
+        c["friction_velocity"].Fail("expected target_in_task or measured");
+    }
     if (c.Has("include_link_gravity"))
       s.controller.dynamics.include_link_gravity = c["include_link_gravity"].Bool();
     if (c.Has("include_link_inertia"))

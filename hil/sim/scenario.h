@@ -57,6 +57,10 @@ struct OperatorSpec {
   double amplitude_N = 0, frequency_hz = 0, phase_deg = 0;  ///< kSinusoid: A sin(2 pi f t + phase)
   double stiffness_N_per_m = 0, damping_Ns_per_m = 0;       ///< kHand
   std::vector<std::pair<Vector3d, double>> hand_path;  ///< kHand: (offset_m from start, duration_s)
+  /// kHand, one per hand_path waypoint: the hand's rotation at that waypoint, a rotation vector
+  /// (rad, base frame) applied to the grip's start orientation (`rotation_deg` of the waypoint,
+  /// default none). Interpolated like the offsets (quintic in the rotation vector).
+  std::vector<Vector3d> hand_rotation_rad;
   /// The operator's grip on the handle holds its orientation (any kind but kNone): a torque
   /// k (rotation vector of R_start R^T) - c w about the handle, as a wrist would.
   double wrist_stiffness_Nm_per_rad = 2.0, wrist_damping_Nms_per_rad = 0.1;

@@ -18,8 +18,22 @@ const char* ToString(ControlMode m) noexcept {
   return "?";
 }
 
+Vector9d FrictionTorque(const FrictionCompensation& f, const Vector9d& qd) noexcept {
+  Vector9d tau;
+  for (int k = 0; k < 9; ++k)
+    tau[k] = f.coulomb_Nm[k] * std::tanh(qd[k] / f.smoothing_rad_per_s) +
+             f.viscous_Nms_per_rad[k] * qd[k];
+  return tau;
+}
+
 ControllerConfig ControllerConfig::FromDescription(const robot::RobotDescription& d) {
   ControllerConfig c;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const robot::FrictionDescription f = robot::JointFriction(d, i, k);
+      c.friction.coulomb_Nm[3 * i + k] = f.coulomb_Nm;
+      c.friction.viscous_Nms_per_rad[3 * i + k] = f.viscous_Nms_per_rad;
+    }
   c.task_gains =
       ImpedanceGains::Diagonal(d.gains.K_translational_N_per_m, d.gains.K_rotational_Nm,
                                d.gains.D_translational_Ns_per_m, d.gains.D_rotational_Nms_per_rad);
@@ -43,6 +57,15 @@ void Controller::SetConfig(const ControllerConfig& config) {
   if (!config.tau0_Nm.allFinite() || !config.task_gains.K.allFinite() ||
       !config.task_gains.D.allFinite() || !config.collaborative_D.allFinite())
     throw std::invalid_argument("controller: gains and tau0 must be finite");
+  for (int k = 0; k < 9; ++k)
+    if (!(config.friction.coulomb_Nm[k] >= 0) || !(config.friction.viscous_Nms_per_rad[k] >= 0) ||
+        !std::isfinite(config.friction.coulomb_Nm[k]) ||
+        !std::isfinite(config.friction.viscous_Nms_per_rad[k]))
+      throw std::invalid_argument("controller: friction coefficients of joint " +
+                                  std::to_string(k) + " must be finite and >= 0");
+  if (!(config.friction.smoothing_rad_per_s > 0) ||
+      !std::isfinite(config.friction.smoothing_rad_per_s))
+    throw std::invalid_argument("controller: friction smoothing_rad_per_s must be > 0");
   if (!(config.wall.radius_m > 0))
     throw std::invalid_argument("controller: virtual wall radius_m must be > 0");
   config_ = config;
@@ -54,6 +77,7 @@ void Controller::SetConfig(const ControllerConfig& config) {
 void Controller::Fault(uint32_t cause, ControllerOutput* out) noexcept {
   out->tau_Nm.setZero();
   out->tau_unsaturated_Nm.setZero();
+  out->tau_friction_Nm.setZero();
   out->saturation_scale = 0;
   out->flags |= kFlagFault | cause;
 }
@@ -133,6 +157,18 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
   out->eta = imp_.eta;
   if (!dist_.Distribute(state_.J, JtJ_llt_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
     return Fault(kFlagSolveFailed, out);
+  if (config_.friction.enabled) {
+    // Not the paper: joint friction compensation (controller.h). In task mode the target's joint
+    // velocity J t* (feedforward), else (collaborative, virtual wall) the measured J t.
+    const bool target_v = config_.friction.velocity == FrictionVelocity::kTargetInTask &&
+                          config_.mode == ControlMode::kTask;
+    Vector9d qd;
+    qd.noalias() = state_.J * (target_v ? tp->twist : twist);
+    out->tau_friction_Nm = FrictionTorque(config_.friction, qd);
+    out->tau_unsaturated_Nm += out->tau_friction_Nm;
+  } else {
+    out->tau_friction_Nm.setZero();
+  }
 
   // Saturation.
   double over = 0;

@@ -51,6 +51,32 @@ enum ControllerFlag : uint32_t {
   kFlagOutsideWall = 1u << 5,  ///< virtual wall mode: the platform is outside the cylinder
 };
 
+/// The joint velocity the friction compensation evaluates its model at.
+enum class FrictionVelocity : uint8_t {
+  /// Task mode: the target's joint velocity J t* (feedforward, free of the velocity estimate's
+  /// noise); collaborative and virtual-wall modes: the measured J t. Default.
+  kTargetInTask = 0,
+  kMeasured = 1,  ///< always the measured joint velocity J t
+};
+
+/// Joint friction compensation (NOT the paper's law, which models no friction; off by default).
+/// tau_f,k = F_c,k tanh(qdot_k / v_s) + F_v,k qdot_k is added to the torque of (18) before the
+/// saturation. The smoothing: tanh(qdot / v_s) replaces sign(qdot) so that the compensation is
+/// continuous through zero velocity (slope F_c / v_s there, so |tau_f| < F_c always and a robot at
+/// rest, whose estimated velocity is encoder noise, gets a small torque the joint's static friction
+/// holds); v_s = `smoothing_rad_per_s`. F_c, F_v: the robot file's per-joint `friction` (fitted by
+/// `rapr fit dynamics`).
+struct FrictionCompensation {
+  bool enabled = false;
+  std::array<double, 9> coulomb_Nm{};           ///< F_c per joint (robot order)
+  std::array<double, 9> viscous_Nms_per_rad{};  ///< F_v per joint
+  double smoothing_rad_per_s = 0.01;            ///< v_s, > 0
+  FrictionVelocity velocity = FrictionVelocity::kTargetInTask;
+};
+
+/// tau_f of FrictionCompensation at joint velocity `qdot` (whether or not it is enabled).
+Vector9d FrictionTorque(const FrictionCompensation& f, const Vector9d& qdot_rad_per_s) noexcept;
+
 struct ControllerConfig {
   ControlMode mode = ControlMode::kTask;
   ImpedanceGains task_gains;                    ///< eq. (23) by default (from the robot file)
@@ -61,15 +87,18 @@ struct ControllerConfig {
   std::array<double, 9> torque_limit_Nm{};  ///< per joint (robot file: joint_torque_limit_Nm)
   SaturationPolicy saturation = SaturationPolicy::kScaleUniform;
   robot::DynamicsOptions dynamics;
+  FrictionCompensation friction;  ///< off by default (the paper's law)
 
-  /// Defaults from the robot file: eq. (23) gains, W = I, tau0 = 0, its torque limit.
+  /// Defaults from the robot file: eq. (23) gains, W = I, tau0 = 0, its torque limit, its per-joint
+  /// friction in `friction` (compensation off).
   static ControllerConfig FromDescription(const robot::RobotDescription& d);
 };
 
 /// One tick's result (everything a log row or `rapr model` reports).
 struct ControllerOutput {
   Vector9d tau_Nm = Vector9d::Zero();              ///< commanded (saturated) joint torque
-  Vector9d tau_unsaturated_Nm = Vector9d::Zero();  ///< eq. (18) before saturation
+  Vector9d tau_unsaturated_Nm = Vector9d::Zero();  ///< eq. (18) (+ tau_f) before saturation
+  Vector9d tau_friction_Nm = Vector9d::Zero();     ///< the friction compensation (0 when off)
   double saturation_scale = 1;                     ///< max_k |tau_k| / limit_k before saturation
   robot::Pose pose;                                ///< estimated pose (FK of the measured q)
   Vector6d twist = Vector6d::Zero();               ///< estimated twist [v; ω], W
@@ -91,7 +120,8 @@ struct ControllerOutput {
 
 class Controller {
  public:
-  /// @throws std::invalid_argument when `config.W` is not SPD or a torque limit is not positive.
+  /// @throws std::invalid_argument when `config.W` is not SPD, a torque limit is not positive, or
+  ///         the friction compensation has a negative or non-finite coefficient or v_s <= 0.
   Controller(const robot::RobotDescription& description, const ControllerConfig& config);
 
   /// Replaces the configuration (not on the tick path).

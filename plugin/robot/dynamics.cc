@@ -50,6 +50,7 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
   if (options.include_link_inertia) out->M += LinkInertia(st);
   out->g.setZero();
   out->g.head<3>() = -d_.platform.mass_kg * d_.gravity_W_mps2;
+  if (d_.payload.present) AddPayload(st, t, out);  // the paper's form extended (header)
   out->g_links.setZero();
   if (options.include_link_gravity) {
     Vector9d dV_dq, dV_ds;
@@ -57,6 +58,27 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
     out->g_links.noalias() = st.J.transpose() * dV_dq + st.Jp.transpose() * dV_ds;
     out->g += out->g_links;
   }
+}
+
+void RobotDynamics::AddPayload(const KinematicState& st, const Vector6d& t,
+                               DynamicsTerms* out) const noexcept {
+  const PayloadDescription& L = d_.payload;
+  const Matrix3d& R = st.pose.R_WB;
+  const double m = L.mass_kg;
+  const Vector3d c = R * L.com_B_m;  // P -> payload COM, base frame
+  const Matrix3d Ic = R * L.inertia_about_com_B_kgm2 * R.transpose();
+  const Vector3d w = t.tail<3>();
+  const Matrix3d Sc = Skew(c);
+  const Matrix3d Scd = Skew(w.cross(c));  // [c_dot]x
+  out->M.topLeftCorner<3, 3>().diagonal().array() += m;
+  out->M.topRightCorner<3, 3>() -= m * Sc;
+  out->M.bottomLeftCorner<3, 3>() += m * Sc;
+  out->M.bottomRightCorner<3, 3>() += Ic - m * Sc * Sc;
+  out->C.topRightCorner<3, 3>() -= m * Scd;
+  out->C.bottomRightCorner<3, 3>() += Skew(w) * Ic - m * Sc * Scd;
+  const Vector3d f = -m * d_.gravity_W_mps2;
+  out->g.head<3>() += f;
+  out->g.tail<3>() += c.cross(f);
 }
 
 Matrix6d RobotDynamics::LinkInertia(const KinematicState& st) const noexcept {
@@ -97,6 +119,8 @@ double RobotDynamics::PotentialEnergy(const KinematicState& st,
                                       const DynamicsOptions& options) const noexcept {
   const Vector3d& grav = d_.gravity_W_mps2;
   double V = -d_.platform.mass_kg * grav.dot(st.pose.p_WP_W);
+  if (d_.payload.present)
+    V -= d_.payload.mass_kg * grav.dot(st.pose.p_WP_W + st.pose.R_WB * d_.payload.com_B_m);
   if (!options.include_link_gravity) return V;
   const LinksDescription& Lk = d_.links;
   for (int i = 0; i < kNumLegs; ++i) {

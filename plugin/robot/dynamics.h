@@ -5,6 +5,17 @@
 //   g = [m_p (-gravity); 0] + (links, switchable) J^T dV/dq + J_p^T dV/ds
 // The moving links' masses enter g only, through their potential energy V(q, s) (eq. 16 neglects
 // their inertia). With these M and C, M_dot - 2C is skew-symmetric. noexcept, no allocation.
+//
+// The paper's form EXTENDED (not in the paper): an optional rigid payload fixed to the platform
+// (robot file `payload:` mass m_l, COM c_B in the platform frame, inertia I_l about its COM). With
+// c = R c_B, I_c = R I_l R^T and T = [I3, -[c]x; 0, I3] (twist at P -> twist at the payload's COM),
+// the payload adds, as the rigid body it is, written at P:
+//   M_l = T^T blockdiag(m_l I3, I_c) T      = [m_l I3, -m_l [c]x; m_l [c]x, I_c - m_l [c]x [c]x]
+//   C_l = T^T blockdiag(m_l I3, I_c) T_dot + T^T blockdiag(0, [w]x I_c) T
+//       = [0, -m_l [w x c]x; 0, -m_l [c]x [w x c]x + [w]x I_c]
+//   g_l = T^T [m_l (-gravity); 0]           = [m_l (-gravity); c x m_l (-gravity)]
+// (the congruence keeps M_dot - 2C skew-symmetric). Without a payload nothing is added: M, C, g are
+// the paper's expressions above, bit for bit (tests/robot/test_dynamics.cc).
 #pragma once
 
 #include "plugin/robot/kinematics.h"
@@ -40,17 +51,21 @@ class RobotDynamics {
   /// The links' contribution to M at `state` (what include_link_inertia adds).
   Matrix6d LinkInertia(const KinematicState& state) const noexcept;
 
-  /// Potential energy of the platform (and, when included, the links), J; zero at z = 0.
+  /// Potential energy of the platform, the payload (if any) and, when included, the links, J;
+  /// zero at z = 0.
   double PotentialEnergy(const KinematicState& state,
                          const DynamicsOptions& options) const noexcept;
 
-  /// Kinetic energy 1/2 t^T M t of the model (platform + reflected joint inertia), J.
+  /// Kinetic energy 1/2 t^T M t of the model (platform + payload + reflected joint inertia), J.
   static double KineticEnergy(const DynamicsTerms& terms, const Vector6d& twist) noexcept {
     return 0.5 * twist.dot(terms.M * twist);
   }
 
  private:
   // dV/dq (9) and dV/ds (9) of the links' potential energy at `state`.
+  // Adds the payload's M_l, C_l, g_l (header comment) to `out`.
+  void AddPayload(const KinematicState& state, const Vector6d& twist,
+                  DynamicsTerms* out) const noexcept;
   void LinkPotentialGradient(const KinematicState& state, Vector9d* dV_dq,
                              Vector9d* dV_ds) const noexcept;
 

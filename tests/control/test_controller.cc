@@ -299,3 +299,117 @@ TEST_CASE("virtual wall: collaborative inside the cylinder, task-mode spring to 
     CHECK((out.u - dyn.g + D * t).head<2>().dot(radial) < 0);
   }
 }
+
+TEST_CASE("friction compensation: off by default, tau_f added to (18) when on, smooth at rest",
+          "[controller][friction]") {
+  const RobotDescription& d = Rapr9();
+  ControllerConfig off = ControllerConfig::FromDescription(d);
+  REQUIRE_FALSE(off.friction.enabled);  // the paper's law is the default
+  for (int k = 0; k < 9; ++k) {
+    CHECK(off.friction.coulomb_Nm[k] == JointFriction(d, k / 3, k % 3).coulomb_Nm);
+    CHECK(off.friction.viscous_Nms_per_rad[k] ==
+          JointFriction(d, k / 3, k % 3).viscous_Nms_per_rad);
+  }
+  ControllerConfig on = off;
+  on.friction.enabled = true;
+  on.friction.smoothing_rad_per_s = 0.02;
+  for (int k = 0; k < 9; ++k) {  // per-joint values, as a fitted file has them
+    on.friction.coulomb_Nm[k] = 0.04 + 0.01 * k;
+    on.friction.viscous_Nms_per_rad[k] = 0.01 + 0.003 * k;
+  }
+  Controller c_off(d, off), c_on(d, on);
+  const Pose x = Shifted(Vector3d(0.01, -0.02, 0.01), Vector3d(0.1, 0, 0.2));
+  const Vector9d q = Ik(x);
+  Vector6d twist;
+  twist << 0.05, 0.02, -0.1, 0.3, -0.2, 0.1;
+  Target target;
+  target.pose = Shifted(Vector3d(0.0, -0.01, 0.02));
+  target.twist << 0.1, 0, 0.05, 0, 0.4, 0;
+  for (ControlMode mode : {ControlMode::kTask, ControlMode::kCollaborative}) {
+    c_off.SetMode(mode);
+    c_on.SetMode(mode);
+    ControllerOutput a, b;
+    c_off.StepFromPose(x, twist, q, target, &a);
+    c_on.StepFromPose(x, twist, q, target, &b);
+    REQUIRE(a.flags == kFlagNone);
+    REQUIRE(b.flags == kFlagNone);
+    CHECK(a.tau_friction_Nm.norm() == 0);
+    // Task: the target's joint velocity (feedforward); collaborative: the measured one.
+    const Vector6d& t = mode == ControlMode::kTask ? target.twist : twist;
+    const Vector9d qd = c_on.kinematic_state().J * t;
+    Vector9d expect;
+    for (int k = 0; k < 9; ++k)
+      expect[k] = on.friction.coulomb_Nm[k] * std::tanh(qd[k] / 0.02) +
+                  on.friction.viscous_Nms_per_rad[k] * qd[k];
+    INFO("mode " << ToString(mode));
+    CHECK((b.tau_friction_Nm - expect).norm() < 1e-12);
+    CHECK((b.tau_unsaturated_Nm - a.tau_unsaturated_Nm - expect).norm() < 1e-12);
+    CHECK(expect.norm() > 0.05);     // the compensation is not negligible here
+    CHECK((b.u - a.u).norm() == 0);  // the task-space law is untouched
+  }
+  // Measured velocity in task mode too, when asked.
+  ControllerConfig meas = on;
+  meas.friction.velocity = FrictionVelocity::kMeasured;
+  Controller c_meas(d, meas);
+  ControllerOutput m;
+  c_meas.StepFromPose(x, twist, q, target, &m);
+  CHECK((m.tau_friction_Nm - FrictionTorque(meas.friction, c_meas.kinematic_state().J * twist))
+            .norm() < 1e-15);
+  // Smooth through zero: continuous, odd, below the Coulomb level, slope F_c / v_s + F_v at 0.
+  Vector9d v = Vector9d::Zero();
+  CHECK(FrictionTorque(on.friction, v).norm() == 0);
+  v.setConstant(1e-6);
+  const Vector9d small = FrictionTorque(on.friction, v);
+  for (int k = 0; k < 9; ++k) {
+    CHECK_THAT(
+        small[k] / 1e-6,
+        WithinRel(on.friction.coulomb_Nm[k] / 0.02 + on.friction.viscous_Nms_per_rad[k], 1e-6));
+    CHECK(FrictionTorque(on.friction, -v)[k] == -small[k]);
+  }
+  v.setConstant(0.5);  // well above v_s: Coulomb + viscous
+  const Vector9d big = FrictionTorque(on.friction, v);
+  for (int k = 0; k < 9; ++k)
+    CHECK_THAT(
+        big[k],
+        WithinRel(on.friction.coulomb_Nm[k] + 0.5 * on.friction.viscous_Nms_per_rad[k], 1e-9));
+  // Bad coefficients are refused.
+  ControllerConfig bad = on;
+  bad.friction.coulomb_Nm[3] = -0.1;
+  CHECK_THROWS_AS(Controller(d, bad), std::invalid_argument);
+  bad = on;
+  bad.friction.smoothing_rad_per_s = 0;
+  CHECK_THROWS_AS(Controller(d, bad), std::invalid_argument);
+  bad = on;
+  bad.friction.viscous_Nms_per_rad[0] = kNaN;
+  CHECK_THROWS_AS(Controller(d, bad), std::invalid_argument);
+}
+
+TEST_CASE("the tick with a payload and friction compensation allocates nothing",
+          "[controller][alloc][friction]") {
+  RobotDescription d = Rapr9();
+  d.payload.present = true;
+  d.payload.mass_kg = 0.3;
+  d.payload.com_B_m = Vector3d(0.02, 0.015, 0.035);
+  d.payload.inertia_about_com_B_kgm2 = Vector3d(1.6e-4, 1.6e-4, 1.3e-4).asDiagonal();
+  ControllerConfig cfg = ControllerConfig::FromDescription(d);
+  cfg.friction.enabled = true;
+  cfg.dynamics.include_link_inertia = true;
+  Controller ctl(d, cfg);
+  const Vector9d q = Ik(Shifted(Vector3d(0.01, 0, 0.02), Vector3d(0.2, 0.1, 0)));
+  Vector9d qdot = Vector9d::Constant(0.2);
+  Target target;
+  target.pose = Rapr9().home;
+  target.twist << 0.1, 0, 0, 0, 0.2, 0;
+  ControllerOutput out;
+  rapr::test::AllocationCounter guard;
+  for (ControlMode mode : {ControlMode::kTask, ControlMode::kCollaborative}) {
+    ctl.SetMode(mode);
+    for (int n = 0; n < 100; ++n) {
+      qdot[n % 9] = -qdot[n % 9];
+      ctl.StepFromJoints(q, qdot, target, &out);
+    }
+  }
+  CHECK(guard.count() == 0);
+  CHECK(out.flags == kFlagNone);
+  CHECK(out.tau_friction_Nm.norm() > 0);
+}

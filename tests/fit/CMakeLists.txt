@@ -1,7 +1,7 @@
 # tests/fit: rapr::fit (least squares on Ceres, identifiability, the dynamics regressor against the
 # robot model, fitting a synthetic log back, bad logs) and `rapr fit` / `rapr excite`. Label `fit`.
 add_executable(test_fit test_least_squares.cc test_regressor.cc test_dynamics_fit.cc test_cli_fit.cc
-                        test_excite.cc)
+                        test_excite.cc test_kinematics_fit.cc)
 target_link_libraries(test_fit PRIVATE rapr::fit rapr::sim rapr::robot rapr::test_common Catch2::Catch2WithMain
                                        nlohmann_json::nlohmann_json rapr::warnings)
 target_compile_definitions(test_fit PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RAPR_EXE="$<TARGET_FILE:rapr>")

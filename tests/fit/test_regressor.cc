@@ -78,6 +78,34 @@ TEST_CASE("regressor: the platform part equals M t_dot + C t + g of the model (l
   }
 }
 
+TEST_CASE("regressor: with a payload, Y theta equals the model's M t_dot + C t + g (links off)",
+          "[regressor][payload]") {
+  // The model's payload terms (plugin/robot/dynamics.h, the paper's form extended) against the
+  // regressor's rigid body about P, derived independently (mass, first moment, inertia about P).
+  const auto& D = AsBuilt();
+  REQUIRE(D.payload.present);
+  fit::DynamicsRegressor reg(D, 0.02);
+  robot::RobotDynamics dyn(D);
+  Eigen::VectorXd th = WithoutFriction(fit::DynamicsParametersOf(D));
+  th.segment(fit::kCrankInertia, fit::kCoulomb - fit::kCrankInertia).setZero();
+  robot::DynamicsOptions no_links;
+  no_links.include_link_gravity = false;
+  for (int trial = 0; trial < 10; ++trial) {
+    const test::Motion m = test::MotionAt(D.home, 0.37 * trial + 0.05, 2.0);
+    RegressorRow Y;
+    Vector9d q, qd, qdd;
+    robot::KinematicState st;
+    REQUIRE(reg.EvaluateAtPose(m.pose, m.twist, m.twist_rate, &Y, &q, &qd, &qdd, &st));
+    Matrix96d Jdot;
+    reg.kinematics().JacobianDerivative(st, m.twist, &Jdot);
+    robot::DynamicsTerms terms;
+    dyn.Compute(st, m.twist, Jdot, no_links, &terms);
+    const Vector6d expect = terms.M * m.twist_rate + terms.C * m.twist + terms.g;
+    INFO("trial " << trial << " |diff| " << (Y * th - expect).norm());
+    CHECK((Y * th - expect).norm() < 1e-9 * expect.norm());
+  }
+}
+
 TEST_CASE("regressor: power balance d(T + V)/dt = t^T Y theta with the links (velocity terms)",
           "[regressor]") {
   const auto& D = AsBuilt();  // payload: the first moment's terms too
@@ -106,6 +134,8 @@ TEST_CASE("regressor: power balance d(T + V)/dt = t^T Y theta with the links (ve
     robot::DynamicsOptions links;
     double V =
         dyn.PotentialEnergy(st, links) + D.platform.mass_kg * D.gravity_W_mps2.dot(m.pose.p_WP_W);
+    if (D.payload.present)  // the model's V has the payload too: taken out, theta's body has it
+      V += D.payload.mass_kg * D.gravity_W_mps2.dot(m.pose.p_WP_W + R * D.payload.com_B_m);
     V -= mass * D.gravity_W_mps2.dot(m.pose.p_WP_W + R * h / mass);
     return T + V;
   };
