@@ -151,5 +151,37 @@ TEST_CASE(
             5.0);  // 2.5 % measured (README: the 2 % target is not met)
     }
   CHECK(robot::LoadRobotDescription((dir / "fit/fitted.yaml").string()).payload.present);
+  // Kinematic calibration of the same runs: the tracker's poses (truth + seeded noise).
+  REQUIRE(Run("fit kinematics " + (dir / "excite").string() + " --validate " +
+                  (dir / "val").string() + " --out " + (dir / "kin/cal.yaml").string(),
+              &out) == 0);
+  INFO(out);
+  std::ifstream kf(dir / "kin/kinematics_fit.json");
+  nlohmann::json k;
+  kf >> k;
+  const double before = k["pose_error"]["validation_before"]["position_rms_m"],
+               after = k["pose_error"]["validation_after"]["position_rms_m"];
+  std::printf(
+      "[fit] MuJoCo as-built kinematics: held-out pose error RMS %.1f um -> %.1f um, "
+      "reduced chi^2 %.3g\n",
+      before * 1e6, after * 1e6, k["reduced_chi2"].get<double>());
+  CHECK(k["rank"] == 18);
+  CHECK(before > 500e-6);
+  CHECK(after < 50e-6);  // the tracker's noise: 35 um RMS in 3D (1.0 mm uncalibrated)
+  CHECK(k["reduced_chi2"].get<double>() < 1.5);
+  for (const auto& p : k["parameters"]) {
+    INFO(p.dump());
+    CHECK(std::abs(p["fitted"].get<double>() - p["truth"].get<double>()) <
+          5 * p["sigma"].get<double>());
+  }
+  const auto cal = robot::LoadRobotDescription((dir / "kin/cal.yaml").string());
+  CHECK(cal.legs[2].joints[0].encoder_zero_offset_rad == Approx(0.0029).margin(1e-4));
+  // A log without the tracker's pose columns: exit 2, the column named.
+  fs::create_directories(dir / "nopose");
+  std::ofstream(dir / "nopose/log.csv") << "time_s,q_meas_q11_rad\n0,0\n";
+  CHECK(Run("fit kinematics " + (dir / "nopose").string() + " --out " +
+                (dir / "kin2/c.yaml").string(),
+            &out) == 2);
+  CHECK_THAT(out, Catch::Contains("q_meas_q12_rad") || Catch::Contains("p_true"));
   fs::remove_all(dir);
 }
