@@ -26,7 +26,8 @@ CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
   for (int k = 0; k < kNumJoints; ++k) {
     drive_ports_[k] = &bus_.port(k + 1);
     if (cfg_.acceptance_filters)
-      bus_.port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &drives_.drive(k));
+      bus_.port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &drives_.drive(k),
+                                     drives_.drive(k).acceptance_epoch());
   }
   Reset();
 }

@@ -2,7 +2,9 @@
 <!-- Assembled in the home pose; hinge ref = home angle, so qpos = the robot's joint angle q. -->
 <mujoco model="rapr9">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="0.0005" gravity="0 0 -9.81" integrator="Euler" solver="Newton" jacobian="sparse" iterations="50" tolerance="1e-10"/>
+  <option timestep="0.0005" gravity="0 0 -9.81" integrator="Euler" solver="Newton" jacobian="sparse" iterations="50" tolerance="1e-10">
+    <flag contact="disable"/>
+  </option>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="2048"/>
@@ -10,7 +12,7 @@
   <statistic center="0 0 0.3" extent="0.8"/>
   <default>
     <geom contype="0" conaffinity="0" group="1"/>
-    <equality solref="0.001 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <equality solref="0.001 1" solimp="0.9995 0.9995 0.001 0.5 2"/>
     <default class="crank">
       <joint type="hinge" limited="true" armature="0.023170588235" damping="0.02" frictionloss="0.08"/>
       <geom type="capsule" size="0.012" rgba="0.85 0.45 0.1 1"/>
@@ -40,6 +42,20 @@
         <inertial pos="-0.158226414538 0 0.13807389957" mass="0.25" fullinertia="0.00160956314375 0.003675 0.00210218685625 0 0.00180237239079 0"/>
         <geom class="passive" size="0.01" fromto="0 0 0 -0.316452829076 0 0.276147799139"/>
         <site name="leg1_S" pos="-0.316452829076 0 0.276147799139" size="0.012"/>
+        <body name="platform" pos="-0.406452829076 0 0.276147799139" quat="1 0 0 0">
+          <joint name="platform_ball" type="ball" pos="0.09 0 0" limited="false" damping="0" armature="0"/>
+          <inertial pos="0 0 -0.00137931034483" mass="0.58" fullinertia="0.00176509655172 0.00176509655172 0.0031982 0 0 0"/>
+          <geom type="cylinder" size="0.11 0.008" rgba="0.2 0.45 0.8 1"/>
+          <site name="platform_com" pos="0 0 0" size="0.01"/>
+          <site name="platform_s1" pos="0.09 0 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
+          <site name="platform_s2" pos="-0.045 0.077942286341 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
+          <site name="platform_s3" pos="-0.045 -0.077942286341 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
+          <body name="handle" pos="0 0 0.04">
+            <inertial pos="0 0 0" mass="0.02" fullinertia="1.8e-06 1.8e-06 1.8e-06 0 0 0"/>
+            <geom type="cylinder" pos="0 0 -0.02" size="0.012 0.02" rgba="0.1 0.1 0.1 1"/>
+            <site name="handle_ft" pos="0 0 0" size="0.015" rgba="0.9 0.1 0.1 1"/>
+          </body>
+        </body>
       </body>
     </body>
     <body name="leg1_crank2" pos="0.207101007166 0.046984631039 0.1">
@@ -132,25 +148,10 @@
         <geom class="passive" fromto="0 0 0 0.213133736118 -0.0571931102008 0.245362912181"/>
       </body>
     </body>
-    <body name="platform" pos="0 0 0.52" quat="1 0 0 0">
-      <freejoint name="platform_free"/>
-      <inertial pos="0 0 -0.00137931034483" mass="0.58" fullinertia="0.00176509655172 0.00176509655172 0.0031982 0 0 0"/>
-      <geom type="cylinder" size="0.11 0.008" rgba="0.2 0.45 0.8 1"/>
-      <site name="platform_com" pos="0 0 0" size="0.01"/>
-      <site name="platform_s1" pos="0.09 0 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
-      <site name="platform_s2" pos="-0.045 0.077942286341 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
-      <site name="platform_s3" pos="-0.045 -0.077942286341 0" size="0.012" rgba="0.9 0.9 0.2 1"/>
-      <body name="handle" pos="0 0 0.04">
-        <inertial pos="0 0 0" mass="0.02" fullinertia="1.8e-06 1.8e-06 1.8e-06 0 0 0"/>
-        <geom type="cylinder" pos="0 0 -0.02" size="0.012 0.02" rgba="0.1 0.1 0.1 1"/>
-        <site name="handle_ft" pos="0 0 0" size="0.015" rgba="0.9 0.1 0.1 1"/>
-      </body>
-    </body>
   </worldbody>
   <equality>
     <connect name="leg1_rod2_closure" body1="leg1_rod2" body2="leg1_distal" anchor="-0.0434579991475 -0.217272273211 0.244548894096"/>
     <connect name="leg1_rod3_closure" body1="leg1_rod3" body2="leg1_distal" anchor="-0.0570361817038 0.213175784981 0.245362912182"/>
-    <connect name="leg1_platform_closure" body1="leg1_distal" body2="platform" anchor="-0.316452829076 0 0.276147799139"/>
     <connect name="leg2_rod2_closure" body1="leg2_rod2" body2="leg2_distal" anchor="0.209892307713 0.0710004053466 0.244548894096"/>
     <connect name="leg2_rod3_closure" body1="leg2_rod3" body2="leg2_distal" anchor="-0.156097554413 -0.155982674782 0.245362912181"/>
     <connect name="leg2_platform_closure" body1="leg2_distal" body2="platform" anchor="0.158226414538 -0.27405618908 0.276147799139"/>

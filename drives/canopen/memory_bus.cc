@@ -1,8 +1,12 @@
 #include "drives/canopen/memory_bus.h"
 
+#include <algorithm>
+
 namespace rapr::canopen {
 
-MemoryBus::MemoryBus(int ports, size_t cap) : ports_(static_cast<size_t>(ports)) {
+MemoryBus::MemoryBus(int ports, size_t cap)
+    : ports_(static_cast<size_t>(ports)), route_(2048, 0), route_known_(2048, 0) {
+  uncached_.reserve(static_cast<size_t>(ports));
   for (int i = 0; i < ports; ++i) {
     ports_[i].bus_ = this;
     ports_[i].index_ = i;
@@ -18,6 +22,53 @@ bool MemoryBus::Port::Receive(Frame* out) noexcept {
   return true;
 }
 
+void MemoryBus::RebuildRouteState() noexcept {
+  cached_mask_ = open_mask_ = 0;
+  uncached_.clear();  // capacity reserved at construction: no allocation
+  for (auto& p : ports_) {
+    const uint32_t bit = p.index_ < kMaxRoutedPorts ? 1u << p.index_ : 0u;
+    if (!p.accept_) {
+      if (bit)
+        open_mask_ |= bit;
+      else
+        uncached_.push_back(p.index_);
+    } else if (p.epoch_ && bit) {
+      cached_mask_ |= bit;
+      p.cached_epoch_ = *p.epoch_;
+    } else {
+      uncached_.push_back(p.index_);
+    }
+  }
+  std::fill(route_known_.begin(), route_known_.end(), 0);
+  routes_valid_ = true;
+}
+
+uint32_t MemoryBus::RouteFor(int from, const Frame& f) noexcept {
+  const uint16_t id = static_cast<uint16_t>(f.can_id & 0x7FFu);
+  if (!route_known_[id]) {
+    uint32_t mask = 0;
+    for (uint32_t m = cached_mask_; m; m &= m - 1) {
+      Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
+      if (p.accept_(p.accept_ctx_, from, f)) mask |= 1u << p.index_;
+    }
+    route_[id] = mask;
+    route_known_[id] = 1;
+  }
+  return route_[id];
+}
+
+bool MemoryBus::Deliver(Port& p, const Frame& f) noexcept {
+  if (p.count_ == p.ring_.size()) {
+    ++dropped_;
+    return false;
+  }
+  size_t tail = p.head_ + p.count_;
+  if (tail >= p.ring_.size()) tail -= p.ring_.size();
+  p.ring_[tail] = f;
+  ++p.count_;
+  return true;
+}
+
 bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   if (filter_ && !filter_(filter_ctx_, from, f)) {
     ++dropped_;
@@ -26,22 +77,44 @@ bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   ++sent_;
   bytes_ += f.len;
   bool ok = true;
-  for (auto& p : ports_) {
-    if (p.index_ == from) continue;
+  // An epoch moved (a node's COB-IDs may have changed): the cached routes go.
+  if (routes_valid_)
+    for (uint32_t m = cached_mask_; m; m &= m - 1) {
+      const Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
+      if (*p.epoch_ != p.cached_epoch_) {
+        routes_valid_ = false;
+        break;
+      }
+    }
+  if (!routes_valid_) RebuildRouteState();
+  // The frames a cached filter answers by COB-ID alone; others ask every filter.
+  const bool plain = (f.can_id & 0xE0000000u) == 0 && IsValidLength(f.len, f.is_fd());
+  const uint32_t self = from >= 0 && from < kMaxRoutedPorts ? 1u << from : 0u;
+  uint32_t to = open_mask_;
+  if (cached_mask_) {
+    uint32_t accepted = 0;
+    if (plain) {
+      accepted = RouteFor(from, f);
+    } else {
+      for (uint32_t m = cached_mask_ & ~self; m; m &= m - 1) {
+        Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
+        if (p.accept_(p.accept_ctx_, from, f)) accepted |= 1u << p.index_;
+      }
+    }
+    rejected_ += static_cast<uint64_t>(__builtin_popcount(cached_mask_ & ~accepted & ~self));
+    to |= accepted;
+  }
+  for (int i : uncached_) {
+    if (i == from) continue;
+    Port& p = ports_[static_cast<size_t>(i)];
     if (p.accept_ && !p.accept_(p.accept_ctx_, from, f)) {
       ++rejected_;
       continue;
     }
-    if (p.count_ == p.ring_.size()) {
-      ++dropped_;
-      ok = false;
-      continue;
-    }
-    size_t tail = p.head_ + p.count_;
-    if (tail >= p.ring_.size()) tail -= p.ring_.size();
-    p.ring_[tail] = f;
-    ++p.count_;
+    ok = Deliver(p, f) && ok;
   }
+  for (uint32_t m = to & ~self; m; m &= m - 1)
+    ok = Deliver(ports_[static_cast<size_t>(__builtin_ctz(m))], f) && ok;
   return ok;
 }
 

@@ -2,6 +2,7 @@
 // on a real bus. Fixed-capacity queues (allocated at construction); Send/Receive allocate nothing.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -28,6 +29,19 @@ class MemoryBus {
     void SetAcceptance(Filter accept, void* ctx) noexcept {
       accept_ = accept;
       accept_ctx_ = ctx;
+      epoch_ = nullptr;
+      bus_->routes_valid_ = false;
+    }
+    /// The same filter with its answers cached by COB-ID (issue 13: the filter was ~30 % of a
+    /// nine-drive cycle). Contract: for a frame without flag bits (29-bit, RTR, error) and with a
+    /// valid length, `accept`'s answer depends only on the frame's COB-ID, for as long as `*epoch`
+    /// is unchanged; the filter's owner increments `*epoch` whenever its answer may change (the
+    /// cache is then rebuilt on demand). Other frames always go through `accept`.
+    void SetAcceptance(Filter accept, void* ctx, const uint32_t* epoch) noexcept {
+      accept_ = accept;
+      accept_ctx_ = ctx;
+      epoch_ = epoch;
+      bus_->routes_valid_ = false;
     }
 
    private:
@@ -35,6 +49,10 @@ class MemoryBus {
     MemoryBus* bus_ = nullptr;
     Filter accept_ = nullptr;
     void* accept_ctx_ = nullptr;
+    // SetAcceptance with an epoch: the answers are cached in the bus's routes (valid while
+    // *epoch_ == cached_epoch_).
+    const uint32_t* epoch_ = nullptr;
+    uint32_t cached_epoch_ = 0;
     int index_ = 0;
     std::vector<Frame> ring_;
     size_t head_ = 0, count_ = 0;
@@ -61,7 +79,19 @@ class MemoryBus {
 
  private:
   bool Broadcast(int from, const Frame& f) noexcept;
+  bool Deliver(Port& p, const Frame& f) noexcept;
+  // Routes of the cached filters (issue 13): for each 11-bit COB-ID the set of epoch-cached ports
+  // that accept it (bit per port), computed on first use and dropped when an epoch moves.
+  void RebuildRouteState() noexcept;
+  uint32_t RouteFor(int from, const Frame& f) noexcept;
+  static constexpr int kMaxRoutedPorts = 32;
   std::vector<Port> ports_;
+  bool routes_valid_ = false;         // route state matches the ports' filters and epochs
+  uint32_t cached_mask_ = 0;          // ports with an epoch-cached filter
+  uint32_t open_mask_ = 0;            // ports without a filter (accept everything)
+  std::vector<int> uncached_;         // ports with a filter and no epoch (asked for every frame)
+  std::vector<uint32_t> route_;       // per COB-ID: accepting cached ports
+  std::vector<uint8_t> route_known_;  // per COB-ID: route_ computed
   Filter filter_ = nullptr;
   void* filter_ctx_ = nullptr;
   uint64_t sent_ = 0, dropped_ = 0, bytes_ = 0, rejected_ = 0;

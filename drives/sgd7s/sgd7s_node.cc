@@ -186,6 +186,7 @@ void Sgd7sNode::BuildOd() {
 
 void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
   auto* self = static_cast<Sgd7sNode*>(ctx);
+  ++self->accept_epoch_;  // COB-IDs (0x1005, 0x14xx, ...) may have changed: WantsFrame
   if (index >= 0x1400 && index <= 0x1403) self->rpdo_[index - 0x1400].Rebuild();
   if (index >= 0x1600 && index <= 0x1603) self->rpdo_[index - 0x1600].Rebuild();
   if (index >= 0x1800 && index <= 0x1803) self->tpdo_[index - 0x1800].Rebuild();
@@ -196,6 +197,7 @@ void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
 }
 
 void Sgd7sNode::ResetCommunication() noexcept {
+  ++accept_epoch_;
   od_.RestoreDefaults(0x1000, 0x1FFF);
   sdo_.Reset();
   sync_.Reset();
@@ -214,6 +216,7 @@ void Sgd7sNode::ResetCommunication() noexcept {
 }
 
 void Sgd7sNode::ResetApplication() noexcept {
+  ++accept_epoch_;
   od_.RestoreDefaults(0x2000, 0xFFFF);
   sm_.PowerOn();
   pending_fault_ = 0;

@@ -60,6 +60,10 @@ class Sgd7sNode {
     (void)from_port;
     return static_cast<const Sgd7sNode*>(node)->WantsFrame(f);
   }
+  /// Incremented whenever WantsFrame's answer may change (an SDO write, an NMT reset, power-on,
+  /// mutable access to the OD): the epoch of a cached acceptance filter,
+  /// `bus.port(k).SetAcceptance(&Sgd7sNode::AcceptFrame, &node, node.acceptance_epoch())`.
+  const uint32_t* acceptance_epoch() const noexcept { return &accept_epoch_; }
   /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
   /// mode's loop and the motor model. EMCY frames go out here.
   void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;
@@ -77,7 +81,11 @@ class Sgd7sNode {
   uint16_t error_code() const noexcept { return error_code_; }
   int last_transition() const noexcept { return last_transition_; }
   const MotorModel& motor() const noexcept { return motor_; }
-  canopen::ObjectDictionary& od() noexcept { return od_; }
+  /// Mutable OD access: WantsFrame may change with it (acceptance_epoch() is incremented).
+  canopen::ObjectDictionary& od() noexcept {
+    ++accept_epoch_;
+    return od_;
+  }
   const canopen::ObjectDictionary& od() const noexcept { return od_; }
   /// Frames ignored: wrong COB-ID, 29-bit, NMT for others, bad SDO length, ...
   uint32_t ignored_frames() const noexcept;
@@ -166,6 +174,7 @@ class Sgd7sNode {
   uint16_t injected_fault_ = 0;
   int last_transition_ = -1;
   bool hb_lost_ = false;
+  uint32_t accept_epoch_ = 0;  // acceptance_epoch()
   uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
 };

@@ -1,6 +1,7 @@
 // `rapr bench [NAME...]`: runs the registered benchmarks (all of them when no name is given).
 #include <iostream>
 
+#include "hil/cli/cmd_bench_options.h"
 #include "hil/cli/command_registry.h"
 
 namespace rapr::cli {
@@ -16,6 +17,14 @@ CommandRegistrar reg(100, [](CLI::App& app, int* exit_code) {
   sub->add_option("--scale", *scale, "Multiply repetitions by this factor")
       ->check(CLI::PositiveNumber);
   sub->add_flag("--list", *list, "List the benchmarks");
+  BenchOptions& bo = GetBenchOptions();
+  sub->add_option("--drives", bo.drives,
+                  "bench hil: all, ideal, canopen (as `drives: canopen` runs) or scene (the plant "
+                  "formulations only)")
+      ->check(CLI::IsMember({"all", "ideal", "canopen", "scene"}))
+      ->capture_default_str();
+  sub->add_flag("--dds", bo.dds,
+                "bench realtime: also the split pair as two processes over Cyclone DDS (loopback)");
   sub->callback([=]() {
     auto& benches = Benches();
     if (*list) {

@@ -4,14 +4,22 @@
 // MuJoCo heap allocations per tick (the C++ side is proven allocation-free in test_plugin).
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <stdexcept>
 #include <vector>
 
 #include "drives/canopen_drive_system.h"
+#include "hil/cli/cmd_bench_options.h"
 #include "hil/cli/command_registry.h"
 #include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/robot/robot_description.h"
+#include "plugin/scene/mjcf_io.h"
+#include "plugin/scene/motion_study.h"
+#include "plugin/scene/scene_generator.h"
 #include "plugin/tick/drive_config.h"
 
 namespace rapr::cli {
@@ -23,12 +31,130 @@ void* CountingMalloc(size_t n) {
   return std::aligned_alloc(64, (n + 63) / 64 * 64);
 }
 
+// This thread's CPU time, us: on this shared machine (load average ~20 at times) the time the
+// thread is descheduled is not the code's cost; both sides of every ratio are timed the same way.
+double ThreadCpuUs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
+}
+
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
 }
 
+// The plant's formulations side by side (issue 13): the 2g motion of plugin/scene/motion_study.h
+// on each, interleaved rounds; closure error, FK error and mj_step cost (thread CPU time), each
+// cost as the median of the per-round ratios to the formulation before issue 13 (freejoint, 1e-10).
+int BenchFormulations(int scale) {
+  const std::string robot_file = SourceDir() + "/scenes/robot/rapr9.yaml";
+  const std::string shipped = SourceDir() + "/scenes/rapr9.xml";
+  robot::RobotDescription desc;
+  try {
+    desc = robot::LoadRobotDescription(robot_file);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return kExitInternal;
+  }
+  struct Variant {
+    std::string name;
+    mjModel* m = nullptr;
+    mjData* d = nullptr;
+    scene::MotionStudyResult first;
+    std::vector<double> step_us, ratio;
+  };
+  std::vector<Variant> vs;
+  auto add = [&](const std::string& name, const scene::SceneOptions& o) {
+    std::string err;
+    Variant v;
+    v.name = name;
+    v.m = scene::LoadMjcfString(scene::GenerateMjcf(desc, o), name, &err);
+    if (!v.m) throw std::runtime_error(err);
+    vs.push_back(std::move(v));
+  };
+  // Variations of one option set: mount, tolerance, dmin (= the closures' impedance at um
+  // violations), dense Jacobian, collision detection off.
+  using scene::PlatformMount;
+  auto with = [](scene::SceneOptions o, PlatformMount mount, double tol, double dmin, bool dense,
+                 bool no_contact) {
+    o.platform_mount = mount;
+    o.solver_tolerance = tol;
+    o.closure_solimp[0] = dmin;
+    o.closure_solimp[1] = std::max(dmin, o.closure_solimp[1]);
+    o.jacobian_dense = dense;
+    o.disable_contact = no_contact;
+    return o;
+  };
+  const scene::SceneOptions before = scene::BeforeIssue13Options();
+  const PlatformMount kFree = PlatformMount::kFreeJoint, kBall = PlatformMount::kBallOnLeg1Distal;
+  try {
+    add("before: free + 3 connects, solimp 0.99, tol 1e-10", before);
+    add("free, tol 1e-8", with(before, kFree, 1e-8, 0.99, false, false));
+    add("free, contact off", with(before, kFree, 1e-10, 0.99, false, true));
+    add("ball on leg1_distal, tol 1e-10", with(before, kBall, 1e-10, 0.99, false, false));
+    add("ball, tol 1e-8", with(before, kBall, 1e-8, 0.99, false, false));
+    add("ball, tol 1e-6", with(before, kBall, 1e-6, 0.99, false, false));
+    add("ball, dense Jacobian", with(before, kBall, 1e-10, 0.99, true, false));
+    add("ball, solimp 0.998 0.999", with(before, kBall, 1e-10, 0.998, false, false));
+    add("ball, solimp 0.998 0.999, contact off", with(before, kBall, 1e-10, 0.998, false, true));
+    add("ball, solimp 0.9995, contact off, tol 1e-8",
+        with(before, kBall, 1e-8, 0.9995, false, true));
+    add("generator default: ball, solimp 0.9995, contact off", scene::SceneOptions{});
+  } catch (const std::exception& e) {
+    std::cerr << "bench hil: " << e.what() << "\n";
+    return kExitInternal;
+  }
+  {
+    std::string err;
+    Variant v;
+    v.name = "shipped " + shipped.substr(SourceDir().size() + 1);
+    v.m = scene::LoadMjcfFile(shipped, &err);
+    if (!v.m) {
+      std::cerr << err << "\n";
+      return kExitInternal;
+    }
+    vs.push_back(std::move(v));
+  }
+  for (auto& v : vs) v.d = mj_makeData(v.m);
+  const int rounds = 5 * scale;
+  for (int r = 0; r < rounds; ++r)
+    for (auto& v : vs) {
+      scene::MotionStudyResult res = scene::Run2gMotion(desc, v.m, v.d);
+      if (r == 0) v.first = res;
+      v.step_us.push_back(res.step_us);
+    }
+  for (auto& v : vs)
+    for (int r = 0; r < rounds; ++r) v.ratio.push_back(v.step_us[r] / vs[0].step_us[r]);
+  std::cout << "  -- plant formulations: the 2g motion (" << vs[0].first.steps
+            << " steps, commanded peak " << vs[0].first.peak_acc_cmd_mps2 / 9.81 << " g), "
+            << rounds << " interleaved rounds; mj_step as the median over rounds\n";
+  std::printf("  %-50s %3s %4s %11s %10s %11s %6s %9s %12s\n", "formulation", "nv", "rows",
+              "closure um", "FK um", "FK urad", "iter", "mj_step", "/ baseline");
+  bool ok = true;
+  for (auto& v : vs) {
+    const auto& f = v.first;
+    ok = ok && f.ok;
+    int rows = 0;
+    for (int e = 0; e < v.m->neq; ++e) rows += v.m->eq_type[e] == mjEQ_CONNECT ? 3 : 0;
+    std::printf("  %-50s %3d %4d %11.3f %10.3f %11.3f %6.2f %6.1f us %11.3fx%s\n", v.name.c_str(),
+                v.m->nv, rows, f.max_closure_m * 1e6, f.max_fk_dp_m * 1e6, f.max_fk_dr_rad * 1e6,
+                f.mean_solver_iter, Median(v.step_us), Median(v.ratio), f.ok ? "" : "  FAILED");
+  }
+  std::cout << "  (targets: the shipped scene <= 0.8x the baseline, closures <= 2 um at 2 g)\n";
+  for (auto& v : vs) {
+    mj_deleteData(v.d);
+    mj_deleteModel(v.m);
+  }
+  return ok ? kExitOk : kExitFailed;
+}
+
 int BenchHil(int scale) {
+  const std::string& which = GetBenchOptions().drives;
+  if (which == "all" || which == "scene") {
+    const int rc = BenchFormulations(scale);
+    if (rc != kExitOk || which == "scene") return rc;
+  }
   std::string scene = SourceDir() + "/scenes/rapr9.xml";
   char err[1000];
   mjModel* m = mj_loadXML(scene.c_str(), nullptr, err, sizeof err);
@@ -50,7 +176,7 @@ int BenchHil(int scale) {
   const double period_us = cfg->period_us;
   std::cout << std::fixed << std::setprecision(2);
   std::cout << "  scene " << scene << ", dt = " << m->opt.timestep * 1e3 << " ms, " << m->nv
-            << " dofs, interleaved batches of bare mj_step and HIL tick\n";
+            << " dofs, interleaved batches of bare mj_step and HIL tick (thread CPU time)\n";
 
   // One phase: the HIL tick with the plugin's current drives against the bare mj_step, interleaved.
   auto phase = [&](const char* drives_name) {
@@ -68,21 +194,21 @@ int BenchHil(int scale) {
     long hil_allocs = 0;
     for (int b = 0; b < batches; ++b) {
       mjcb_control = nullptr;
-      auto t0 = std::chrono::steady_clock::now();
+      double t0 = ThreadCpuUs();
       for (int k = 0; k < batch; ++k) mj_step(m, d_base);
-      auto t1 = std::chrono::steady_clock::now();
-      bare_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
+      double t1 = ThreadCpuUs();
+      bare_us.push_back((t1 - t0) / batch);
       mjcb_control = cb;
       g_mallocs = 0;
       mju_user_malloc = CountingMalloc;
       mju_user_free = std::free;
-      t0 = std::chrono::steady_clock::now();
+      t0 = ThreadCpuUs();
       for (int k = 0; k < batch; ++k) mj_step(m, d_hil);
-      t1 = std::chrono::steady_clock::now();
+      t1 = ThreadCpuUs();
       mju_user_malloc = nullptr;
       mju_user_free = nullptr;
       hil_allocs += g_mallocs;
-      hil_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / batch);
+      hil_us.push_back((t1 - t0) / batch);
       // Keep the bare run near the robot's pose: restart it from the HIL state every batch.
       mj_copyData(d_base, m, d_hil);
     }
@@ -99,10 +225,10 @@ int BenchHil(int scale) {
     std::cout << "  MuJoCo heap allocations/tick " << std::setw(8)
               << static_cast<double>(hil_allocs) / (batches * batch) << "\n";
   };
-  phase("ideal");
+  if (which != "canopen") phase("ideal");
   // Nine emulated SGD7S drives and the CANopen master on the in-memory CAN FD bus, booted before
   // timing: first without the drives' acceptance filters (every port queues every frame) ...
-  {
+  if (which == "all") {
     drives::CanopenDriveSystemConfig c =
         tick::CanopenConfigFor(P.robot(), static_cast<int>(period_us));
     c.acceptance_filters = false;
@@ -120,7 +246,7 @@ int BenchHil(int scale) {
   // ... then as `drives: canopen` runs: each drive's port behind its acceptance filter
   // (Sgd7sNode::AcceptFrame: other nodes' PDOs are not queued; behaviour tested identical in
   // drives_tests).
-  {
+  if (which == "all" || which == "canopen") {
     auto ds = std::make_unique<drives::CanopenDriveSystem>(
         tick::CanopenConfigFor(P.robot(), static_cast<int>(period_us)));
     if (!ds->booted()) {

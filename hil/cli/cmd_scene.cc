@@ -36,10 +36,32 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
   sub->add_option("--robot", *robot, "Robot file (rapr9.yaml format)");
   sub->add_option("--out", *out, "MJCF file to write (or to compare with --check)");
   sub->add_option("--timestep", *timestep, "MuJoCo timestep, s")->check(CLI::PositiveNumber);
+  auto platform = std::make_shared<std::string>("ball");
+  auto tolerance = std::make_shared<double>(scene::SceneOptions{}.solver_tolerance);
+  sub->add_option("--platform", *platform,
+                  "How the platform is carried: ball (ball joint at S_1 on leg 1's distal link, "
+                  "nv 30, 8 connects; the committed scene) or free (freejoint + 3 connects, nv 33, "
+                  "9 connects: the formulation before issue 13)")
+      ->check(CLI::IsMember({"ball", "free"}))
+      ->capture_default_str();
+  sub->add_option("--tolerance", *tolerance, "Newton solver tolerance")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  auto legacy = std::make_shared<bool>(false);
+  sub->add_flag("--legacy", *legacy,
+                "The formulation before issue 13 (freejoint platform + 3 connects, solimp 0.99 "
+                "0.999, collision detection on); --platform and --tolerance are then ignored");
   sub->add_flag("--check", *check, "Compare with the existing file instead of writing; exit 1 if it differs");
   sub->callback([=]() {
     robot::RobotDescription desc = LoadRobotOrExit(*robot);
     scene::SceneOptions opt;
+    if (*legacy) {
+      opt = scene::BeforeIssue13Options();
+    } else {
+      opt.platform_mount = *platform == "free" ? scene::PlatformMount::kFreeJoint
+                                               : scene::PlatformMount::kBallOnLeg1Distal;
+      opt.solver_tolerance = *tolerance;
+    }
     opt.timestep_s = *timestep;
     // The robot file as seen from the MJCF's directory (custom text rapr_robot_file).
     fs::path out_dir = fs::weakly_canonical(fs::absolute(*out)).parent_path();

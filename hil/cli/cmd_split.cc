@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "hil/bus/bus_config.h"
+#include "hil/cli/cmd_bench_options.h"
 #include "hil/cli/command_registry.h"
 #include "hil/split/log_compare.h"
 #include "hil/split/reference_run.h"
@@ -201,7 +202,12 @@ BenchRegistrar bench(
       if (b99 > 0)
         std::printf("wake-up lateness p99, HIL loop / empty loop: %.2fx\n",
                     static_cast<double>(r.rt.wake_late_ns.Percentile(0.99)) / b99);
-      return r.exit_code == 0 ? 0 : 1;
+      std::printf("deadline misses: empty loop %.3f %%, in-process split pair %.3f %%\n",
+                  base.cycles ? 100.0 * base.deadline_misses / base.cycles : 0.0,
+                  r.rt.cycles ? 100.0 * r.rt.deadline_misses / r.rt.cycles : 0.0);
+      int rc = r.exit_code == 0 ? 0 : 1;
+      if (GetBenchOptions().dds) rc = std::max(rc, BenchRealtimeDds(scale));  // two processes, DDS
+      return rc;
     });
 
 }  // namespace

@@ -22,10 +22,19 @@ RobotPlacer::RobotPlacer(const mjModel* m, const robot::RobotKinematics& kin) : 
     hinge_qpos_[k] = m->jnt_qposadr[j];
   }
   int f = mj_name2id(m, mjOBJ_JOINT, "platform_free");
-  if (f < 0 || m->jnt_type[f] != mjJNT_FREE)
-    throw RenderError("the scene has no freejoint 'platform_free'");
-  free_qpos_ = m->jnt_qposadr[f];
+  const int b = mj_name2id(m, mjOBJ_JOINT, "platform_ball");
+  if (f >= 0 && m->jnt_type[f] == mjJNT_FREE)
+    free_qpos_ = m->jnt_qposadr[f];
+  else if (b < 0 || m->jnt_type[b] != mjJNT_BALL)
+    throw RenderError("the scene has no freejoint 'platform_free' nor ball joint 'platform_ball'");
+  platform_body_ = mj_name2id(m, mjOBJ_BODY, "platform");
+  if (platform_body_ < 0) throw RenderError("the scene has no body 'platform'");
   for (int j = 0; j < m->njnt; ++j) {
+    if (m->jnt_type[j] == mjJNT_BALL) {
+      ball_qpos_.push_back(m->jnt_qposadr[j]);
+      ball_dof_.push_back(m->jnt_dofadr[j]);
+      continue;
+    }
     if (m->jnt_type[j] != mjJNT_HINGE) continue;
     if (std::find(hinge_qpos_.begin(), hinge_qpos_.end(), m->jnt_qposadr[j]) != hinge_qpos_.end())
       continue;
@@ -38,6 +47,7 @@ RobotPlacer::RobotPlacer(const mjModel* m, const robot::RobotKinematics& kin) : 
 
 void RobotPlacer::SetActuatedAndPlatform(mjData* d, const Pose& pose, const Vector9d& q) const {
   for (int k = 0; k < 9; ++k) d->qpos[hinge_qpos_[k]] = q[k];
+  if (free_qpos_ < 0) return;  // ball mount: the closures place the platform
   Eigen::Vector4d qw = pose.quaternion_wxyz();
   for (int i = 0; i < 3; ++i) d->qpos[free_qpos_ + i] = pose.p_WP_W[i];
   for (int i = 0; i < 4; ++i) d->qpos[free_qpos_ + 3 + i] = qw[i];
@@ -45,7 +55,12 @@ void RobotPlacer::SetActuatedAndPlatform(mjData* d, const Pose& pose, const Vect
 
 double RobotPlacer::Solve(mjData* d, int iterations) const {
   const int nr = 3 * static_cast<int>(connects_.size());
-  const int nx = static_cast<int>(passive_dof_.size());
+  // Unknowns: the passive hinges, then each ball joint's three dofs.
+  std::vector<int> cols = passive_dof_;
+  for (int dof : ball_dof_)
+    for (int k = 0; k < 3; ++k) cols.push_back(dof + k);
+  const int nh = static_cast<int>(passive_dof_.size());
+  const int nx = static_cast<int>(cols.size());
   Eigen::VectorXd r(nr);
   Eigen::MatrixXd J(nr, nx);
   std::vector<mjtNum> jac1(3 * m_->nv), jac2(3 * m_->nv);
@@ -68,7 +83,7 @@ double RobotPlacer::Solve(mjData* d, int iterations) const {
       for (int i = 0; i < 3; ++i) {
         r[3 * c + i] = p[0][i] - p[1][i];
         for (int x = 0; x < nx; ++x)
-          J(3 * c + i, x) = jac1[i * m_->nv + passive_dof_[x]] - jac2[i * m_->nv + passive_dof_[x]];
+          J(3 * c + i, x) = jac1[i * m_->nv + cols[x]] - jac2[i * m_->nv + cols[x]];
       }
       worst = std::max(worst, Eigen::Vector3d(r.segment<3>(3 * c)).norm());
     }
@@ -76,7 +91,12 @@ double RobotPlacer::Solve(mjData* d, int iterations) const {
     Eigen::MatrixXd A = J.transpose() * J;
     A.diagonal().array() += 1e-9;
     Eigen::VectorXd dx = -A.ldlt().solve(J.transpose() * r);
-    for (int x = 0; x < nx; ++x) d->qpos[passive_qpos_[x]] += dx[x];
+    for (int x = 0; x < nh; ++x) d->qpos[passive_qpos_[x]] += dx[x];
+    for (size_t k = 0; k < ball_qpos_.size(); ++k) {
+      // mj_jac's columns of a ball joint are its angular velocity in the child frame.
+      mjtNum w[3] = {dx[nh + 3 * k], dx[nh + 3 * k + 1], dx[nh + 3 * k + 2]};
+      mju_quatIntegrate(d->qpos + ball_qpos_[k], w, 1.0);
+    }
   }
   return worst;
 }
@@ -86,9 +106,17 @@ double RobotPlacer::Place(mjData* d, const Pose& pose, const Vector9d& q) const 
   Vector9d q0;
   for (int k = 0; k < 9; ++k) q0[k] = d->qpos[hinge_qpos_[k]];
   Pose p0;
-  p0.p_WP_W = Eigen::Vector3d(d->qpos + free_qpos_);
-  Eigen::Quaterniond a(d->qpos[free_qpos_ + 3], d->qpos[free_qpos_ + 4], d->qpos[free_qpos_ + 5],
-                       d->qpos[free_qpos_ + 6]);
+  Eigen::Quaterniond a;
+  if (free_qpos_ >= 0) {
+    p0.p_WP_W = Eigen::Vector3d(d->qpos + free_qpos_);
+    a = Eigen::Quaterniond(d->qpos[free_qpos_ + 3], d->qpos[free_qpos_ + 4],
+                           d->qpos[free_qpos_ + 5], d->qpos[free_qpos_ + 6]);
+  } else {
+    mj_kinematics(m_, d);  // the platform's pose follows from the configuration in d
+    p0.p_WP_W = Eigen::Vector3d(d->xpos + 3 * platform_body_);
+    const mjtNum* xq = d->xquat + 4 * platform_body_;
+    a = Eigen::Quaterniond(xq[0], xq[1], xq[2], xq[3]);
+  }
   a.normalize();
   Eigen::Quaterniond b(pose.R_WB);
   double span = std::max({(q - q0).cwiseAbs().maxCoeff() / (3 * M_PI / 180),

@@ -1,6 +1,7 @@
 // Placing the MuJoCo scene of the robot at a platform pose without simulating: the nine actuated
 // hinges get q (the scene's hinge `ref` is the home angle, so qpos = q), the platform's freejoint
-// gets the pose, and the passive U-joint hinges are solved so that every `connect` closure holds
+// (scenes generated with `--platform free`) gets the pose, and the passive joints (U-joint hinges and,
+// in the default scene, the platform's ball joint on leg 1) are solved so that every `connect` closure holds
 // (Gauss-Newton on the 3-D anchor residuals, continued from the previous configuration in small
 // steps so it stays on the assembled branch).
 #pragma once
@@ -16,7 +17,8 @@ namespace rapr::render {
 
 class RobotPlacer {
  public:
-  /// @throws RenderError when the scene lacks the robot file's hinges or the platform freejoint.
+  /// @throws RenderError when the scene lacks the robot file's hinges or the platform's joint
+  ///         (freejoint `platform_free` or ball joint `platform_ball`).
   RobotPlacer(const mjModel* m, const robot::RobotKinematics& kin);
 
   /// Places the scene at (pose, q): d->qpos is set, the passive joints solved, mj_forward called.
@@ -30,6 +32,7 @@ class RobotPlacer {
   /// Writes a full qpos (e.g. from a run's qpos.csv) and runs mj_forward.
   void SetQpos(mjData* d, const std::vector<double>& qpos) const;
 
+  /// qpos address of the platform's freejoint, -1 when the platform hangs on a ball joint.
   int platform_qposadr() const { return free_qpos_; }
 
  private:
@@ -39,7 +42,9 @@ class RobotPlacer {
   const robot::RobotKinematics& kin_;
   std::array<int, 9> hinge_qpos_{};
   int free_qpos_ = -1;
-  std::vector<int> passive_qpos_, passive_dof_;
+  std::vector<int> passive_qpos_, passive_dof_;  // passive hinges
+  std::vector<int> ball_qpos_, ball_dof_;        // ball joints (3 dofs each, quaternion qpos)
+  int platform_body_ = -1;
   std::vector<int> connects_;
 };
 

@@ -201,6 +201,11 @@ bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noex
     Eigen::Map<const plugin::RowMajor3> Rp(d_->xmat + 9 * platform_body_);
     row->A_WP_W.head<3>() = Eigen::Map<const Vector3d>(d_->qacc + platform_dof_);
     row->A_WP_W.tail<3>() = Rp * Eigen::Map<const Vector3d>(d_->qacc + platform_dof_ + 3);
+  } else {
+    // The platform on a ball joint (the default scene): from MuJoCo's cacc, which mj_step computed
+    // for the handle's F/T sensors (a scene without them gets it computed here).
+    if (force_adr_ < 0 && torque_adr_ < 0) mj_rnePostConstraint(m_, d_);
+    row->A_WP_W = plugin::BodyAcceleration(m_, d_, platform_body_);
   }
   row->kinetic_energy_J = d_->energy[1];
   if (handle_body_ >= 0) row->V_WH_W = plugin::BodyTwist(m_, d_, handle_body_, /*at_com=*/true);

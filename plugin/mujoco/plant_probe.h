@@ -35,6 +35,22 @@ inline robot::Vector6d BodyTwist(const mjModel* m, const mjData* d, int body,
   return V;
 }
 
+/// Acceleration [a; α] in the world frame of `body`'s frame origin (e.g. the platform's P), from
+/// MuJoCo's cacc of the current step: valid after mj_step when mj_rnePostConstraint ran in it (a
+/// force, torque or accelerometer sensor in the model makes mj_sensorAcc run it; the generated
+/// scene has the handle's F/T pair). MuJoCo's cacc carries -gravity (the world body's acceleration is
+/// set to -g so that accelerometers read specific force); it is added back, so a body at rest reads
+/// zero. Needed for a platform without a freejoint (the ball mount); with a freejoint this equals the
+/// freejoint's qacc (world linear, body-frame angular rotated to world) to rounding (test_plugin).
+inline robot::Vector6d BodyAcceleration(const mjModel* m, const mjData* d, int body) noexcept {
+  mjtNum a6[6];
+  mj_objectAcceleration(m, d, mjOBJ_XBODY, body, a6, 0);
+  robot::Vector6d A;
+  A << a6[3] + m->opt.gravity[0], a6[4] + m->opt.gravity[1], a6[5] + m->opt.gravity[2], a6[0],
+      a6[1], a6[2];
+  return A;
+}
+
 /// The F/T sensor pair's reading [f; τ] in its site frame (zeros for a missing sensor, adr < 0).
 inline robot::Vector6d SensorWrench(const mjData* d, int force_adr, int torque_adr) noexcept {
   robot::Vector6d w = robot::Vector6d::Zero();

@@ -85,6 +85,19 @@ void Inertial(Writer& w, const Vector3d& pos, double mass, const Matrix3d& I, co
 
 }  // namespace
 
+SceneOptions BeforeIssue13Options() {
+  SceneOptions o;
+  o.platform_mount = PlatformMount::kFreeJoint;
+  o.closure_solimp = {0.99, 0.999, 0.001, 0.5, 2.0};
+  o.disable_contact = false;
+  o.solver_tolerance = 1e-10;
+  return o;
+}
+
+const char* ToString(PlatformMount mount) {
+  return mount == PlatformMount::kFreeJoint ? "free" : "ball";
+}
+
 std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o) {
   if (!(o.timestep_s > 0) || o.substeps < 1)
     throw SceneError("scene: timestep_s must be > 0 and substeps >= 1");
@@ -95,6 +108,8 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
                      Num(period_us_exact) + " us)");
   if (!(o.handle_mass_kg > 0) || !(o.handle_mass_kg < d.platform.mass_kg))
     throw SceneError("scene: handle_mass_kg must be > 0 and below the platform mass");
+  if (!(o.solver_tolerance >= 0) || o.solver_iterations < 1)
+    throw SceneError("scene: solver_tolerance must be >= 0 and solver_iterations >= 1");
   if (!(o.closure_timeconst_s > 0) || !(o.closure_dampratio > 0))
     throw SceneError("scene: closure solref must be positive");
 
@@ -116,8 +131,15 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
   w.Line("<compiler angle=\"radian\" inertiafromgeom=\"false\"/>");
   const auto& sr = o.closure_solimp;
   w.Line("<option timestep=\"" + Num(o.timestep_s) + "\" gravity=\"" + Vec(d.gravity_W_mps2) +
-         "\" integrator=\"Euler\" solver=\"Newton\" jacobian=\"sparse\" iterations=\"" +
-         std::to_string(o.solver_iterations) + "\" tolerance=\"" + Num(o.solver_tolerance) + "\"/>");
+         "\" integrator=\"Euler\" solver=\"Newton\" jacobian=\"" +
+         (o.jacobian_dense ? "dense" : "sparse") + "\" iterations=\"" +
+         std::to_string(o.solver_iterations) + "\" tolerance=\"" + Num(o.solver_tolerance) +
+         (o.disable_contact ? "\">" : "\"/>"));
+  if (o.disable_contact) {
+    ++w.depth;
+    w.Line("<flag contact=\"disable\"/>");
+    w.Close("</option>");
+  }
   w.Open("<visual>");
   w.Line("<global offwidth=\"1280\" offheight=\"960\"/>");
   w.Line("<quality shadowsize=\"2048\"/>");
@@ -161,6 +183,54 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
            Vec(x) + " " + Vec(y) + "\" fovy=\"45\"/>");
     w.Line("<camera name=\"top\" mode=\"fixed\" pos=\"0 0 2\" xyaxes=\"1 0 0 0 1 0\" fovy=\"45\"/>");
   }
+
+  // Platform and handle. Body frame = the robot's platform frame (origin P, x to S_1). `origin` is
+  // P in the parent's frame (every parent frame is world-aligned).
+  const bool ball = o.platform_mount == PlatformMount::kBallOnLeg1Distal;
+  auto emit_platform = [&](const Vector3d& origin) {
+    const double mp = d.platform.mass_kg, mh = o.handle_mass_kg, mb = mp - mh;
+    const Vector3d r_h(0, 0, o.handle_height_m);
+    const Vector3d r_b = -mh / mb * r_h;               // so that the combined COM is P
+    const double rad_h = 0.015;
+    const Matrix3d I_h = (0.4 * mh * rad_h * rad_h) * Matrix3d::Identity();
+    const Matrix3d I_b =
+        d.platform.inertia_about_com_B_kgm2 - I_h - Shift(mh, r_h) - Shift(mb, r_b);
+    Eigen::Quaterniond qh(d.home.R_WB);
+    qh.normalize();
+    if (qh.w() < 0) qh.coeffs() *= -1;
+    w.Open("<body name=\"platform\" pos=\"" + Vec(origin) + "\" quat=\"" + Num(qh.w()) + " " +
+           Num(qh.x()) + " " + Num(qh.y()) + " " + Num(qh.z()) + "\">");
+    if (ball)
+      // The spherical joint S_1 of leg 1 (issue 13: three rows fewer than a freejoint + connect).
+      w.Line("<joint name=\"platform_ball\" type=\"ball\" pos=\"" + Vec(d.platform.u_B_m[0]) +
+             "\" limited=\"false\" damping=\"0\" armature=\"0\"/>");
+    else
+      w.Line("<freejoint name=\"platform_free\"/>");
+    Inertial(w, r_b, mb, I_b, "the platform (minus the handle)");
+    w.Line("<geom type=\"cylinder\" size=\"" + Num(0.11 * d.platform.u_B_m[0].norm() / 0.09) +
+           " 0.008\" rgba=\"0.2 0.45 0.8 1\"/>");
+    w.Line("<site name=\"platform_com\" pos=\"0 0 0\" size=\"0.01\"/>");
+    for (int i = 0; i < 3; ++i)
+      w.Line("<site name=\"platform_s" + std::to_string(i + 1) + "\" pos=\"" + Vec(d.platform.u_B_m[i]) +
+             "\" size=\"0.012\" rgba=\"0.9 0.9 0.2 1\"/>");
+    w.Open("<body name=\"handle\" pos=\"" + Vec(r_h) + "\">");
+    Inertial(w, Vector3d::Zero(), mh, I_h, "the handle");
+    w.Line("<geom type=\"cylinder\" pos=\"0 0 -" + Num(0.5 * o.handle_height_m) + "\" size=\"0.012 " +
+           Num(0.5 * o.handle_height_m) + "\" rgba=\"0.1 0.1 0.1 1\"/>");
+    w.Line("<site name=\"handle_ft\" pos=\"0 0 0\" size=\"0.015\" rgba=\"0.9 0.1 0.1 1\"/>");
+    w.Close("</body>");
+    if (d.payload.present) {
+      // The tool: a rigid body welded to the platform (no joint), its frame at its COM with the
+      // platform's axes, so its inertial is the robot file's values unchanged.
+      const auto& P = d.payload;
+      w.Open("<body name=\"payload\" pos=\"" + Vec(P.com_B_m) + "\">");
+      Inertial(w, Vector3d::Zero(), P.mass_kg, P.inertia_about_com_B_kgm2, "the payload");
+      w.Line("<geom type=\"box\" size=\"0.015 0.015 0.015\" rgba=\"0.8 0.2 0.6 1\"/>");
+      w.Line("<site name=\"payload_com\" pos=\"0 0 0\" size=\"0.008\"/>");
+      w.Close("</body>");
+    }
+    w.Close("</body>");
+  };
 
   for (int i = 0; i < 3; ++i) {
     const auto& leg = d.legs[i];
@@ -208,6 +278,7 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
                  ln + " distal link");
         w.Line("<geom class=\"passive\" size=\"0.01\" fromto=\"0 0 0 " + Vec(dl) + "\"/>");
         w.Line("<site name=\"" + ln + "_S\" pos=\"" + Vec(dl) + "\" size=\"0.012\"/>");
+        if (ball && i == 0) emit_platform(d.home.p_WP_W - B);
         w.Close("</body>");
       } else {
         const int j = k - 1;
@@ -230,46 +301,7 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
     }
   }
 
-  // Platform (freejoint) and handle. Body frame = the robot's platform frame (origin P, x to S_1).
-  {
-    const double mp = d.platform.mass_kg, mh = o.handle_mass_kg, mb = mp - mh;
-    const Vector3d r_h(0, 0, o.handle_height_m);
-    const Vector3d r_b = -mh / mb * r_h;               // so that the combined COM is P
-    const double rad_h = 0.015;
-    const Matrix3d I_h = (0.4 * mh * rad_h * rad_h) * Matrix3d::Identity();
-    const Matrix3d I_b =
-        d.platform.inertia_about_com_B_kgm2 - I_h - Shift(mh, r_h) - Shift(mb, r_b);
-    Eigen::Quaterniond qh(d.home.R_WB);
-    qh.normalize();
-    if (qh.w() < 0) qh.coeffs() *= -1;
-    w.Open("<body name=\"platform\" pos=\"" + Vec(d.home.p_WP_W) + "\" quat=\"" + Num(qh.w()) + " " +
-           Num(qh.x()) + " " + Num(qh.y()) + " " + Num(qh.z()) + "\">");
-    w.Line("<freejoint name=\"platform_free\"/>");
-    Inertial(w, r_b, mb, I_b, "the platform (minus the handle)");
-    w.Line("<geom type=\"cylinder\" size=\"" + Num(0.11 * d.platform.u_B_m[0].norm() / 0.09) +
-           " 0.008\" rgba=\"0.2 0.45 0.8 1\"/>");
-    w.Line("<site name=\"platform_com\" pos=\"0 0 0\" size=\"0.01\"/>");
-    for (int i = 0; i < 3; ++i)
-      w.Line("<site name=\"platform_s" + std::to_string(i + 1) + "\" pos=\"" + Vec(d.platform.u_B_m[i]) +
-             "\" size=\"0.012\" rgba=\"0.9 0.9 0.2 1\"/>");
-    w.Open("<body name=\"handle\" pos=\"" + Vec(r_h) + "\">");
-    Inertial(w, Vector3d::Zero(), mh, I_h, "the handle");
-    w.Line("<geom type=\"cylinder\" pos=\"0 0 -" + Num(0.5 * o.handle_height_m) + "\" size=\"0.012 " +
-           Num(0.5 * o.handle_height_m) + "\" rgba=\"0.1 0.1 0.1 1\"/>");
-    w.Line("<site name=\"handle_ft\" pos=\"0 0 0\" size=\"0.015\" rgba=\"0.9 0.1 0.1 1\"/>");
-    w.Close("</body>");
-    if (d.payload.present) {
-      // The tool: a rigid body welded to the platform (no joint), its frame at its COM with the
-      // platform's axes, so its inertial is the robot file's values unchanged.
-      const auto& P = d.payload;
-      w.Open("<body name=\"payload\" pos=\"" + Vec(P.com_B_m) + "\">");
-      Inertial(w, Vector3d::Zero(), P.mass_kg, P.inertia_about_com_B_kgm2, "the payload");
-      w.Line("<geom type=\"box\" size=\"0.015 0.015 0.015\" rgba=\"0.8 0.2 0.6 1\"/>");
-      w.Line("<site name=\"payload_com\" pos=\"0 0 0\" size=\"0.008\"/>");
-      w.Close("</body>");
-    }
-    w.Close("</body>");
-  }
+  if (!ball) emit_platform(d.home.p_WP_W);
   w.Close("</worldbody>");
 
   w.Open("<equality>");
@@ -280,6 +312,7 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
       w.Line("<connect name=\"" + ln + "_rod" + std::to_string(j + 2) + "_closure\" body1=\"" + ln + "_rod" +
              std::to_string(j + 2) + "\" body2=\"" + ln + "_distal\" anchor=\"" +
              Vec(ls.e_W_m[j] - ls.tip_W_m[j + 1]) + "\"/>");
+    if (ball && i == 0) continue;  // leg 1's S is the platform's ball joint
     w.Line("<connect name=\"" + ln + "_platform_closure\" body1=\"" + ln + "_distal\" body2=\"platform\" anchor=\"" +
            Vec(ls.s_W_m - ls.tip_W_m[0]) + "\"/>");
   }

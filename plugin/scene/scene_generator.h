@@ -14,11 +14,15 @@
 //   actuators  m_q11 ... m_q33, in that order, <motor> on the joint (gear 1), ctrlrange = +-peak torque
 //   bodies     leg<i>_crank<k>, leg<i>_distal (U joint at B: leg<i>_ub1 // crank axis, leg<i>_ub2),
 //              leg<i>_rod2, leg<i>_rod3 (U joint at C_j: leg<i>_uc<j>_1 // crank axis, leg<i>_uc<j>_2),
-//              platform (freejoint `platform_free`, site `platform_com` at P), handle (site handle_ft)
+//              platform (site `platform_com` at P), handle (site handle_ft); the platform is
+//              carried either by a ball joint `platform_ball` at S_1 on leg1_distal (the default,
+//              PlatformMount::kBallOnLeg1Distal: the platform body is a child of leg1_distal) or by a
+//              freejoint `platform_free` (PlatformMount::kFreeJoint, the formulation before issue 13).
+//              Read the platform's pose from xpos/xmat of body `platform`, never from qpos.
 //              payload (only when the robot file has a `payload` block: child of platform, no joint,
 //              frame at the payload's COM, site payload_com)
 //   equalities leg<i>_rod<j>_closure (rod -> distal link at E_j), leg<i>_platform_closure (distal
-//              link -> platform at S_i); all `connect`
+//              link -> platform at S_i; i = 2, 3 only with the ball mount); all `connect`
 //   sensors    handle_force, handle_torque (site handle_ft; validation only)
 //   cameras    overview, top
 //   custom     numeric rapr_period_us, rapr_substeps, rapr_q_home; text rapr_robot_file (path of the
@@ -35,6 +39,19 @@
 
 namespace rapr::scene {
 
+/// How the platform is attached to the mechanism (plugin/scene/README.md, issue 13).
+enum class PlatformMount {
+  /// Ball joint `platform_ball` at S_1 on leg1_distal (platform a child body of that link) and two
+  /// platform connects (legs 2, 3): nv 30, 8 connects = 24 equality rows. The default.
+  kBallOnLeg1Distal,
+  /// Freejoint `platform_free` and three platform connects: nv 33, 9 connects = 27 rows (the
+  /// formulation before issue 13; kept so that the comparison stays runnable).
+  kFreeJoint,
+};
+
+/// "ball" / "free" (the `rapr scene --platform` values).
+const char* ToString(PlatformMount mount);
+
 /// Options of the generated scene. The defaults are those of the committed scenes/rapr9.xml.
 struct SceneOptions {
   double timestep_s = 0.0005;   ///< MuJoCo timestep
@@ -49,14 +66,29 @@ struct SceneOptions {
   /// power). Stiff enough for < 0.1 mm violation under a 2g motion at 0.5 ms (plugin/scene/README.md).
   double closure_timeconst_s = 0.001;
   double closure_dampratio = 1.0;
-  std::array<double, 5> closure_solimp = {0.99, 0.999, 0.001, 0.5, 2.0};
-  /// Newton solver settings.
+  /// The default 0.9995 (at um violations, << width 1 mm, the impedance is dmin): closures <= 2 um
+  /// under the 2g motion with the ball mount (`rapr bench hil`; 0.99 0.999 before issue 13).
+  std::array<double, 5> closure_solimp = {0.9995, 0.9995, 0.001, 0.5, 2.0};
+  /// How the platform is carried (ball joint on leg 1's distal link, or a freejoint).
+  PlatformMount platform_mount = PlatformMount::kBallOnLeg1Distal;
+  /// Newton solver settings (tolerance chosen by measurement: plugin/scene/README.md).
   int solver_iterations = 50;
+  /// jacobian="dense" instead of "sparse" (MuJoCo's constraint Jacobian and Newton Hessian).
+  bool jacobian_dense = false;
+  /// `<flag contact="disable"/>`: MuJoCo skips collision detection (no geom of the scene collides:
+  /// contype = conaffinity = 0 everywhere). Joint limits and equalities are unaffected.
+  bool disable_contact = true;
   double solver_tolerance = 1e-10;
   /// Slender links: the (near-zero) inertia about a link's own axis, as a fraction of the
   /// perpendicular inertia (MuJoCo needs a positive-definite inertia).
   double axial_inertia_fraction = 0.01;
 };
+
+/// The formulation before issue 13 (`rapr scene --legacy`): freejoint platform with three
+/// platform connects, solimp 0.99 0.999, collision detection on; with the other defaults it gives
+/// the scenes/rapr9.xml committed before issue 13 byte for byte. Kept so that the comparison of
+/// `rapr bench hil` stays runnable.
+SceneOptions BeforeIssue13Options();
 
 /// The description cannot be turned into a scene (home pose unreachable, bad options, ...).
 class SceneError : public std::runtime_error {

@@ -374,13 +374,18 @@ TEST_CASE("acceptance filters (Sgd7sNode::AcceptFrame) change nothing but the de
           "[system]") {
   CanopenDriveSystemConfig no_filters = RobotConfig();
   no_filters.acceptance_filters = false;
-  CanopenDriveSystem a(no_filters), b(RobotConfig());  // b: the default, with the filters
+  // b: the default, the filters cached by COB-ID (acceptance_epoch); u: the same filters uncached.
+  CanopenDriveSystem a(no_filters), b(RobotConfig()), u(RobotConfig());
   for (int k = 0; k < kNumJoints; ++k)
-    b.bus().port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &b.drive(k));
-  a.Reset();  // both boot twice (the counters of ignored frames add up over boots)
-  b.Reset();  // boot again with the filters in place
+    u.bus().port(k + 1).SetAcceptance(&Sgd7sNode::AcceptFrame, &u.drive(k));
+  a.Reset();  // all boot twice (the counters of ignored frames add up over boots)
+  b.Reset();
+  u.Reset();  // boot again with the uncached filters in place
   REQUIRE(a.booted());
   REQUIRE(b.booted());
+  REQUIRE(u.booted());
+  PlantJointTorque tu;
+  JointFeedback fu;
   PlantJointState plant;
   JointCommand cmd;
   PlantJointTorque ta, tb;
@@ -394,7 +399,11 @@ TEST_CASE("acceptance filters (Sgd7sNode::AcceptFrame) change nothing but the de
     cmd.enable = c < 3000 || c > 3500;  // a disable and re-enable on the way
     Tick(a, cmd, plant, &ta, &fa);
     Tick(b, cmd, plant, &tb, &fb);
+    Tick(u, cmd, plant, &tu, &fu);
     INFO("cycle " << c);
+    REQUIRE(tu.torque_Nm == tb.torque_Nm);
+    REQUIRE(fu.motor_position_counts == fb.motor_position_counts);
+    REQUIRE(fu.statusword == fb.statusword);
     REQUIRE(ta.torque_Nm == tb.torque_Nm);
     REQUIRE(fa.motor_position_counts == fb.motor_position_counts);
     REQUIRE(fa.torque_actual_Nm == fb.torque_actual_Nm);
@@ -409,4 +418,48 @@ TEST_CASE("acceptance filters (Sgd7sNode::AcceptFrame) change nothing but the de
   CHECK(a.bus().frames_rejected() == 0);
   // Other nodes' PDOs are most of the traffic: most deliveries are declined.
   CHECK(b.bus().frames_rejected() > 4000u * 100u);
+  CHECK(u.bus().frames_rejected() == b.bus().frames_rejected());
+  CHECK(u.bus().frames_sent() == b.bus().frames_sent());
+}
+
+TEST_CASE("a cached acceptance filter follows a COB-ID change (acceptance_epoch)", "[system]") {
+  Sgd7sNode node(1, Sgd7sConfig{});
+  node.PowerOn();
+  MemoryBus bus(2, 16);
+  bus.port(1).SetAcceptance(&Sgd7sNode::AcceptFrame, &node, node.acceptance_epoch());
+  node.Process(500, bus.port(1));  // boot-up: pre-operational (NMT commands are now obeyed)
+  REQUIRE(node.nmt_state() == NmtState::kPreOperational);
+  Frame f;
+  f.can_id = 0x2FF;  // nobody's PDO
+  f.len = 8;
+  REQUIRE_FALSE(node.WantsFrame(f));
+  bus.port(0).Send(f);
+  CHECK(bus.port(1).pending() == 0);
+  CHECK(bus.frames_rejected() == 1);
+  // RPDO1 moved onto 0x2FF (as an SDO download of 0x1400:1 would): the cached "no" must go.
+  const uint32_t before = *node.acceptance_epoch();
+  OdEntry* e = node.od().Find(0x1400, 1);
+  REQUIRE(e != nullptr);
+  CHECK(*node.acceptance_epoch() != before);
+  const uint8_t invalid[4] = {0x01, 0x02, 0x00, 0x80}, cob[4] = {0xFF, 0x02, 0x00, 0x00};
+  REQUIRE(node.od().Write(*e, invalid, 4, false) == 0u);  // CiA 301: invalid before a new COB-ID
+  REQUIRE(node.od().Write(*e, cob, 4, false) == 0u);
+  REQUIRE(node.WantsFrame(f));
+  bus.port(0).Send(f);
+  CHECK(bus.port(1).pending() == 1);
+  // An NMT reset communication restores 0x201: 0x2FF is declined again.
+  Frame reset;
+  reset.can_id = 0x000;
+  reset.len = 2;
+  reset.data[0] = 0x82;
+  reset.data[1] = 1;
+  node.OnFrame(reset, bus.port(1));
+  REQUIRE_FALSE(node.WantsFrame(f));
+  bus.port(0).Send(f);
+  CHECK(bus.port(1).pending() == 1);
+  // Frames with flag bits never use the cache (the filter counts them as malformed).
+  Frame rtr = f;
+  rtr.can_id |= 0x40000000u;
+  bus.port(0).Send(rtr);
+  CHECK(bus.port(1).pending() == 2);
 }

@@ -1,6 +1,6 @@
 # The MuJoCo plugin and the scenario runner.
 add_executable(test_plugin test_plugin.cc)
-target_link_libraries(test_plugin PRIVATE rapr::sim rapr::plugin rapr::test_common Catch2::Catch2 rapr::warnings)
+target_link_libraries(test_plugin PRIVATE rapr::sim rapr::plugin rapr::scene rapr::test_common Catch2::Catch2 rapr::warnings)
 target_include_directories(test_plugin PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_plugin PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(test_plugin EXTRA_ARGS -w NoTests PROPERTIES LABELS "unit")

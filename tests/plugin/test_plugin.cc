@@ -10,7 +10,10 @@
 #include <sstream>
 
 #include "hil/sim/runner.h"
+#include "plugin/mujoco/plant_probe.h"
 #include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/scene/mjcf_io.h"
+#include "plugin/scene/scene_generator.h"
 #include "tests/common/alloc_counter.h"
 
 namespace {
@@ -223,4 +226,37 @@ TEST_CASE("scenario: the log has one complete row per tick with named units", "[
   report << md.rdbuf();
   CHECK(report.str().find("# rapr run: short") != std::string::npos);
   CHECK(report.str().find("| ticks | 200 |") != std::string::npos);
+}
+
+TEST_CASE("plant probe: BodyAcceleration (cacc) equals a freejoint's qacc", "[plugin]") {
+  // The ball-mounted platform has no freejoint: hil/sim/plant_half reads its acceleration from
+  // MuJoCo's cacc (plugin::BodyAcceleration). On the freejoint formulation both are available.
+  const rapr::robot::RobotDescription desc =
+      rapr::robot::LoadRobotDescription(kSrc + "/scenes/robot/rapr9.yaml");
+  rapr::scene::SceneOptions o;
+  o.platform_mount = rapr::scene::PlatformMount::kFreeJoint;
+  std::string err;
+  mjModel* m = rapr::scene::LoadMjcfString(rapr::scene::GenerateMjcf(desc, o), "free", &err);
+  REQUIRE(m != nullptr);
+  mjData* d = mj_makeData(m);
+  const int body = mj_name2id(m, mjOBJ_BODY, "platform");
+  const int dof = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "platform_free")];
+  double worst = 0, peak = 0;
+  for (int s = 0; s < 400; ++s) {
+    for (int k = 0; k < 9; ++k) d->ctrl[k] = 0.6 + 0.5 * std::sin(0.02 * s + k);
+    mj_step(m, d);
+    const rapr::robot::Vector6d A = rapr::plugin::BodyAcceleration(m, d, body);
+    Eigen::Map<const rapr::plugin::RowMajor3> R(d->xmat + 9 * body);
+    rapr::robot::Vector6d Q;
+    Q.head<3>() = Eigen::Map<const Eigen::Vector3d>(d->qacc + dof);
+    Q.tail<3>() = R * Eigen::Map<const Eigen::Vector3d>(d->qacc + dof + 3);
+    worst = std::max(worst, (A - Q).cwiseAbs().maxCoeff());
+    peak = std::max(peak, Q.cwiseAbs().maxCoeff());
+  }
+  std::printf("[plugin] BodyAcceleration vs freejoint qacc: max |diff| %.3g (peak %.3g)\n", worst,
+              peak);
+  CHECK(peak > 1.0);  // it accelerated
+  CHECK(worst < 1e-6 * peak);
+  mj_deleteData(d);
+  mj_deleteModel(m);
 }

@@ -17,6 +17,7 @@
 #include "plugin/robot/kinematics.h"
 #include "plugin/robot/robot_description.h"
 #include "plugin/scene/mjcf_io.h"
+#include "plugin/scene/motion_study.h"
 #include "plugin/scene/scene_generator.h"
 
 namespace {
@@ -201,7 +202,10 @@ TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names
   CHECK(m->opt.solver == mjSOL_NEWTON);
   CHECK(m->opt.jacobian == mjJAC_SPARSE);
   CHECK(m->nu == 9);
-  CHECK(m->neq == 9);
+  CHECK(m->neq == 8);  // ball mount: leg 1's S is the platform's ball joint
+  CHECK(m->nv == 30);
+  CHECK(mj_name2id(m, mjOBJ_JOINT, "platform_ball") >= 0);
+  CHECK(mj_name2id(m, mjOBJ_JOINT, "platform_free") < 0);
   robot::RobotKinematics kin(D);
   Vector9d q_home;
   REQUIRE(kin.InverseKinematics(D.home, &q_home) == robot::IkStatus::kOk);
@@ -270,7 +274,7 @@ TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names
       efc_max = std::max(efc_max, std::abs(s.d->efc_pos[r]));
       ++eq_rows;
     }
-  CHECK(eq_rows == 27);
+  CHECK(eq_rows == 24);
   CHECK(efc_max < 1e-9);
   // And the platform sits at the home pose, which the model's FK of qpos0 reproduces.
   auto [dp, dr] = PoseError(s.platform_pose(), D.home);
@@ -319,76 +323,10 @@ TEST_CASE("MuJoCo's platform pose equals the model's FK of the nine joint angles
   CHECK(max_dr < 1e-3);
 }
 
-namespace {
+using MotionResult = scene::MotionStudyResult;
+MotionResult Run2gMotion(Sim& s) { return scene::Run2gMotion(Desc(), s.m, s.d); }
 
-struct MotionResult {
-  double peak_acc_cmd_mps2 = 0, peak_acc_mps2 = 0, peak_tau_Nm = 0;
-  double max_closure_m = 0, max_fk_dp_m = 0, max_fk_dr_rad = 0, step_us = 0;
-  double mean_solver_iter = 0;
-  bool ok = true;   // the IK/model held along the path and nothing went NaN
-};
-
-// Quintic segments in x and z (peak 5.77 D / T^2 between 2.3 and 3.3 g), tracked with the model's
-// computed torque + joint PD; closure violation and FK error measured after every step.
-MotionResult Run2gMotion(Sim& s) {
-  MotionResult r;
-  Tracker tr;
-  const Pose home = Desc().home;
-  struct Seg {
-    Vector3d to;
-    double T;
-  };
-  const std::vector<Seg> segs = {{{0.06, 0, 0}, 0.12},  {{-0.06, 0, 0}, 0.17}, {{0, 0, 0}, 0.12},
-                                 {{0, 0, 0.06}, 0.12},  {{0, 0, -0.06}, 0.17}, {{0, 0, 0}, 0.12},
-                                 {{0.04, 0, 0.04}, 0.1}, {{0, 0, 0}, 0.1}};
-  const int free_joint = mj_name2id(s.m, mjOBJ_JOINT, "platform_free");
-  if (free_joint < 0 || s.m->jnt_type[free_joint] != mjJNT_FREE) return r.ok = false, r;
-  const int free_dof = s.m->jnt_dofadr[free_joint];
-  const double dt = s.m->opt.timestep;
-  std::vector<Vector3d> vel;
-  double step_s = 0;
-  long steps = 0;
-  Pose from = home;
-  mj_resetData(s.m, s.d);
-  mj_forward(s.m, s.d);
-  for (const Seg& sg : segs) {
-    Pose to = Offset(home, sg.to, Vector3d::UnitZ(), 0);
-    for (double t = 0; t < sg.T + 0.02; t += dt) {
-      Desired des = Interpolate(from, to, t, sg.T);
-      r.peak_acc_cmd_mps2 = std::max(r.peak_acc_cmd_mps2, des.accel.head<3>().norm());
-      if (!tr.Apply(des, &s)) return r.ok = false, r;
-      for (int k = 0; k < 9; ++k) r.peak_tau_Nm = std::max(r.peak_tau_Nm, std::abs(s.d->ctrl[k]));
-      auto t0 = std::chrono::steady_clock::now();
-      mj_step(s.m, s.d);
-      step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      ++steps;
-      r.mean_solver_iter += s.d->solver_iter;
-      mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
-      // Platform acceleration (the freejoint's linear velocity is that of P, base frame), as the
-      // mean over 5 ms so that single-step solver noise does not count.
-      const mjtNum* v = s.d->qvel + free_dof;
-      vel.emplace_back(v[0], v[1], v[2]);
-      if (vel.size() > 10)
-        r.peak_acc_mps2 = std::max(r.peak_acc_mps2, (vel.back() - vel[vel.size() - 11]).norm() / (10 * dt));
-      double c = scene::MaxConnectViolation_m(s.m, s.d);
-      if (!(c == c)) return r.ok = false, r;
-      r.max_closure_m = std::max(r.max_closure_m, c);
-      Pose fk;
-      if (!tr.kin.ForwardKinematics(s.q(), &fk)) return r.ok = false, r;
-      auto [dp, dr] = PoseError(fk, s.platform_pose());
-      r.max_fk_dp_m = std::max(r.max_fk_dp_m, dp);
-      r.max_fk_dr_rad = std::max(r.max_fk_dr_rad, dr);
-    }
-    from = to;
-  }
-  r.step_us = 1e6 * step_s / steps;
-  r.mean_solver_iter /= steps;
-  return r;
-}
-
-}  // namespace
-
-TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 ms", "[scene]") {
+TEST_CASE("closure violation stays below 2 um during a 2g motion at dt = 0.5 ms", "[scene]") {
   Sim s(scene::GenerateMjcf(Desc(), scene::SceneOptions{}));
   REQUIRE(s.m->opt.timestep == Approx(0.0005));
   MotionResult r = Run2gMotion(s);
@@ -399,7 +337,7 @@ TEST_CASE("closure violation stays below 0.1 mm during a 2g motion at dt = 0.5 m
   REQUIRE(r.ok);
   CHECK(r.peak_acc_cmd_mps2 >= 2 * 9.81);
   CHECK(r.peak_acc_mps2 >= 2 * 9.81);   // the plant really moved at 2g
-  CHECK(r.max_closure_m < 1e-4);
+  CHECK(r.max_closure_m < 2e-6);  // issue 13: closures <= 2 um at 2 g
   CHECK(r.max_fk_dp_m < 1e-4);
   CHECK(r.max_fk_dr_rad < 1e-3);
 }
@@ -447,6 +385,49 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
                 best.mean_solver_iter, best.ok ? "" : "(FAILED: NaN or IK failure)");
   }
   SUCCEED();
+}
+
+TEST_CASE("ball-mounted and freejoint platforms: same forced dynamics, both assembled", "[scene]") {
+  // The formulation before issue 13 stays selectable and loads assembled (9 connects, nv 33).
+  scene::SceneOptions free_opt;
+  free_opt.platform_mount = scene::PlatformMount::kFreeJoint;
+  Sim a(scene::GenerateMjcf(Desc(), free_opt));
+  Sim b(scene::GenerateMjcf(Desc(), scene::SceneOptions{}));
+  CHECK(a.m->nv == 33);
+  CHECK(a.m->neq == 9);
+  CHECK(mj_name2id(a.m, mjOBJ_JOINT, "platform_free") >= 0);
+  CHECK(b.m->nv == 30);
+  mj_forward(a.m, a.d);
+  mj_forward(b.m, b.d);
+  CHECK(scene::MaxConnectViolation_m(a.m, a.d) < 1e-9);
+  auto [p0, r0] = PoseError(a.platform_pose(), b.platform_pose());
+  CHECK(p0 < 1e-9);
+  CHECK(r0 < 1e-9);
+  // The torques of a tracked motion on the freejoint scene, replayed open loop on the ball scene:
+  // the platforms follow the same path (the two differ only in how the S_1 closure is enforced).
+  Tracker tr;
+  const Pose home = Desc().home;
+  const Pose to = Offset(home, Vector3d(0.03, -0.02, 0.02), Vector3d(1, 0, 1), 10 * M_PI / 180);
+  double max_dp = 0, max_dr = 0, max_dq = 0, travel = 0;
+  for (double t = 0; t < 0.4; t += a.m->opt.timestep) {
+    REQUIRE(tr.Apply(Interpolate(home, to, t, 0.3), &a));
+    for (int k = 0; k < 9; ++k) b.d->ctrl[k] = a.d->ctrl[k];
+    mj_step(a.m, a.d);
+    mj_step(b.m, b.d);
+    mj_kinematics(a.m, a.d);
+    mj_kinematics(b.m, b.d);
+    auto [dp, dr] = PoseError(a.platform_pose(), b.platform_pose());
+    max_dp = std::max(max_dp, dp);
+    max_dr = std::max(max_dr, dr);
+    max_dq = std::max(max_dq, (a.q() - b.q()).cwiseAbs().maxCoeff());
+    travel = std::max(travel, (a.platform_pose().p_WP_W - home.p_WP_W).norm());
+  }
+  std::printf("[scene] freejoint vs ball mount, same torques open loop over 0.4 s: platform %.4g um "
+              "/ %.4g urad apart, joints %.4g urad (travel %.3g mm)\n",
+              max_dp * 1e6, max_dr * 1e6, max_dq * 1e6, travel * 1e3);
+  CHECK(travel > 0.03);  // it moved
+  CHECK(max_dp < 20e-6);
+  CHECK(max_dr < 200e-6);
 }
 
 TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses and COMs agree)", "[scene]") {

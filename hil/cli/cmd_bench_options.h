@@ -1,0 +1,25 @@
+// Options of `rapr bench` that select what some benchmarks run (set by hil/cli/cmd_bench.cc before
+// the benchmarks run; read by the benchmarks that use them).
+#pragma once
+
+#include <string>
+
+namespace rapr::cli {
+
+struct BenchOptions {
+  /// `rapr bench hil --drives`: all (ideal, CANopen without and with acceptance filters), ideal,
+  /// canopen (only the configuration `drives: canopen` runs), or scene (only the formulations).
+  std::string drives = "all";
+  /// `rapr bench realtime --dds`: the split pair as two processes over Cyclone DDS as well.
+  bool dds = false;
+};
+
+/// `rapr bench realtime --dds` (hil/cli/cmd_bench_realtime_dds.cc): 0 ok, 1 a run failed.
+int BenchRealtimeDds(int scale);
+
+inline BenchOptions& GetBenchOptions() {
+  static BenchOptions o;
+  return o;
+}
+
+}  // namespace rapr::cli

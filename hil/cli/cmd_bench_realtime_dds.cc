@@ -1,0 +1,111 @@
+// `rapr bench realtime --dds`: the split pair as two processes over Cyclone DDS (loopback), in real
+// time: this process runs `rapr controller --realtime` (it paces 2 kHz), a child process runs
+// `rapr plant --realtime` (SYNC-driven). Twice: with the machine as it is (its load average
+// printed: this machine is shared) and with two busy-looping child processes added (loaded). The
+// deadline-miss percentage is the controller's; its baseline is the empty 2 kHz loop of
+// `rapr bench realtime` in the same run.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "hil/cli/cmd_bench_options.h"
+#include "hil/cli/command_registry.h"
+#include "hil/split/split_run.h"
+
+namespace rapr::cli {
+namespace {
+
+std::string LoadAverage() {
+  double l[3] = {0, 0, 0};
+  if (getloadavg(l, 3) != 3) return "unknown";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.2f %.2f %.2f", l[0], l[1], l[2]);
+  return b;
+}
+
+pid_t Spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  execv("/proc/self/exe", argv.data());
+  _exit(127);
+}
+
+pid_t Burner() {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  for (volatile unsigned long i = 0;; i = i + 1) {
+  }
+}
+
+}  // namespace
+
+int BenchRealtimeDds(int scale) {
+  if (!std::getenv("CYCLONEDDS_URI")) {
+    const std::string xml = SourceDir() + "/hil/bus/cyclonedds-loopback.xml";
+    if (std::filesystem::exists(xml)) setenv("CYCLONEDDS_URI", ("file://" + xml).c_str(), 1);
+  }
+  std::cout << "\n== split pair as two processes over Cyclone DDS (loopback), real time; "
+               "CYCLONEDDS_URI "
+            << (std::getenv("CYCLONEDDS_URI") ? std::getenv("CYCLONEDDS_URI") : "(unset)")
+            << " ==\n";
+  const std::string scenario = SourceDir() + "/scenes/scenarios/canopen_accel_2g.yaml";
+  int worst = 0;
+  for (int loaded = 0; loaded < 2; ++loaded)
+    for (int rep = 0; rep < scale; ++rep) {
+      // A partition of our own: other DDS users on this machine do not see our frames.
+      const std::string part = "rtbench" + std::to_string(getpid()) + "_" + std::to_string(loaded) +
+                               "_" + std::to_string(rep);
+      std::vector<std::string> buses;
+      for (int b = 0; b < 3; ++b)
+        buses.push_back("dds:leg" + std::to_string(b) + "?partition=" + part);
+      const std::string out = "runs/bench-realtime-dds";
+      std::vector<std::string> args = {"rapr", "plant"};
+      for (const auto& b : buses) args.insert(args.end(), {"--bus", b});
+      args.insert(args.end(), {"--realtime", "--quiet", "--out", out, scenario});
+      std::vector<pid_t> burners;
+      if (loaded)
+        for (int k = 0; k < 2; ++k) burners.push_back(Burner());
+      const std::string load_before = LoadAverage();
+      const pid_t plant = Spawn(args);
+      split::SplitOptions o;
+      o.buses = buses;
+      o.scenario_file = scenario;
+      o.source_dir = SourceDir();
+      o.out_dir = out;
+      o.realtime = true;
+      o.quiet = true;
+      split::SplitResult r = split::RunController(o);
+      int status = 0;
+      waitpid(plant, &status, 0);
+      for (pid_t b : burners) {
+        kill(b, SIGKILL);
+        waitpid(b, nullptr, 0);
+      }
+      std::cout << "\n-- "
+                << (loaded ? "loaded: two busy-looping processes added" : "as the machine is")
+                << ", load average before " << load_before << ", "
+                << scenario.substr(SourceDir().size() + 1) << " --\n"
+                << r.rt.Format() << "controller: " << r.message << "\nplant exit "
+                << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << "\n";
+      const double miss =
+          r.rt.cycles ? 100.0 * static_cast<double>(r.rt.deadline_misses) / r.rt.cycles : 100.0;
+      std::printf(
+          "deadline misses over DDS (%s): %.3f %% (target <= 0.1 %% when nothing else "
+          "loads the machine)\n",
+          loaded ? "loaded" : "as the machine is", miss);
+      if (r.exit_code != 0) worst = 1;
+    }
+  return worst;
+}
+
+}  // namespace rapr::cli
