@@ -126,14 +126,12 @@ std::vector<Eigen::Vector3d> ScenePoints(RobotScene& rs) {
   int pb = mj_name2id(m, mjOBJ_BODY, "platform");
   pts.emplace_back(d->xpos[3 * pb], d->xpos[3 * pb + 1], d->xpos[3 * pb + 2]);
   for (int i = 1; i <= 3; ++i) {
-    std::string eq = "leg" + std::to_string(i) + "_platform_closure";
-    int e = mj_name2id(m, mjOBJ_EQUALITY, eq.c_str());
-    REQUIRE(e >= 0);
-    int b = m->eq_obj1id[e];  // the distal link
-    mjtNum p[3];
-    mju_rotVecMat(p, m->eq_data + mjNEQDATA * e, d->xmat + 9 * b);
-    mju_addTo3(p, d->xpos + 3 * b);
-    pts.emplace_back(p[0], p[1], p[2]);
+    // Site leg<i>_S on the distal link, at S_i (the platform closure's anchor; leg 1's S is the
+    // platform's ball joint in the default scene, which has no leg1_platform_closure).
+    std::string site = "leg" + std::to_string(i) + "_S";
+    int s = mj_name2id(m, mjOBJ_SITE, site.c_str());
+    REQUIRE(s >= 0);
+    pts.emplace_back(d->site_xpos[3 * s], d->site_xpos[3 * s + 1], d->site_xpos[3 * s + 2]);
   }
   return pts;
 }
