@@ -4,6 +4,9 @@
 // printed: this machine is shared) and with two busy-looping child processes added (loaded). The
 // deadline-miss percentage is the controller's; its baseline is the empty 2 kHz loop of
 // `rapr bench realtime` in the same run.
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -40,9 +43,15 @@ pid_t Spawn(const std::vector<std::string>& args) {
   _exit(127);
 }
 
+// A busy-looping child at normal priority (this process may already be SCHED_FIFO and mlocked:
+// the child drops both), killed with its parent.
 pid_t Burner() {
   const pid_t pid = fork();
   if (pid != 0) return pid;
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
+  sched_param sp{};
+  sched_setscheduler(0, SCHED_OTHER, &sp);
+  munlockall();
   for (volatile unsigned long i = 0;; i = i + 1) {
   }
 }
