@@ -8,10 +8,13 @@ PKGS=(
   libeigen3-dev libmujoco-dev libqhull-dev libceres-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
-  can-utils iproute2 clang libfuzzer-14-dev
+  can-utils iproute2 clang libfuzzer-14-dev libclang-rt-14-dev
+  libasan8 libubsan1 libtsan2
   libzstd-dev zstd
   libpng-dev chromium ffmpeg
 )
+# libclang-rt-14-dev: clang's ASan/UBSan runtimes for the fuzzers (scripts/fuzz.sh); libasan8,
+# libubsan1, libtsan2: gcc-12's sanitizer runtimes (scripts/sanitize.sh).
 # libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
 # ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).
 # The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run).

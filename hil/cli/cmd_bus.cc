@@ -75,11 +75,14 @@ CommandRegistrar reg_bus(60, [](CLI::App& app, int* exit_code) {
   timing->add_option("--drives-per-bus", o->drives_per_bus, "custom: drives on each bus")
       ->check(CLI::Range(1, 127));
   timing->add_option("--nominal", o->nominal_bps, "nominal bit rate, bit/s")
-      ->check(CLI::Range(1e3, 1e7));
+      ->check(CLI::Range(1e3, 1e7))
+      ->check(kFiniteNumber);
   timing->add_option("--data", o->data_bps, "CAN FD data bit rate, bit/s")
-      ->check(CLI::Range(1e3, 2e7));
+      ->check(CLI::Range(1e3, 2e7))
+      ->check(kFiniteNumber);
   timing->add_option("--period-us", o->period_us, "cycle period (budget), us")
-      ->check(CLI::Range(1.0, 1e6));
+      ->check(CLI::Range(1.0, 1e6))
+      ->check(kFiniteNumber);
   timing
       ->add_option("--rpdo", o->rpdo,
                    "RPDO map: full (6040h,607Ah,60FFh,6071h,6072h,6060h = 15 B) or compact "

@@ -452,15 +452,20 @@ CommandRegistrar reg_fit(75, [](CLI::App& app, int* exit_code) {
   dyn->add_option("--validate", a->validate, "Held-out run(s): torque RMS of the fitted model");
   dyn->add_option("--truth", a->truth, "The plant's robot file (default: the sidecar's)");
   dyn->add_option("--cutoff", a->cutoff_hz, "Zero-phase low-pass of q, Hz")
-      ->check(CLI::PositiveNumber);
-  dyn->add_option("--tau-cutoff", a->tau_cutoff_hz, "Zero-phase low-pass of tau, Hz (0: none)");
+      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
+  dyn->add_option("--tau-cutoff", a->tau_cutoff_hz, "Zero-phase low-pass of tau, Hz (0: none)")
+      ->check(kFiniteNumber);
   dyn->add_option("--decimate", a->decimate, "Keep every n-th sample after filtering")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
   dyn->add_option("--smooth-sign", a->v_s, "Coulomb term tanh(q_dot / v), v in rad/s")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
   dyn->add_option("--loss", a->loss, "Robust loss: none, huber, cauchy");
   dyn->add_option("--loss-scale", a->loss_scale, "Scale of the robust loss, N m")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
   dyn->add_flag("--no-offsets", a->no_offsets, "Do not fit per-joint torque offsets");
   dyn->callback([a, exit_code]() { RunFitDynamics(*a, exit_code); });
 });

@@ -85,6 +85,7 @@ CommandRegistrar reg(20, [](CLI::App& app, int* exit_code) {
     sim::RunResult r = sim::RunScenario(sc, opt);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    if (!r.log_error.empty() && r.ticks == 0) throw Exit{kExitInternal, r.log_error};
     if (!r.error.empty() && r.ticks == 0) throw Exit{kExitBadInput, r.error};
     std::cout << "scenario " << sc.name << ": " << r.ticks << " ticks, " << std::fixed
               << std::setprecision(3) << r.sim_time_s << " s simulated in " << r.wall_time_s

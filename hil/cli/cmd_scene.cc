@@ -35,7 +35,9 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
   auto timestep = std::make_shared<double>(scene::SceneOptions{}.timestep_s);
   sub->add_option("--robot", *robot, "Robot file (rapr9.yaml format)");
   sub->add_option("--out", *out, "MJCF file to write (or to compare with --check)");
-  sub->add_option("--timestep", *timestep, "MuJoCo timestep, s")->check(CLI::PositiveNumber);
+  sub->add_option("--timestep", *timestep, "MuJoCo timestep, s")
+      ->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
   sub->add_flag("--check", *check, "Compare with the existing file instead of writing; exit 1 if it differs");
   sub->callback([=]() {
     robot::RobotDescription desc = LoadRobotOrExit(*robot);

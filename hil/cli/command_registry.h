@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -20,6 +21,15 @@ using ::rapr::kExitInternal;
 using ::rapr::kExitInterrupted;
 using ::rapr::kExitOk;
 using ::rapr::kExitPeerLost;
+
+/// A CLI check that a number is finite (CLI::Range and CLI::PositiveNumber let "nan" through).
+inline const CLI::Validator kFiniteNumber(
+    [](std::string& s) {
+      double v = 0;
+      return CLI::detail::lexical_cast(s, v) && std::isfinite(v) ? std::string()
+                                                                 : "not a finite number: " + s;
+    },
+    "FINITE");
 
 /// Thrown by a subcommand's callback to end `rapr` with `code` after printing `message` to stderr.
 struct Exit {

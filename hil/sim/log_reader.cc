@@ -38,7 +38,7 @@ std::string ResolveLogPath(const std::string& p, const std::string& stem) {
 
 namespace {
 
-std::string ReadAll(const std::string& path) {
+std::string ReadAll(const std::string& path, std::vector<std::string>* warnings) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw LogReadError(path + ": cannot read the log");
   std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -50,9 +50,10 @@ std::string ReadAll(const std::string& path) {
     std::string out;
     std::vector<char> buf(ZSTD_DStreamOutSize());
     ZSTD_inBuffer in{s.data(), s.size(), 0};
+    size_t r = 0;
     while (in.pos < in.size) {
       ZSTD_outBuffer o{buf.data(), buf.size(), 0};
-      const size_t r = ZSTD_decompressStream(d, &o, &in);
+      r = ZSTD_decompressStream(d, &o, &in);
       if (ZSTD_isError(r))
         throw LogReadError(path + ": corrupt zstd stream: " + ZSTD_getErrorName(r));
       out.append(buf.data(), o.pos);
@@ -62,15 +63,28 @@ std::string ReadAll(const std::string& path) {
     for (;;) {
       ZSTD_inBuffer none{nullptr, 0, 0};
       ZSTD_outBuffer o{buf.data(), buf.size(), 0};
-      const size_t r = ZSTD_decompressStream(d, &o, &none);
-      if (ZSTD_isError(r) || o.pos == 0) break;
+      const size_t rr = ZSTD_decompressStream(d, &o, &none);
+      if (ZSTD_isError(rr) || o.pos == 0) break;
+      r = rr;
       out.append(buf.data(), o.pos);
     }
+    if (r != 0)
+      warnings->push_back(path +
+                          ": the zstd stream has no frame end (the log was not closed: a run "
+                          "killed or out of disk); read up to its last whole block");
     s.swap(out);
   }
   // A row is whole only with its newline: a log cut short (crash, full disk) keeps whole rows.
   const size_t nl = s.rfind('\n');
-  s.resize(nl == std::string::npos ? 0 : nl + 1);
+  const size_t whole = nl == std::string::npos ? 0 : nl + 1;
+  if (whole < s.size()) {
+    size_t line = 1;
+    for (size_t i = 0; i < whole; ++i) line += s[i] == '\n';
+    warnings->push_back(path + ":" + std::to_string(line) + ": torn final row (" +
+                        std::to_string(s.size() - whole) +
+                        " bytes without a newline: a run killed or out of disk); dropped");
+  }
+  s.resize(whole);
   return s;
 }
 
@@ -79,7 +93,7 @@ std::string ReadAll(const std::string& path) {
 LogTable ReadLog(const std::string& path_or_dir) {
   LogTable t;
   t.path = ResolveLogPath(path_or_dir);
-  const std::string text = ReadAll(t.path);
+  const std::string text = ReadAll(t.path, &t.warnings);
   const char* p = text.data();
   const char* const end = p + text.size();
   auto line_end = [&](const char* q) {

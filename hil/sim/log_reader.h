@@ -19,6 +19,9 @@ struct LogTable {
   std::string path;                          ///< the file read
   std::vector<std::string> names;            ///< column names, file order
   std::vector<std::vector<double>> columns;  ///< columns[i][row]
+  /// What the reader tolerated: a torn final row (no newline: a run killed or out of disk
+  /// mid-write) dropped, a zstd stream without its frame end (the writer never closed it).
+  std::vector<std::string> warnings;
 
   size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
   /// -1 when absent.
@@ -29,7 +32,9 @@ struct LogTable {
 };
 
 /// Reads a log file (`.csv`, or `.csv.zst` zstd-compressed), or `DIR/log.csv[.zst]` when given a
-/// run directory. Every cell must be a number ("nan" and "inf" are numbers).
+/// run directory. Every cell must be a number ("nan" and "inf" are numbers). A log cut short by a
+/// crash or a full disk is read up to its last whole row: a final row without its newline is
+/// dropped with a warning in LogTable::warnings (crash safety: log_writer.h states the bound).
 /// @throws LogReadError on a missing or unreadable file, a corrupt zstd stream, an empty or
 ///         duplicated header name, a row with the wrong number of cells or a cell that is not a
 ///         number (naming the line and the column).

@@ -95,8 +95,10 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     lo.writer.precision = opt.log_precision;
     lo.writer.every_n_ticks = opt.log_every_n_ticks;
     lo.qpos_every_n_ticks = opt.log_qpos_every_n_ticks;
-    if (!log.Open(lo, robot::JointNames(P->robot()), driver->plant()->model()->nq, &res.error))
+    if (!log.Open(lo, robot::JointNames(P->robot()), driver->plant()->model()->nq, &res.error)) {
+      res.log_error = res.error;  // an environment error (exit 3), not bad input
       return res;
+    }
     res.log_path = log.path();
     json side = {{"scenario", sc.name},
                  {"scenario_file", sc.file},

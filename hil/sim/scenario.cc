@@ -374,6 +374,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     ph.name = pn.Has("name") ? pn["name"].Str() : "phase" + std::to_string(i);
     ph.mode = Mode(pn["mode"]);
     ph.duration_s = pn["duration_s"].Positive();
+    // A bound, so that a typo (1e9) is an error rather than a run that never ends: one day.
+    if (ph.duration_s > 86400.0) pn["duration_s"].Fail("longer than one day (86400 s)");
     if (pn.Has("trajectory")) {
       if (ph.mode != control::ControlMode::kTask)
         pn["trajectory"].Fail("only task-mode phases follow a trajectory");

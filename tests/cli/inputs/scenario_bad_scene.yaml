@@ -1,0 +1,6 @@
+name: bad_scene
+scene: scene_malformed.xml
+phases:
+  - name: still
+    mode: collaborative
+    duration_s: 0.01
