@@ -48,7 +48,7 @@ run_asan() {
   # Everything the unit and scenario tests run, except the renderer's tests.
   timed "asan build" cmake --build "$ASAN_DIR" -j"$JOBS" --target rapr rapr_plugin test_robot \
     test_control test_scene drives_tests test_bus test_plugin test_sim test_split test_conform \
-    test_fit
+    test_fit test_cli
   export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=0"
   export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
