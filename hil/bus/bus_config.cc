@@ -52,8 +52,9 @@ BusConfig LoadBusConfig(const std::string& path) {
   c.file = path;
   if (!root.IsMap()) throw BusConfigError(path + ": expected a mapping with the key 'buses'");
   for (const auto& kv : root)
-    if (kv.first.as<std::string>() != "buses")
-      Fail(path, kv.first, kv.first.as<std::string>(), "unknown key");
+    if (!kv.first.IsScalar() || kv.first.as<std::string>() != "buses")
+      Fail(path, kv.first, kv.first.IsScalar() ? kv.first.as<std::string>() : "?",
+           "unknown key");
   YAML::Node list = root["buses"];
   if (!list.IsSequence() || list.size() == 0)
     Fail(path, list, "buses", "expected a non-empty list");
@@ -67,8 +68,9 @@ BusConfig LoadBusConfig(const std::string& path) {
         "name", "transport", "interface", "nominal_bitrate_bps", "data_bitrate_bps",
         "fd",   "brs",       "nodes"};
     for (const auto& kv : b)
-      if (!keys.count(kv.first.as<std::string>()))
-        Fail(path, kv.first, k + "." + kv.first.as<std::string>(), "unknown key");
+      if (!kv.first.IsScalar() || !keys.count(kv.first.as<std::string>()))
+        Fail(path, kv.first, k + "." + (kv.first.IsScalar() ? kv.first.as<std::string>() : "?"),
+             "unknown key");
     BusConfigEntry e;
     e.topology.name = As<std::string>(path, b["name"], k + ".name", "a string");
     if (!seen_names.insert(e.topology.name).second)

@@ -113,6 +113,8 @@ class Node {
   void Only(std::initializer_list<const char*> keys) const {
     if (!n_.IsMap()) Fail("expected a mapping");
     for (const auto& kv : n_) {
+      // A complex key (`? [a]: 1`, `{[x]: 1}`) is not a name: an error, not yaml-cpp's exception.
+      if (!kv.first.IsScalar()) Node(kv.first, file_, path_).Fail("a key must be a name");
       std::string k = kv.first.as<std::string>();
       bool ok = false;
       for (const char* a : keys) ok |= (k == a);

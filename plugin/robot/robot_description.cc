@@ -143,6 +143,7 @@ class Reader {
   /// Every key of the mapping must have been read (or be listed as informational).
   void RejectUnknown(const std::set<std::string>& ignored = {}) const {
     for (const auto& kv : node_) {
+      if (!kv.first.IsScalar()) Fail(Key("?"), kv.first, "a key must be a name");  // `? [a]: 1`
       std::string k = kv.first.as<std::string>();
       if (!seen_.count(k) && !ignored.count(k)) Fail(Key(k), kv.first, "unknown key");
     }

@@ -1,0 +1,5 @@
+name: complex
+? [a, b]
+: 1
+phases:
+  - {name: p, mode: collaborative, duration_s: 0.01}
