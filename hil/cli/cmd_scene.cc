@@ -35,7 +35,8 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
   auto timestep = std::make_shared<double>(scene::SceneOptions{}.timestep_s);
   sub->add_option("--robot", *robot, "Robot file (rapr9.yaml format)");
   sub->add_option("--out", *out, "MJCF file to write (or to compare with --check)");
-  sub->add_option("--timestep", *timestep, "MuJoCo timestep, s")->check(CLI::PositiveNumber);
+  sub->add_option("--timestep", *timestep, "MuJoCo timestep, s")->check(CLI::PositiveNumber)
+      ->check(kFiniteNumber);
   auto platform = std::make_shared<std::string>("ball");
   auto tolerance = std::make_shared<double>(scene::SceneOptions{}.solver_tolerance);
   sub->add_option("--platform", *platform,

@@ -105,6 +105,8 @@ class Node {
   void Only(std::initializer_list<const char*> keys) const {
     if (!n_.IsMap()) Fail("expected a mapping");
     for (const auto& kv : n_) {
+      // A complex key (`? [a]: 1`, `{[x]: 1}`) is not a name: an error, not yaml-cpp's exception.
+      if (!kv.first.IsScalar()) Node(kv.first, file_, path_).Fail("a key must be a name");
       std::string k = kv.first.as<std::string>();
       bool ok = false;
       for (const char* a : keys) ok |= (k == a);
@@ -631,6 +633,8 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     ph.name = pn.Has("name") ? pn["name"].Str() : "phase" + std::to_string(i);
     ph.mode = Mode(pn["mode"]);
     ph.duration_s = pn["duration_s"].Positive();
+    // A bound, so that a typo (1e9) is an error rather than a run that never ends: one day.
+    if (ph.duration_s > 86400.0) pn["duration_s"].Fail("longer than one day (86400 s)");
     if (pn.Has("trajectory")) {
       if (ph.mode != control::ControlMode::kTask)
         pn["trajectory"].Fail("only task-mode phases follow a trajectory");
