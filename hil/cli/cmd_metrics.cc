@@ -92,7 +92,8 @@ std::map<std::string, double> MetricsFromLog(const sim::Scenario& sc, const sim:
         for (double ts : sc.phases[k].record_at_s) taught += ts < sc.phases[k].duration_s;
       cur = pi;
       phase_t0 = time[r];
-      m.BeginPhase(sc.phases[pi], p0, sim::ReplayCheckTimes(sc.phases[pi], time[r], taught, T));
+      m.BeginPhase(sc.phases[pi], p0, sim::ReplayCheckTimes(sc.phases[pi], time[r], taught, T),
+                   sim::HoldEndTimes(sc.phases[pi], time[r], T));
     }
     sim::TickRow row;
     row.tick = static_cast<uint64_t>(tick[r]);

@@ -50,17 +50,18 @@ void RunMetrics::OnPhaseBegin(Session& session, size_t pi) {
       plant ? Vector3d(Eigen::Map<const Vector3d>(plant->data()->xpos + 3 * plant->platform_body()))
             : Vector3d::Zero();
   const double t0 = session.driver().time_s();
-  BeginPhase(ph, p0, ReplayCheckTimes(ph, t0, ctrl ? ctrl->taught().size() : 0, T_));
-  hold_checks_ = HoldEndTimes(ph, t0, T_);
+  BeginPhase(ph, p0, ReplayCheckTimes(ph, t0, ctrl ? ctrl->taught().size() : 0, T_),
+             HoldEndTimes(ph, t0, T_));
 }
 
 void RunMetrics::BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
-                            std::vector<double> replay_check_times_s) {
+                            std::vector<double> replay_check_times_s,
+                            std::vector<double> hold_end_times_s) {
   phase_ = &phase;
   p_phase_start_ = p_platform_start;
   replay_checks_ = std::move(replay_check_times_s);
   replay_idx_ = 0;
-  hold_checks_.clear();
+  hold_checks_ = std::move(hold_end_times_s);
   hold_idx_ = 0;
   R_phase_start_set_ = false;
   S0_set_ = false;

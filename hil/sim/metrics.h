@@ -17,10 +17,12 @@ class RunMetrics final : public SessionObserver {
  public:
   RunMetrics(const Scenario& scenario, const Pose& home, double period_s);
 
-  /// Starts a phase. `replay_check_times_s`: bench times at which a replayed pose must be reached.
-  /// Reserves the admittance fit's samples for the phase (no allocation per tick).
+  /// Starts a phase. `replay_check_times_s`: bench times at which a replayed pose must be reached;
+  /// `hold_end_times_s`: bench times at which a hold segment ends (HoldEndTimes), where the hold
+  /// errors are sampled. Reserves the admittance fit's samples for the phase (no allocation per
+  /// tick).
   void BeginPhase(const Phase& phase, const Vector3d& p_platform_start,
-                  std::vector<double> replay_check_times_s);
+                  std::vector<double> replay_check_times_s, std::vector<double> hold_end_times_s);
   void Add(const TickRow& row) noexcept;
   /// Every metric by name (the admittance fit ones only when a sinusoidal push ran long enough).
   std::map<std::string, double> Finish() const;
