@@ -65,16 +65,19 @@ run_tsan() {
 }
 
 # The CI subset (what .ci/run calls, measured to fit its budget): ASan+UBSan over the library test
-# binaries that need neither MuJoCo's CLI nor DDS/vcan: the robot model, the controller, the CANopen
-# drives and master, the transports (in-process, fault decorator) and the conformance suite. The full
-# `asan` set needs the ASan build of `rapr`, which aborts at start-up here (ASan CHECK
-# "tsd_key_inited" in asan_posix.cpp, not yet understood); `tsan` has not run yet.
+# binaries that do not link Cyclone DDS and do not need the `rapr` binary: the controller (over the
+# robot model: kinematics, Jacobians, dynamics) and the CANopen drives and master (fault hooks,
+# ideal drive, encoder). test_robot is left out because it depends on `rapr` (its [cli] cases run
+# it), whose ASan build alone costs minutes here. Every binary that links libddsc (rapr, test_bus,
+# test_conform, test_split) aborts at start-up under gcc-12's ASan, inside ASan's own initialisation
+# (CHECK "tsd_key_inited", asan_posix.cpp:124: a dlerror buffer freed while the interceptors are
+# installed), so the full `asan` set does not run yet; `tsan` has not run yet either.
 run_ci() {
   local flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
   configure "$ASAN_DIR" "$flags"
-  local bins=(robot/test_robot control/test_control drives/drives_tests bus/test_bus conform/test_conform)
-  timed "asan build (ci subset)" cmake --build "$ASAN_DIR" -j"$JOBS" --target test_robot test_control \
-    drives_tests test_bus test_conform
+  local bins=(control/test_control drives/drives_tests)
+  timed "asan build (ci subset)" cmake --build "$ASAN_DIR" -j"$JOBS" --target test_control \
+    drives_tests
   export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=0"
   export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
