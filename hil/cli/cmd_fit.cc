@@ -37,38 +37,42 @@ std::string G(double v, int prec = 6) {
   return b;
 }
 
-// The plant's robot file named by a run's sidecar (log.json), or "" when none.
-std::string PlantRobotFile(const std::string& run_dir) {
+// A run's sidecar (RUN_DIR/log.json), or null when it is missing or not JSON.
+json ReadSidecar(const std::string& run_dir) {
   std::ifstream f(fs::path(run_dir) / "log.json");
-  if (!f) return {};
-  json j;
+  if (!f) return nullptr;
   try {
+    json j;
     f >> j;
+    return j;
   } catch (const std::exception&) {
-    return {};
+    return nullptr;
   }
-  if (j.contains("plant_robot_file") && j["plant_robot_file"].is_string())
-    return j["plant_robot_file"];
-  if (j.contains("plant") && j["plant"].is_object() && j["plant"].contains("robot_file") &&
-      j["plant"]["robot_file"].is_string())
-    return j["plant"]["robot_file"];
-  if (j.contains("robot_file") && j["robot_file"].is_string()) return j["robot_file"];
+}
+
+// j[key] (or j[outer][key] when `outer` is given) when it is a string, else "".
+std::string StringAt(const json& j, const char* key, const char* outer = nullptr) {
+  const json* o = &j;
+  if (outer) {
+    if (!j.is_object() || !j.contains(outer)) return {};
+    o = &j[outer];
+  }
+  if (o->is_object() && o->contains(key) && (*o)[key].is_string()) return (*o)[key];
   return {};
 }
 
-// The controller's robot file named by a run's sidecar (log.json), or "" when none.
-std::string ControllerRobotFile(const std::string& run_dir) {
-  std::ifstream f(fs::path(run_dir) / "log.json");
-  if (!f) return {};
-  json j;
-  try {
-    f >> j;
-  } catch (const std::exception&) {
-    return {};
-  }
-  if (j.contains("controller_robot_file") && j["controller_robot_file"].is_string())
-    return j["controller_robot_file"];
+// The plant's robot file named by a run's sidecar, or "" when none.
+std::string PlantRobotFile(const std::string& run_dir) {
+  const json j = ReadSidecar(run_dir);
+  for (std::string f : {StringAt(j, "plant_robot_file"), StringAt(j, "robot_file", "plant"),
+                        StringAt(j, "robot_file")})
+    if (!f.empty()) return f;
   return {};
+}
+
+// The controller's robot file named by a run's sidecar, or "" when none.
+std::string ControllerRobotFile(const std::string& run_dir) {
+  return StringAt(ReadSidecar(run_dir), "controller_robot_file");
 }
 
 // q_meas of a run carries the encoder zero offsets of the run's controller file; the fit's joint

@@ -14,6 +14,7 @@
 #include "hil/sim/inprocess_driver.h"
 #include "hil/sim/metrics.h"
 #include "hil/sim/run_log.h"
+#include "hil/time/rt_report_json.h"
 
 namespace rapr::sim {
 
@@ -199,25 +200,7 @@ RunResult RunScenario(const Scenario& sc, const RunOptions& opt) {
     mj["wall_time_s"] = res.wall_time_s;
     mj["real_time_factor"] = res.wall_time_s > 0 ? res.sim_time_s / res.wall_time_s : 0;
     if (opt.realtime) {
-      const time::RtReport& R = res.realtime;
-      auto us = [](int64_t ns) { return ns * 1e-3; };
-      mj["realtime"] = {{"sched_fifo", R.sched_fifo},
-                        {"mlockall", R.mlocked},
-                        {"notes", R.notes},
-                        {"cycles", R.cycles},
-                        {"deadline_misses", R.deadline_misses},
-                        {"wake_late_us",
-                         {{"p50", us(R.wake_late_ns.Percentile(0.5))},
-                          {"p99", us(R.wake_late_ns.Percentile(0.99))},
-                          {"max", us(R.wake_late_ns.Max())}}},
-                        {"period_us",
-                         {{"p50", us(R.period_ns.Percentile(0.5))},
-                          {"p99", us(R.period_ns.Percentile(0.99))},
-                          {"max", us(R.period_ns.Max())}}},
-                        {"tick_us",
-                         {{"p50", us(R.sync_to_feedback_ns.Percentile(0.5))},
-                          {"p99", us(R.sync_to_feedback_ns.Percentile(0.99))},
-                          {"max", us(R.sync_to_feedback_ns.Max())}}}};
+      mj["realtime"] = time::RtReportJson(res.realtime, "tick_us");
     }
     res.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
     std::ofstream(res.metrics_path) << mj.dump(2) << "\n";

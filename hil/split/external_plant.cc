@@ -20,6 +20,7 @@
 #include "hil/sim/session.h"
 #include "hil/split/split_common.h"
 #include "hil/time/realtime.h"
+#include "hil/time/rt_report_json.h"
 #include "plugin/tick/drive_config.h"
 
 namespace rapr::split {
@@ -456,23 +457,7 @@ void WriteSidecars(const std::string& dir, const sim::Scenario& sc, const Extern
   mj["boot_syncs"] = res.boot_syncs;
   mj["exit_code"] = res.split.exit_code;
   mj["message"] = res.split.message;
-  const time::RtReport& R = res.split.rt;
-  if (R.used) {
-    auto us = [](int64_t ns) { return ns * 1e-3; };
-    mj["realtime"] = {{"sched_fifo", R.sched_fifo},
-                      {"mlockall", R.mlocked},
-                      {"notes", R.notes},
-                      {"cycles", R.cycles},
-                      {"deadline_misses", R.deadline_misses},
-                      {"wake_late_us",
-                       {{"p50", us(R.wake_late_ns.Percentile(0.5))},
-                        {"p99", us(R.wake_late_ns.Percentile(0.99))},
-                        {"max", us(R.wake_late_ns.Max())}}},
-                      {"sync_to_tpdo_us",
-                       {{"p50", us(R.sync_to_feedback_ns.Percentile(0.5))},
-                        {"p99", us(R.sync_to_feedback_ns.Percentile(0.99))},
-                        {"max", us(R.sync_to_feedback_ns.Max())}}}};
-  }
+  if (res.split.rt.used) mj["realtime"] = time::RtReportJson(res.split.rt, "sync_to_tpdo_us");
   std::ofstream(fs::path(dir) / "metrics.json") << mj.dump(2) << "\n";
   std::ofstream md(fs::path(dir) / "report.md");
   md << "# rapr plant (external master): " << sc.name << "\n\n"
@@ -485,7 +470,7 @@ void WriteSidecars(const std::string& dir, const sim::Scenario& sc, const Extern
         "only the plant's truth and the drives are measured here.\n\n"
      << "| metric | value |\n|---|---|\n";
   for (const auto& [k, v] : M) md << "| " << k << " | " << v << " |\n";
-  if (R.used) md << "\n```\n" << R.Format() << "```\n";
+  if (res.split.rt.used) md << "\n```\n" << res.split.rt.Format() << "```\n";
   md << "\nPer-tick log: `plant.csv` (units in the column names), commands: `commands.csv`, "
         "sidecar `log.json`.\n";
 }

@@ -54,36 +54,11 @@ TEST_CASE("regressor: Y theta equals the model's g at rest and (M + M_links) t_d
   }
 }
 
-TEST_CASE("regressor: the platform part equals M t_dot + C t + g of the model (links off)",
-          "[regressor]") {
-  const auto& D = test::Rapr9();
-  fit::DynamicsRegressor reg(D, 0.02);
-  robot::RobotDynamics dyn(D);
-  Eigen::VectorXd th = WithoutFriction(fit::DynamicsParametersOf(D));
-  th.segment(fit::kCrankInertia, fit::kCoulomb - fit::kCrankInertia).setZero();
-  robot::DynamicsOptions no_links;
-  no_links.include_link_gravity = false;
-  for (int trial = 0; trial < 10; ++trial) {
-    const test::Motion m = test::MotionAt(D.home, 0.37 * trial, 2.0);
-    RegressorRow Y;
-    Vector9d q, qd, qdd;
-    robot::KinematicState st;
-    REQUIRE(reg.EvaluateAtPose(m.pose, m.twist, m.twist_rate, &Y, &q, &qd, &qdd, &st));
-    Matrix96d Jdot;
-    reg.kinematics().JacobianDerivative(st, m.twist, &Jdot);
-    robot::DynamicsTerms terms;
-    dyn.Compute(st, m.twist, Jdot, no_links, &terms);
-    const Vector6d expect = terms.M * m.twist_rate + terms.C * m.twist + terms.g;
-    CHECK((Y * th - expect).norm() < 1e-9 * expect.norm());
-  }
-}
+namespace {
 
-TEST_CASE("regressor: with a payload, Y theta equals the model's M t_dot + C t + g (links off)",
-          "[regressor][payload]") {
-  // The model's payload terms (plugin/robot/dynamics.h, the paper's form extended) against the
-  // regressor's rigid body about P, derived independently (mass, first moment, inertia about P).
-  const auto& D = AsBuilt();
-  REQUIRE(D.payload.present);
+// Y theta (friction and the link inertias off) against the model's M t_dot + C t + g with the
+// links' gravity off, at ten poses and twists of test::MotionAt starting at phase `phase0`.
+void CheckPlatformPartAgainstModel(const robot::RobotDescription& D, double phase0) {
   fit::DynamicsRegressor reg(D, 0.02);
   robot::RobotDynamics dyn(D);
   Eigen::VectorXd th = WithoutFriction(fit::DynamicsParametersOf(D));
@@ -91,7 +66,7 @@ TEST_CASE("regressor: with a payload, Y theta equals the model's M t_dot + C t +
   robot::DynamicsOptions no_links;
   no_links.include_link_gravity = false;
   for (int trial = 0; trial < 10; ++trial) {
-    const test::Motion m = test::MotionAt(D.home, 0.37 * trial + 0.05, 2.0);
+    const test::Motion m = test::MotionAt(D.home, 0.37 * trial + phase0, 2.0);
     RegressorRow Y;
     Vector9d q, qd, qdd;
     robot::KinematicState st;
@@ -104,6 +79,22 @@ TEST_CASE("regressor: with a payload, Y theta equals the model's M t_dot + C t +
     INFO("trial " << trial << " |diff| " << (Y * th - expect).norm());
     CHECK((Y * th - expect).norm() < 1e-9 * expect.norm());
   }
+}
+
+}  // namespace
+
+TEST_CASE("regressor: the platform part equals M t_dot + C t + g of the model (links off)",
+          "[regressor]") {
+  CheckPlatformPartAgainstModel(test::Rapr9(), 0.0);
+}
+
+TEST_CASE("regressor: with a payload, Y theta equals the model's M t_dot + C t + g (links off)",
+          "[regressor][payload]") {
+  // The model's payload terms (plugin/robot/dynamics.h, the paper's form extended) against the
+  // regressor's rigid body about P, derived independently (mass, first moment, inertia about P).
+  const auto& D = AsBuilt();
+  REQUIRE(D.payload.present);
+  CheckPlatformPartAgainstModel(D, 0.05);
 }
 
 TEST_CASE("regressor: power balance d(T + V)/dt = t^T Y theta with the links (velocity terms)",

@@ -254,22 +254,22 @@ def run_sweep(spec, args, rapr, root, known=None):
     if args.limit:
         samples = samples[: args.limit]
     store = ResultStore(args.out, spec, args.fresh, known)
-    todo = [s for s in samples if s["id"] not in store.rows]
-    n_todo = len(todo)
+    pending = [s for s in samples if s["id"] not in store.rows]
+    n_pending = len(pending)
     if -1 not in store.rows:  # the nominal run: every parameter at its nominal value
-        todo.append(spec_mod.nominal_sample(spec))
+        pending.append(spec_mod.nominal_sample(spec))
     print(f"sweep {spec.name}: {len(samples)} samples ({spec.sampling}, seed {spec.seed}), "
-          f"{len(samples) - n_todo} already finished in {args.out}, {n_todo} to run"
-          + (" + the nominal run" if len(todo) > n_todo else ""), file=sys.stderr)
-    prog = Progress(len(samples) + 1, len(samples) + 1 - len(todo), args.quiet)
+          f"{len(samples) - n_pending} already finished in {args.out}, {n_pending} to run"
+          + (" + the nominal run" if len(pending) > n_pending else ""), file=sys.stderr)
+    prog = Progress(len(samples) + 1, len(samples) + 1 - len(pending), args.quiet)
     interrupted = False
-    if todo:
+    if pending:
         client, cluster = _make_client(args)
         nw = len(client.scheduler_info()["workers"])
         print(f"dask: {args.scheduler or 'LocalCluster'}, {nw} workers", file=sys.stderr)
-        by_id = {s["id"]: s for s in todo}
+        by_id = {s["id"]: s for s in pending}
         futs = []
-        for s, job in _jobs(spec, todo, args, rapr, root):
+        for s, job in _jobs(spec, pending, args, rapr, root):
             futs.append(client.submit(runner.run_sample, job, key=f"rapr-sweep-{spec.hash}-{s['id'] if s['id'] >= 0 else 'nominal'}",
                                       pure=False, retries=args.retries))
         killed = {}
