@@ -205,6 +205,15 @@ void PlantHalf::JointState(drives::PlantJointState* s) const noexcept {
   }
 }
 
+namespace {
+// How often MuJoCo found a bad qpos, qvel or qacc (mj_checkPos/Vel/Acc: it warns and resets the
+// state to qpos0, so a diverged state would otherwise come back finite).
+int BadStateWarnings(const mjData* d) noexcept {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
+         d->warning[mjWARN_BADQACC].number;
+}
+}  // namespace
+
 bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noexcept {
   // ctrl before mj_step = ctrl set in mjcb_control (read only in mj_fwdActuation).
   if (applied)
@@ -213,6 +222,7 @@ bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noex
   // The F/T sensors of the previous step (what the plugin's tick sees inside mj_step).
   const Vector6d ft = plugin::SensorWrench(d_, force_adr_, torque_adr_);
   row->time_s = d_->time;
+  const int bad_before = BadStateWarnings(d_);
   mj_step(m_, d_);
   // This step's kinematics (still in xpos / xmat after mj_step).
   row->pose_true = plugin::BodyPose(d_, platform_body_);
@@ -238,7 +248,12 @@ bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noex
   }
   row->kinetic_energy_J = d_->energy[1];
   if (handle_body_ >= 0) row->V_WH_W = plugin::BodyTwist(m_, d_, handle_body_, /*at_com=*/true);
-  return std::isfinite(d_->qpos[0]) && std::isfinite(d_->qvel[0]);
+  if (BadStateWarnings(d_) != bad_before) return false;  // MuJoCo reset a diverged state
+  for (int i = 0; i < m_->nq; ++i)
+    if (!std::isfinite(d_->qpos[i])) return false;
+  for (int i = 0; i < m_->nv; ++i)
+    if (!std::isfinite(d_->qvel[i])) return false;
+  return true;
 }
 
 }  // namespace rapr::sim

@@ -77,8 +77,8 @@ class PlantHalf {
   void JointState(drives::PlantJointState* state) const noexcept;
   /// One HIL step: ctrl = *applied (null: the installed plugin sets ctrl inside the step), then
   /// `substeps` mj_step; fills the row's plant columns and time_after_s. @return false when the
-  /// simulation diverged: a non-finite qpos[0] or qvel[0] (MuJoCo 2.2 itself resets a state with a
-  /// bad qpos/qvel/qacc and warns; such a reset is not detected here).
+  /// simulation diverged: any non-finite qpos or qvel, or MuJoCo 2.2 found a bad qpos/qvel/qacc
+  /// during these steps (it warns, mjWARN_BADQPOS/BADQVEL/BADQACC, and resets the state to qpos0).
   bool Step(const drives::PlantJointTorque* applied, TickRow* row) noexcept;
 
  private:
