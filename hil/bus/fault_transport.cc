@@ -108,22 +108,31 @@ bool FaultInjector::Apply(int bus, Frame* f) noexcept {
   return true;
 }
 
-FaultTransport::FaultTransport(Transport& inner, FaultInjector& injector, int bus, size_t capacity)
+FaultTransport::FaultTransport(Transport& inner, FaultInjector& injector, int bus, size_t capacity,
+                               Direction direction)
     : Transport("fault+" + inner.name()),
       inner_(inner),
       inj_(injector),
       bus_(bus),
+      dir_(direction),
       buf_(std::max<size_t>(capacity, 1)),
       idx_(buf_.size()) {}
 
 size_t FaultTransport::Send(Span<const TimedFrame> frames) noexcept {
+  if (dir_ == Direction::kReceive) {
+    const size_t sent = inner_.Send(frames);
+    stats_.tx_frames += sent;
+    stats_.tx_failed += frames.size() - sent;
+    if (sent) ++stats_.tx_calls;
+    return sent;
+  }
   size_t done = 0;
   while (done < frames.size()) {
     const size_t chunk = std::min(buf_.size(), frames.size() - done);
     size_t n = 0;
     for (size_t i = 0; i < chunk; ++i) {
       TimedFrame tf = frames[done + i];
-      if (inj_.Apply(bus_, &tf.frame)) {
+      if (Pass(&tf.frame)) {
         idx_[n] = i;
         buf_[n++] = tf;
       }
@@ -144,10 +153,15 @@ size_t FaultTransport::Send(Span<const TimedFrame> frames) noexcept {
 
 size_t FaultTransport::Receive(Span<TimedFrame> out) noexcept {
   const size_t n = inner_.Receive(out);
+  if (dir_ == Direction::kSend) {
+    stats_.rx_frames += n;
+    if (n) ++stats_.rx_calls;
+    return n;
+  }
   size_t k = 0;
   for (size_t i = 0; i < n; ++i) {
     TimedFrame tf = out[i];
-    if (inj_.Apply(bus_, &tf.frame)) out[k++] = tf;
+    if (Pass(&tf.frame)) out[k++] = tf;
   }
   stats_.rx_frames += k;
   if (k) ++stats_.rx_calls;

@@ -84,14 +84,27 @@ class FaultInjector {
 };
 
 /// Any Transport with a FaultInjector on the frames it sends and receives (wrap one endpoint per
-/// bus, e.g. the master's, so that each frame crosses the injector once). Lost frames count as
-/// sent (lost on the wire: the sender does not know) and are not received. Does not own `inner`
-/// or `injector`.
+/// bus, e.g. the master's, so that each frame crosses the injector once), or on one direction only
+/// (the split processes wrap each side's sending direction: each frame crosses the injector once,
+/// in the process that sends it). Lost frames count as sent (lost on the wire: the sender does not
+/// know) and are not received. Frames with an exempt COB-ID (SetExempt: e.g. the split lockstep's
+/// cycle markers, which are the bench's clock, not traffic of the bus under test) always pass.
+/// Does not own `inner` or `injector`.
 class FaultTransport final : public Transport {
  public:
+  enum class Direction : uint8_t { kBoth, kSend, kReceive };
+
   /// `bus`: the index rules with a bus select this one by. `capacity`: frames per Send call that
-  /// can be filtered (larger calls are sent in chunks); allocated here.
-  FaultTransport(Transport& inner, FaultInjector& injector, int bus, size_t capacity = 256);
+  /// can be filtered (larger calls are sent in chunks); allocated here. @throws std::bad_alloc.
+  FaultTransport(Transport& inner, FaultInjector& injector, int bus, size_t capacity = 256,
+                 Direction direction = Direction::kBoth);
+
+  /// Frames whose 11-bit COB-ID is `a` or `b` bypass the injector (-1: none). Not on the cycle
+  /// path.
+  void SetExempt(int a, int b = -1) noexcept {
+    exempt_[0] = a;
+    exempt_[1] = b;
+  }
 
   void Open() override { inner_.Open(); }
   void Close() noexcept override { inner_.Close(); }
@@ -107,6 +120,14 @@ class FaultTransport final : public Transport {
   Transport& inner_;
   FaultInjector& inj_;
   int bus_;
+  Direction dir_;
+  int exempt_[2] = {-1, -1};
+  bool Pass(Frame* f) noexcept {
+    const int id = f->cob_id();
+    if (!(f->can_id & (kCanErrFlag | kCanEffFlag)) && (id == exempt_[0] || id == exempt_[1]))
+      return true;
+    return inj_.Apply(bus_, f);
+  }
   std::vector<TimedFrame> buf_;
   std::vector<size_t> idx_;  ///< index in the chunk of each survivor in buf_
 };

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "drives/canopen_drive_system.h"
+#include "drives/master/master.h"
 
 namespace rapr::sim {
 
@@ -16,76 +17,38 @@ bool Active(const FaultSpec& f, uint64_t tick) noexcept {
 }
 
 // The drive system between the plugin's tick and the plant's drives: the encoder samples, the
-// controller's cycle (overrun) and the drives' SYNC timing (jitter).
+// controller's cycle (overrun) and the drives' SYNC timing (jitter), through the injection's
+// filters (the split processes call the same ones).
 class FaultDriveSystem final : public drives::DriveSystem {
  public:
-  FaultDriveSystem(std::unique_ptr<drives::DriveSystem> inner, FaultInjection* inj,
-                   const std::array<drives::JointEncoder, drives::kNumJoints>& encoders)
-      : inner_(std::move(inner)), inj_(inj), encoders_(encoders) {}
+  FaultDriveSystem(std::unique_ptr<drives::DriveSystem> inner, FaultInjection* inj)
+      : inner_(std::move(inner)), inj_(inj) {}
 
   void WriteCommand(const drives::JointCommand& command) noexcept override {
-    // An overrun: the controller's result of this tick is late; the master repeats the last one.
-    if (!inj_->state().overrun) held_cmd_ = command;
-    inner_->WriteCommand(held_cmd_);
+    drives::JointCommand c = command;
+    inj_->FilterCommand(&c);
+    inner_->WriteCommand(c);
   }
   void ProcessCycle(uint32_t elapsed_us, drives::PlantJointTorque* applied) noexcept override {
-    // SYNC jitter: the k-th SYNC comes at k T + e_k; the drives see T + e_k - e_(k-1).
-    const double J = inj_->state().jitter_us;
-    const double e = J > 0 ? J * inj_->Uniform() : 0.0;
-    const double dt = static_cast<double>(elapsed_us) + e - last_jitter_us_;
-    last_jitter_us_ = e;
-    inner_->ProcessCycle(static_cast<uint32_t>(std::lround(std::max(1.0, dt))), applied);
+    inner_->ProcessCycle(inj_->JitterElapsed(elapsed_us), applied);
   }
   void SampleFeedback(const drives::PlantJointState& state) noexcept override {
-    drives::PlantJointState s = state;
-    const FaultInjection::TickState& T = inj_->state();
-    for (int k = 0; k < drives::kNumJoints; ++k) {
-      const FaultInjection::JointFaults& J = T.joint[k];
-      const double res = encoders_[k].resolution_rad();
-      if (J.freeze) {
-        if (!frozen_[k]) {
-          frozen_[k] = true;
-          frozen_q_[k] = last_[k];
-        }
-        s.position_rad[k] = frozen_q_[k];
-        s.velocity_rad_per_s[k] = 0;
-      } else {
-        frozen_[k] = false;
-      }
-      if (J.offset_counts != 0) s.position_rad[k] += J.offset_counts * res;
-      if (J.sigma_counts > 0) s.position_rad[k] += J.sigma_counts * inj_->Gaussian() * res;
-      if (J.nan)
-        s.position_rad[k] = s.velocity_rad_per_s[k] = std::numeric_limits<double>::quiet_NaN();
-      last_[k] = state.position_rad[k];
-    }
+    drives::PlantJointState s;
+    inj_->FilterSample(state, &s);
     inner_->SampleFeedback(s);
   }
   bool ReadFeedback(drives::JointFeedback* feedback) noexcept override {
-    drives::JointFeedback fb;
-    const bool fresh = inner_->ReadFeedback(&fb);
-    // An overrun: the controller reads late, so this tick's computation runs on the feedback it
-    // had (its fixed-period velocity filter then sees the whole gap as one step).
-    if (!inj_->state().overrun) held_fb_ = fb;
-    *feedback = held_fb_;
-    return inj_->state().overrun ? false : fresh;
+    const bool fresh = inner_->ReadFeedback(feedback);
+    return inj_->FilterFeedback(feedback, fresh);
   }
   void Reset() noexcept override {
     inner_->Reset();
-    held_cmd_ = drives::JointCommand{};
-    held_fb_ = drives::JointFeedback{};
-    frozen_.fill(false);
-    last_jitter_us_ = 0;
+    inj_->ResetCycleState();
   }
 
  private:
   std::unique_ptr<drives::DriveSystem> inner_;
   FaultInjection* inj_;
-  std::array<drives::JointEncoder, drives::kNumJoints> encoders_;
-  drives::JointCommand held_cmd_;
-  drives::JointFeedback held_fb_;
-  std::array<bool, drives::kNumJoints> frozen_{};
-  std::array<double, drives::kNumJoints> frozen_q_{}, last_{};
-  double last_jitter_us_ = 0;
 };
 
 }  // namespace
@@ -95,8 +58,7 @@ class FaultInjection::TargetWrap final : public plugin::TargetSource {
   explicit TargetWrap(FaultInjection* inj) : inj_(inj) {}
   void Sample(double t_s, control::Target* target) noexcept override {
     if (inner_) inner_->Sample(t_s, target);
-    if (inj_->state().nan_target)
-      target->pose.p_WP_W.x() = std::numeric_limits<double>::quiet_NaN();
+    inj_->FilterTarget(target);
   }
   plugin::TargetSource* inner_ = nullptr;
 
@@ -130,44 +92,91 @@ std::unique_ptr<drives::DriveSystem> FaultInjection::Wrap(
     std::unique_ptr<drives::DriveSystem> inner, drives::CanopenDriveSystem* canopen,
     const std::array<drives::JointEncoder, drives::kNumJoints>& enc) {
   canopen_ = canopen;
+  for (int k = 0; k < drives::kNumJoints; ++k) res_rad_[k] = enc[k].resolution_rad();
   if (canopen) {
-    for (int k = 0; k < drives::kNumJoints; ++k) {
-      leg_of_node_[canopen->config().master.nodes[k].node_id & 0x7F] = static_cast<int8_t>(k / 3);
-    }
-    // The wire faults as rules of the injector, in bench time (tick t starts at (t - 1) T).
-    const int64_t T = int64_t{sc_.period_us} * 1000;
-    for (const FaultSpec& f : sc_.faults) {
-      bus::WireFaultRule r;
-      r.start_ns = static_cast<int64_t>(f.start_tick - 1) * T;
-      if (f.duration_ticks > 0) r.end_ns = r.start_ns + static_cast<int64_t>(f.duration_ticks) * T;
-      r.bus = f.leg;
-      switch (f.kind) {
-        case K::kFrameLoss:
-        case K::kFrameCorruption:
-          r.action = f.kind == K::kFrameLoss ? bus::WireFaultRule::Action::kDrop
-                                             : bus::WireFaultRule::Action::kCorrupt;
-          r.classes = f.frame_classes;
-          r.rate = f.rate;
-          break;
-        case K::kBusOff:
-          break;
-        case K::kSyncLoss:
-          r.classes = bus::ClassBit(bus::FrameClass::kSync);
-          break;
-        case K::kHeartbeatLoss:
-          r.classes = bus::ClassBit(bus::FrameClass::kHeartbeat);
-          r.node = f.master ? canopen->config().master.master_node_id
-                            : canopen->config().master.nodes[f.joint].node_id;
-          r.bus = -1;
-          break;
-        default:
-          continue;
-      }
-      wire_.AddRule(r);
-    }
+    bank_ = &canopen->drive_bank();
+    std::array<uint8_t, drives::kNumJoints> nodes{};
+    for (int k = 0; k < drives::kNumJoints; ++k)
+      nodes[k] = canopen->config().master.nodes[k].node_id;
+    AddWireRules(canopen->config().master.master_node_id, nodes);
     canopen->SetWireTap(&FaultInjection::Tap, this);
   }
-  return std::make_unique<FaultDriveSystem>(std::move(inner), this, enc);
+  return std::make_unique<FaultDriveSystem>(std::move(inner), this);
+}
+
+void FaultInjection::AttachDrives(drives::DriveBank* bank, uint8_t master_node_id,
+                                  const std::array<drives::JointEncoder, drives::kNumJoints>& enc) {
+  bank_ = bank;
+  for (int k = 0; k < drives::kNumJoints; ++k) res_rad_[k] = enc[k].resolution_rad();
+  AddWireRules(master_node_id, bank->config().node_ids);
+  ResetCycleState();
+}
+
+void FaultInjection::AttachMaster(const drives::MasterConfig& master) {
+  std::array<uint8_t, drives::kNumJoints> nodes{};
+  for (int k = 0; k < drives::kNumJoints; ++k) nodes[k] = master.nodes[k].node_id;
+  AddWireRules(master.master_node_id, nodes);
+  ResetCycleState();
+}
+
+void FaultInjection::AddWireRules(uint8_t master_node_id,
+                                  const std::array<uint8_t, drives::kNumJoints>& nodes) {
+  for (int k = 0; k < drives::kNumJoints; ++k)
+    leg_of_node_[nodes[k] & 0x7F] = static_cast<int8_t>(k / 3);
+  // The wire faults as rules of the injector, in bench time (tick t starts at (t - 1) T).
+  const int64_t T = int64_t{sc_.period_us} * 1000;
+  for (const FaultSpec& f : sc_.faults) {
+    bus::WireFaultRule r;
+    r.start_ns = static_cast<int64_t>(f.start_tick - 1) * T;
+    if (f.duration_ticks > 0) r.end_ns = r.start_ns + static_cast<int64_t>(f.duration_ticks) * T;
+    r.bus = f.leg;
+    switch (f.kind) {
+      case K::kFrameLoss:
+      case K::kFrameCorruption:
+        r.action = f.kind == K::kFrameLoss ? bus::WireFaultRule::Action::kDrop
+                                           : bus::WireFaultRule::Action::kCorrupt;
+        r.classes = f.frame_classes;
+        r.rate = f.rate;
+        break;
+      case K::kBusOff:
+        break;
+      case K::kSyncLoss:
+        r.classes = bus::ClassBit(bus::FrameClass::kSync);
+        break;
+      case K::kHeartbeatLoss:
+        r.classes = bus::ClassBit(bus::FrameClass::kHeartbeat);
+        r.node = f.master ? master_node_id : nodes[f.joint];
+        r.bus = -1;
+        break;
+      default:
+        continue;
+    }
+    wire_.AddRule(r);
+  }
+}
+
+FaultInjection::Side FaultInjection::SideOf(FaultSpec::Kind kind) noexcept {
+  switch (kind) {
+    case K::kFrameLoss:
+    case K::kFrameCorruption:
+    case K::kBusOff:
+    case K::kSyncLoss:
+    case K::kHeartbeatLoss:
+      return Side::kWire;
+    case K::kOverrun:
+      return Side::kController;
+    default:
+      return Side::kPlant;  // kNan: per entry (Has() looks at nan_target)
+  }
+}
+
+bool FaultInjection::Has(Side side) const noexcept {
+  for (const FaultSpec& f : sc_.faults) {
+    Side s = SideOf(f.kind);
+    if (f.kind == K::kNan && f.nan_target) s = Side::kController;
+    if (s == side) return true;
+  }
+  return false;
 }
 
 bool FaultInjection::Tap(void* ctx, int port, canopen::Frame* f) noexcept {
@@ -184,7 +193,7 @@ bool FaultInjection::Tap(void* ctx, int port, canopen::Frame* f) noexcept {
 }
 
 void FaultInjection::WriteDriveOd(int joint, uint16_t index, uint16_t value) noexcept {
-  drives::Sgd7sNode& node = canopen_->drive(joint);
+  drives::Sgd7sNode& node = bank_->drive(joint);
   canopen::OdEntry* e = node.od().Find(index, 0);
   if (!e) return;
   uint8_t b[2] = {static_cast<uint8_t>(value), static_cast<uint8_t>(value >> 8)};
@@ -200,22 +209,22 @@ void FaultInjection::Start(const FaultSpec& f, mjModel* m) noexcept {
   };
   switch (f.kind) {
     case K::kDriveFault:
-      if (canopen_) joints([&](int k) { WriteDriveOd(k, 0x2F00, f.code); });
+      if (bank_) joints([&](int k) { WriteDriveOd(k, 0x2F00, f.code); });
       break;
     case K::kDrivePowerLoss:
-      if (canopen_) joints([&](int k) { canopen_->drive_bank().SetPowered(k, false); });
+      if (bank_) joints([&](int k) { bank_->SetPowered(k, false); });
       break;
     case K::kTorqueLimit:
-      if (canopen_)
+      if (bank_)
         joints([&](int k) {
-          canopen::OdEntry* e = canopen_->drive(k).od().Find(0x6072, 0);
+          canopen::OdEntry* e = bank_->drive(k).od().Find(0x6072, 0);
           torque_limit_before_[k] =
               e ? static_cast<uint16_t>(canopen::ObjectDictionary::GetInt(*e)) : 3000;
           WriteDriveOd(k, 0x6072, static_cast<uint16_t>(f.max_torque_per_mille));
         });
       break;
     case K::kPayload:
-      if (platform_body_ >= 0) {
+      if (m && platform_body_ >= 0) {
         m->body_mass[platform_body_] += f.mass_kg;
         // What mj_setConst would recompute: the subtree masses of the platform and its parents.
         for (int b = platform_body_;; b = m->body_parentid[b]) {
@@ -236,13 +245,13 @@ void FaultInjection::End(const FaultSpec& f, mjModel* m) noexcept {
   };
   switch (f.kind) {
     case K::kDrivePowerLoss:
-      if (canopen_) joints([&](int k) { canopen_->drive_bank().SetPowered(k, true); });
+      if (bank_) joints([&](int k) { bank_->SetPowered(k, true); });
       break;
     case K::kTorqueLimit:
-      if (canopen_) joints([&](int k) { WriteDriveOd(k, 0x6072, torque_limit_before_[k]); });
+      if (bank_) joints([&](int k) { WriteDriveOd(k, 0x6072, torque_limit_before_[k]); });
       break;
     case K::kPayload:
-      if (platform_body_ >= 0) {
+      if (m && platform_body_ >= 0) {
         m->body_mass[platform_body_] -= f.mass_kg;
         for (int b = platform_body_;; b = m->body_parentid[b]) {
           m->body_subtreemass[b] -= f.mass_kg;
@@ -257,6 +266,12 @@ void FaultInjection::End(const FaultSpec& f, mjModel* m) noexcept {
 
 void FaultInjection::BeginTick(uint64_t tick, mjModel* m, mjData* d,
                                robot::Vector3d* op_force_N) noexcept {
+  Advance(tick, m);
+  ApplyForces(d, op_force_N);
+}
+
+void FaultInjection::Advance(uint64_t tick, mjModel* m) noexcept {
+  tick_ = tick;
   wire_.SetTime(static_cast<int64_t>(tick - 1) * int64_t{sc_.period_us} * 1000);
   TickState s;
   for (const FaultSpec& f : sc_.faults) {
@@ -290,18 +305,81 @@ void FaultInjection::BeginTick(uint64_t tick, mjModel* m, mjData* d,
       case K::kSyncJitter:
         s.jitter_us = std::max(s.jitter_us, f.jitter_us);
         break;
-      case K::kImpulse:
-        if (handle_body_ >= 0 || platform_body_ >= 0) {
-          const int b = handle_body_ >= 0 ? handle_body_ : platform_body_;
-          for (int c = 0; c < 3; ++c) d->xfrc_applied[6 * b + c] += f.force_N[c];
-          if (op_force_N) *op_force_N += f.force_N;
-        }
-        break;
       default:
         break;
     }
   }
   st_ = s;
+}
+
+void FaultInjection::ApplyForces(mjData* d, robot::Vector3d* op_force_N) noexcept {
+  for (const FaultSpec& f : sc_.faults) {
+    if (f.kind != K::kImpulse || !Active(f, tick_)) continue;
+    if (handle_body_ >= 0 || platform_body_ >= 0) {
+      const int b = handle_body_ >= 0 ? handle_body_ : platform_body_;
+      for (int c = 0; c < 3; ++c) d->xfrc_applied[6 * b + c] += f.force_N[c];
+      if (op_force_N) *op_force_N += f.force_N;
+    }
+  }
+}
+
+void FaultInjection::FilterSample(const drives::PlantJointState& state,
+                                  drives::PlantJointState* out) noexcept {
+  drives::PlantJointState& s = *out;
+  s = state;
+  for (int k = 0; k < drives::kNumJoints; ++k) {
+    const JointFaults& J = st_.joint[k];
+    const double res = res_rad_[k];
+    if (J.freeze) {
+      if (!frozen_[k]) {
+        frozen_[k] = true;
+        frozen_q_[k] = last_q_[k];
+      }
+      s.position_rad[k] = frozen_q_[k];
+      s.velocity_rad_per_s[k] = 0;
+    } else {
+      frozen_[k] = false;
+    }
+    if (J.offset_counts != 0) s.position_rad[k] += J.offset_counts * res;
+    if (J.sigma_counts > 0) s.position_rad[k] += J.sigma_counts * Gaussian() * res;
+    if (J.nan)
+      s.position_rad[k] = s.velocity_rad_per_s[k] = std::numeric_limits<double>::quiet_NaN();
+    last_q_[k] = state.position_rad[k];
+  }
+}
+
+uint32_t FaultInjection::JitterElapsed(uint32_t elapsed_us) noexcept {
+  // SYNC jitter: the k-th SYNC comes at k T + e_k; the drives see T + e_k - e_(k-1).
+  const double J = st_.jitter_us;
+  const double e = J > 0 ? J * Uniform() : 0.0;
+  const double dt = static_cast<double>(elapsed_us) + e - last_jitter_us_;
+  last_jitter_us_ = e;
+  return static_cast<uint32_t>(std::lround(std::max(1.0, dt)));
+}
+
+void FaultInjection::FilterCommand(drives::JointCommand* command) noexcept {
+  // An overrun: the controller's result of this tick is late; the master repeats the last one.
+  if (!st_.overrun) held_cmd_ = *command;
+  *command = held_cmd_;
+}
+
+bool FaultInjection::FilterFeedback(drives::JointFeedback* feedback, bool fresh) noexcept {
+  // An overrun: the controller reads late, so this tick's computation runs on the feedback it
+  // had (its fixed-period velocity filter then sees the whole gap as one step).
+  if (!st_.overrun) held_fb_ = *feedback;
+  *feedback = held_fb_;
+  return st_.overrun ? false : fresh;
+}
+
+void FaultInjection::FilterTarget(control::Target* target) const noexcept {
+  if (st_.nan_target) target->pose.p_WP_W.x() = std::numeric_limits<double>::quiet_NaN();
+}
+
+void FaultInjection::ResetCycleState() noexcept {
+  held_cmd_ = drives::JointCommand{};
+  held_fb_ = drives::JointFeedback{};
+  frozen_.fill(false);
+  last_jitter_us_ = 0;
 }
 
 }  // namespace rapr::sim

@@ -115,7 +115,7 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
   p->force_adr_ = fs_id >= 0 ? m->sensor_adr[fs_id] : -1;
   p->torque_adr_ = ts_id >= 0 ? m->sensor_adr[ts_id] : -1;
   p->ft_site_ = mj_name2id(m, mjOBJ_SITE, "handle_ft");
-  if (!sc.faults.empty() && !opt.install_plugin) {
+  if (!sc.faults.empty() && !opt.install_plugin && !opt.caller_injects_faults) {
     *error =
         sc.file + ": key 'faults': fault injection runs in-process only (rapr run, rapr faults)";
     return nullptr;

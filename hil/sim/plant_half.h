@@ -40,6 +40,9 @@ class PlantHalf {
     bool install_plugin = false;  ///< in-process: the plugin runs the tick inside mj_step
     /// Where a generated plant scene is written (plant_scene.xml); "" = a temporary folder.
     std::string scene_out_dir;
+    /// Without the plugin: the caller injects the scenario's faults (the split `rapr plant`,
+    /// hil/sim/faults.h's AttachDrives); else a scenario with faults is refused.
+    bool caller_injects_faults = false;
   };
 
   /// @return null with the reason in *error (a scene that does not load or lacks the robot's

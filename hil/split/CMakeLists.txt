@@ -1,7 +1,8 @@
 # rapr::split — `rapr plant` / `rapr controller`: the HIL loop split over real buses, lockstep or real
 # time, peer-loss safe stop, log comparison with the in-process run.
 add_library(rapr_split STATIC lockstep_bus.cc plant.cc controller.cc inprocess_pair.cc
-                              log_compare.cc reference_run.cc external_plant.cc)
+                              log_compare.cc reference_run.cc external_plant.cc
+                              split_faults.cc)
 target_compile_definitions(rapr_split PRIVATE RAPR_VERSION_STR="${PROJECT_VERSION}")
 add_library(rapr::split ALIAS rapr_split)
 target_include_directories(rapr_split PUBLIC ${PROJECT_SOURCE_DIR})

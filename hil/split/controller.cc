@@ -10,10 +10,12 @@
 
 #include "drives/master_side.h"
 #include "hil/sim/controller_half.h"
+#include "hil/sim/faults.h"
 #include "hil/sim/run_log.h"
 #include "hil/sim/session.h"
 #include "hil/split/lockstep_bus.h"
 #include "hil/split/split_common.h"
+#include "hil/split/split_faults.h"
 #include "hil/split/split_run.h"
 #include "plugin/tick/drive_config.h"
 
@@ -25,7 +27,7 @@ class ControllerDriver final : public sim::TickDriver {
  public:
   ControllerDriver(const SplitOptions& opt, const sim::Scenario& sc, sim::ControllerHalf* ctrl,
                    drives::MasterSide* master, LockstepBus* bus, uint32_t period_us,
-                   SplitResult* res)
+                   SplitResult* res, sim::FaultInjection* faults, ControllerFaultRecorder* rec)
       : opt_(opt),
         sc_(sc),
         ctrl_(ctrl),
@@ -33,6 +35,8 @@ class ControllerDriver final : public sim::TickDriver {
         bus_(bus),
         period_us_(period_us),
         res_(res),
+        faults_(faults),
+        rec_(rec),
         dt_(sc.period_us * 1e-6 / sc.substeps) {}
 
   auto OnFrame() {
@@ -89,6 +93,9 @@ class ControllerDriver final : public sim::TickDriver {
     const uint64_t done = row->tick - 1;  // ticks before this one
     if (static_cast<int64_t>(row->tick) == opt_.die_at_tick) ::raise(SIGKILL);
     const int64_t period_ns = int64_t{sc_.period_us} * 1000;
+    // This tick's faults (overrun, NaN target) and the wire's time for what crosses now: the TPDOs
+    // of the plant's last sample and this tick's SYNC, RPDOs and NMT ((tick - 1) T, as in-process).
+    if (faults_) faults_->Advance(row->tick, nullptr);
     if (pacer_ && pending_send_) {
       // Deadline: SYNC + RPDOs (built at the end of the previous cycle) go out now.
       const int64_t late = pacer_->WaitNext();
@@ -137,12 +144,22 @@ class ControllerDriver final : public sim::TickDriver {
       bus_->Drain(OnFrame());
     }
     drives::JointFeedback fb;
-    ms_->ReadFeedback(&fb);
+    const bool fresh = ms_->ReadFeedback(&fb);
+    if (faults_) faults_->FilterFeedback(&fb, fresh);  // overrun: stale feedback
     if (ms_->master().state() == drives::MasterState::kSafeStop) loss_.MarkSafe();
     // The controller (not after a loss: safe state, zero torque; the master quick-stops).
     drives::JointCommand cmd;
     if (!loss_.lost) {
-      ctrl_->Tick(fb, t_sim_, &cmd);
+      if (faults_ && faults_->state().nan_target) {
+        // A NaN target: ControllerHalf::Tick's two steps with the target filtered between them
+        // (in-process the fault wraps the plugin's target source the same way).
+        control::Target target;
+        ctrl_->Sample(t_sim_, &target);
+        faults_->FilterTarget(&target);
+        ctrl_->side().Tick(fb, &target, &cmd);
+      } else {
+        ctrl_->Tick(fb, t_sim_, &cmd);
+      }
     } else {
       cmd.torque_Nm.fill(0);
       cmd.enable = true;  // the master in safe stop holds its quick stop whatever we ask
@@ -153,7 +170,9 @@ class ControllerDriver final : public sim::TickDriver {
     row->tau_cmd_Nm = cmd.torque_Nm;
     row->master_state = static_cast<int>(ms_->master().state());
     row->all_fresh = fb.all_fresh;
-    // Joint -> motor torque, SYNC + RPDOs.
+    if (rec_) rec_->Record(*row, ms_->master());
+    // Joint -> motor torque, SYNC + RPDOs (overrun: the master repeats the last command).
+    if (faults_) faults_->FilterCommand(&cmd);
     ms_->WriteCommand(cmd, period_us_, bus_->router());
     ++cycle_;
     if (pacer_ && !loss_.lost) {
@@ -192,6 +211,8 @@ class ControllerDriver final : public sim::TickDriver {
   LockstepBus* bus_;
   uint32_t period_us_;
   SplitResult* res_;
+  sim::FaultInjection* faults_;
+  ControllerFaultRecorder* rec_;
   const double dt_;   // MuJoCo's m->opt.timestep
   double t_sim_ = 0;  // d->time of the in-process run
   std::unique_ptr<time::Pacer> pacer_;
@@ -220,11 +241,22 @@ SplitResult RunController(const SplitOptions& opt) {
     return fail(kExitBadInput, e.what());
   }
   const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(robot, sc.period_us);
+  const std::string fe = detail::CheckFaultScenario(sc, opt);
+  if (!fe.empty()) return fail(kExitBadInput, fe);
   std::unique_ptr<drives::MasterSide> master;
   std::unique_ptr<LockstepBus> bus;
+  std::unique_ptr<sim::FaultInjection> faults;
+  std::unique_ptr<ControllerFaultRecorder> rec;
   try {
     master = std::make_unique<drives::MasterSide>(dc.master, dc.belt_ratio);
-    bus = std::make_unique<LockstepBus>(opt.buses, Role::kController, opt.hub);
+    if (!sc.faults.empty()) {
+      faults = std::make_unique<sim::FaultInjection>(sc, -1, -1);
+      faults->AttachMaster(dc.master);
+      rec = std::make_unique<ControllerFaultRecorder>(faults->first_fault_tick());
+    }
+    bus = std::make_unique<LockstepBus>(
+        opt.buses, Role::kController, opt.hub,
+        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }
@@ -239,7 +271,8 @@ SplitResult RunController(const SplitOptions& opt) {
   if (const std::string m = detail::MeetPeer(opt, bus.get(), "controller", "plant"); !m.empty())
     return fail(kExitInternal, m);
   sim::ControllerHalf ctrl(sc, side.get(), robot.home);
-  ControllerDriver driver(opt, sc, &ctrl, master.get(), bus.get(), dc.period_us, &res);
+  ControllerDriver driver(opt, sc, &ctrl, master.get(), bus.get(), dc.period_us, &res, faults.get(),
+                          rec.get());
   std::string why;
   if (const int rc = driver.Boot(&why, dc.boot_max_cycles)) return fail(rc, why);
   res.boot_cycles = driver.cycle();
@@ -250,6 +283,11 @@ SplitResult RunController(const SplitOptions& opt) {
   if (opt.realtime) driver.StartRealtime(sim::Session::TotalTicks(sc));
   std::string le;
   detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
+  if (rec) {
+    const std::string we =
+        rec->Write((std::filesystem::path(opt.out_dir) / kControllerFaultFile).string());
+    if (!we.empty() && le.empty()) le = we;
+  }
   const detail::PeerLoss& loss = driver.loss();
   if (loss.lost) {
     char buf[640];

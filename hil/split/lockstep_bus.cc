@@ -46,7 +46,8 @@ class LockstepBus::Router final : public canopen::FrameSink {
   LockstepBus& b_;
 };
 
-LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub)
+LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub,
+                         bus::FaultInjector* faults)
     : role_(role), specs_(specs) {
   if (specs.empty())
     throw bus::BusError(
@@ -71,7 +72,14 @@ LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::
     transports_.push_back(
         bus::MakeTransport(s, role == Role::kController ? "controller" : "plant", rx, hub));
     transports_.back()->Open();
-    ports_.push_back(std::make_unique<bus::TransportPort>(*transports_.back(), 512, 512));
+    bus::Transport* t = transports_.back().get();
+    if (faults) {
+      faulty_.push_back(std::make_unique<bus::FaultTransport>(
+          *t, *faults, static_cast<int>(b), 512, bus::FaultTransport::Direction::kSend));
+      faulty_.back()->SetExempt(kMarkerFromController, kMarkerFromPlant);
+      t = faulty_.back().get();
+    }
+    ports_.push_back(std::make_unique<bus::TransportPort>(*t, 512, 512));
   }
   router_ = std::make_unique<Router>(*this);
 }
@@ -80,6 +88,7 @@ canopen::FrameSink& LockstepBus::router() noexcept { return *router_; }
 
 LockstepBus::~LockstepBus() {
   ports_.clear();
+  faulty_.clear();
   for (auto& t : transports_) t->Close();
 }
 

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "hil/bus/bus_spec.h"
+#include "hil/bus/fault_transport.h"
 #include "hil/bus/transport_port.h"
 
 namespace rapr::split {
@@ -41,9 +42,13 @@ enum class WaitResult { kOk, kTimeout, kSequence };
 class LockstepBus {
  public:
   /// Opens one endpoint per spec. `hub` is needed for inproc specs (both sides in one process).
-  /// Nodes 1..9 are split evenly over the buses (1, 3 or 9 buses).
+  /// Nodes 1..9 are split evenly over the buses (1, 3 or 9 buses). `faults` (may be null): the
+  /// frames this side sends on bus b cross bus::FaultTransport with this injector and bus index b
+  /// (the cycle markers are exempt); received frames are not filtered (the peer filtered them when
+  /// it sent them).
   /// @throws bus::BusError naming the spec (bad spec, cannot open, bus count does not divide 9).
-  LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub);
+  LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub,
+              bus::FaultInjector* faults = nullptr);
   ~LockstepBus();
 
   int num_buses() const noexcept { return static_cast<int>(ports_.size()); }
@@ -121,6 +126,7 @@ class LockstepBus {
   Role role_;
   std::vector<std::string> specs_;
   std::vector<std::unique_ptr<bus::Transport>> transports_;
+  std::vector<std::unique_ptr<bus::FaultTransport>> faulty_;
   std::vector<std::unique_ptr<bus::TransportPort>> ports_;
   std::unique_ptr<Router> router_;
   int nodes_per_bus_ = 3;

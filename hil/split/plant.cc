@@ -8,12 +8,15 @@
 #include <memory>
 
 #include "drives/drive_bank.h"
+#include "hil/sim/faults.h"
 #include "hil/sim/plant_half.h"
 #include "hil/sim/run_log.h"
 #include "hil/sim/session.h"
 #include "hil/split/lockstep_bus.h"
 #include "hil/split/split_common.h"
+#include "hil/split/split_faults.h"
 #include "hil/split/split_run.h"
+#include "plugin/tick/controller_side.h"
 #include "plugin/tick/drive_config.h"
 
 namespace rapr::split {
@@ -26,9 +29,17 @@ constexpr size_t kMaxFramesPerBus = 512;
 // its SYNC).
 class PlantDriver final : public sim::TickDriver {
  public:
+  /// `faults` / `recorder`: the scenario's plant-side faults and their metrics (null: none).
   PlantDriver(const SplitOptions& opt, sim::PlantHalf* plant, drives::DriveBank* bank,
-              LockstepBus* bus, uint32_t period_us)
-      : opt_(opt), plant_(plant), bank_(bank), bus_(bus), period_us_(period_us) {
+              LockstepBus* bus, uint32_t period_us, sim::FaultInjection* faults,
+              PlantFaultRecorder* recorder)
+      : opt_(opt),
+        plant_(plant),
+        bank_(bank),
+        bus_(bus),
+        period_us_(period_us),
+        faults_(faults),
+        rec_(recorder) {
     inbox_.resize(static_cast<size_t>(bus->num_buses()));
     for (auto& v : inbox_) v.reserve(kMaxFramesPerBus);
     for (int k = 0; k < 9; ++k) {
@@ -65,6 +76,9 @@ class PlantDriver final : public sim::TickDriver {
       bank_->Process(period_us_, tx_, &applied_);
       if (flags & kMarkerBootDone) {
         plant_->JointState(&state_);
+        // The in-process tick 1 begins with its faults, then the encoders' sample.
+        if (faults_) faults_->Advance(1, plant_->model());
+        running_ = true;
         SampleAndSend();
         return 0;
       }
@@ -98,13 +112,17 @@ class PlantDriver final : public sim::TickDriver {
       }
       Deliver();
     }
-    bank_->Process(period_us_, tx_, &applied_);
+    bank_->Process(faults_ ? faults_->JitterElapsed(period_us_) : period_us_, tx_, &applied_);
     if (bank_->fault_mask() == 0x1FF) loss_.MarkSafe();
     plant_->ApplyOperator(row->phase_time_s, row);
+    if (faults_) faults_->ApplyForces(plant_->data(), &row->op_force_N);
     const bool ok = plant_->Step(&applied_, row);
     row->tau_applied_Nm = applied_.torque_Nm;
     row->drive_state_fault_mask = bank_->fault_mask();
     row->sync_seen = sync_seen_;
+    if (rec_) rec_->Record(*row, *bank_);
+    // The next tick's faults begin before the encoders sample (the in-process tick's order).
+    if (faults_) faults_->Advance(row->tick + 1, plant_->model());
     plant_->JointState(&state_);
     if (!ok) {
       bus_->SendMarkers(cycle_, kMarkerAbort, 0);
@@ -139,7 +157,13 @@ class PlantDriver final : public sim::TickDriver {
     for (auto& v : inbox_) v.clear();
   }
   void SampleAndSend() noexcept {
-    bank_->Sample(state_, tx_);
+    if (faults_ && running_) {
+      drives::PlantJointState s;
+      faults_->FilterSample(state_, &s);
+      bank_->Sample(s, tx_);
+    } else {
+      bank_->Sample(state_, tx_);
+    }
     bus_->SendMarkers(cycle_, 0, static_cast<int64_t>(std::llround(plant_->time_s() * 1e9)));
   }
 
@@ -148,6 +172,9 @@ class PlantDriver final : public sim::TickDriver {
   drives::DriveBank* bank_;
   LockstepBus* bus_;
   uint32_t period_us_;
+  sim::FaultInjection* faults_;
+  PlantFaultRecorder* rec_;
+  bool running_ = false;  // booted: the encoder faults apply
   std::vector<std::vector<canopen::Frame>> inbox_;
   std::array<int, 9> drive_bus_{};
   std::array<canopen::FrameSink*, 9> tx_{};
@@ -171,16 +198,33 @@ SplitResult RunPlant(const SplitOptions& opt) {
   std::string e;
   sim::PlantHalf::Options po;
   po.scene_out_dir = opt.out_dir;
+  po.caller_injects_faults = true;  // below
   std::unique_ptr<sim::PlantHalf> plant = sim::PlantHalf::Create(sc, po, &e);
   if (!plant) return fail(kExitBadInput, e);
   for (const std::string& w : plant->warnings())
     std::fprintf(stderr, "plant: warning: %s\n", w.c_str());
-  const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(plant->robot(), sc.period_us);
+  drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(plant->robot(), sc.period_us);
+  const std::string fe = detail::CheckFaultScenario(sc, opt);
+  if (!fe.empty()) return fail(kExitBadInput, fe);
+  // With faults, the drives ride through one lost SYNC as in-process (hil/sim/plant_half.cc);
+  // without, the vanished-peer window of 1.5 periods (split_run.h).
+  if (!sc.faults.empty()) dc.drive.sync_missing_tolerated = 1;
   std::unique_ptr<drives::DriveBank> bank;
   std::unique_ptr<LockstepBus> bus;
+  std::unique_ptr<sim::FaultInjection> faults;
+  std::unique_ptr<PlantFaultRecorder> rec;
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
-    bus = std::make_unique<LockstepBus>(opt.buses, Role::kPlant, opt.hub);
+    if (!sc.faults.empty()) {
+      faults =
+          std::make_unique<sim::FaultInjection>(sc, plant->platform_body(), plant->handle_body());
+      faults->AttachDrives(bank.get(), dc.master.master_node_id,
+                           tick::JointEncoders(plant->robot()));
+      rec = std::make_unique<PlantFaultRecorder>(faults->first_fault_tick(), sc.period_us);
+    }
+    bus = std::make_unique<LockstepBus>(
+        opt.buses, Role::kPlant, opt.hub,
+        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }
@@ -194,7 +238,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
                  bus->num_buses());
   if (const std::string m = detail::MeetPeer(opt, bus.get(), "plant", "controller"); !m.empty())
     return fail(kExitInternal, m);
-  PlantDriver driver(opt, plant.get(), bank.get(), bus.get(), dc.period_us);
+  PlantDriver driver(opt, plant.get(), bank.get(), bus.get(), dc.period_us, faults.get(),
+                     rec.get());
   std::string why;
   if (const int rc = driver.Boot(&why)) return fail(rc, why);
   res.boot_cycles = driver.cycle();
@@ -202,6 +247,11 @@ SplitResult RunPlant(const SplitOptions& opt) {
 
   std::string le;
   const sim::SessionResult sr = detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
+  if (rec) {
+    const std::string we =
+        rec->Write((std::filesystem::path(opt.out_dir) / kPlantFaultFile).string());
+    if (!we.empty() && le.empty()) le = we;
+  }
   if (sr.failed) return fail(kExitFailed, sr.error);
   if (!le.empty()) return fail(kExitInternal, le);
   const detail::PeerLoss& loss = driver.loss();

@@ -25,6 +25,32 @@ inline std::string LoadScenario(const std::string& scenario_file, const std::str
   return "";
 }
 
+/// A scenario's faults in a split run: the wire faults address a leg's bus, so they need the three
+/// buses of the in-process model (one per leg); not with --realtime (lockstep only).
+/// @return "" or the error (exit code 2 for the caller).
+inline std::string CheckFaultScenario(const sim::Scenario& sc, const SplitOptions& opt) {
+  if (sc.faults.empty()) return "";
+  if (sc.drives != "canopen")
+    return sc.file +
+           ": key 'faults': a split run injects faults on the CANopen drives (drives: canopen)";
+  if (opt.realtime)
+    return sc.file +
+           ": key 'faults': fault injection in a split run is lockstep only (no --realtime)";
+  if (opt.buses.size() != 3)
+    for (const sim::FaultSpec& f : sc.faults) switch (f.kind) {
+        case sim::FaultSpec::Kind::kFrameLoss:
+        case sim::FaultSpec::Kind::kFrameCorruption:
+        case sim::FaultSpec::Kind::kBusOff:
+        case sim::FaultSpec::Kind::kSyncLoss:
+        case sim::FaultSpec::Kind::kHeartbeatLoss:
+          return sc.file + ": key '" + f.key + "': a wire fault in a split run needs three buses " +
+                 "(one per leg, as in-process), not " + std::to_string(opt.buses.size());
+        default:
+          break;
+      }
+  return "";
+}
+
 /// Ends a side's run with `code` and `message`.
 inline SplitResult& Fail(SplitResult* res, int code, const std::string& message) {
   res->exit_code = code;

@@ -1,0 +1,153 @@
+#include "hil/split/split_faults.h"
+
+#include <bitset>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "plugin/tick/controller_side.h"
+
+namespace rapr::split {
+
+using json = nlohmann::json;
+
+PlantFaultRecorder::PlantFaultRecorder(uint64_t first_fault_tick, uint32_t period_us)
+    : t0_(first_fault_tick), ticks_100ms_(std::llround(0.1 / (period_us * 1e-6))) {}
+
+void PlantFaultRecorder::Record(const sim::TickRow& row, const drives::DriveBank& bank) noexcept {
+  if (t0_ == 0 || row.tick < t0_) return;
+  const int64_t dt = static_cast<int64_t>(row.tick - t0_);
+  if (!started_) {
+    started_ = true;
+    p0_ = row.pose_true.p_WP_W;
+  }
+  bool zero = true, all_safe = true, reacted = false;
+  int drive_out = -1;
+  for (int k = 0; k < drives::kNumJoints; ++k) {
+    const double tau = std::abs(row.tau_applied_Nm[k]);
+    peak_tau_ = std::max(peak_tau_, tau);
+    zero &= tau < 1e-3;
+    const bool powered = bank.powered(k);
+    const cia402::State s = bank.drive(k).state();
+    const bool enabled = powered && s == cia402::State::kOperationEnabled;
+    if (powered && (s == cia402::State::kFault || s == cia402::State::kFaultReactionActive))
+      faulted_mask_ |= 1u << k;
+    if (!enabled && drive_out < 0) drive_out = k;
+    reacted |= !enabled;
+    all_safe &= !enabled;
+  }
+  if (reacted && detect_ < 0) {
+    detect_ = dt;
+    const drives::Sgd7sNode& n = bank.drive(drive_out);
+    if (!bank.powered(drive_out))
+      std::snprintf(reaction_, sizeof reaction_, "drive %d: no supply", drive_out);
+    else
+      std::snprintf(reaction_, sizeof reaction_, "drive %d: %s, 0x603F = 0x%04X", drive_out,
+                    cia402::StateName(n.state()), n.error_code());
+  }
+  if (all_safe && safe_ < 0) safe_ = dt;
+  if (zero && zero_ < 0) zero_ = dt;
+  const double travel = (row.pose_true.p_WP_W - p0_).norm();
+  travel_ = std::max(travel_, travel);
+  if (dt <= ticks_100ms_) travel_100ms_ = std::max(travel_100ms_, travel);
+  speed_ = std::max(speed_, row.V_WP_W.head<3>().norm());
+}
+
+namespace {
+std::string WriteJson(const std::string& path, const json& j) {
+  std::ofstream f(path);
+  f << std::setprecision(17) << j.dump(2) << "\n";
+  f.close();
+  if (!f) return path + ": cannot be written";
+  return "";
+}
+}  // namespace
+
+std::string PlantFaultRecorder::Write(const std::string& path) const {
+  return WriteJson(path, json{{"detect_cycles", detect_},
+                              {"safe_cycles", safe_},
+                              {"zero_torque_cycles", zero_},
+                              {"travel_m", travel_},
+                              {"travel_100ms_m", travel_100ms_},
+                              {"peak_speed_mps", speed_},
+                              {"peak_torque_after_Nm", peak_tau_},
+                              {"drives_faulted", std::bitset<32>(faulted_mask_).count()},
+                              {"reaction", reaction_}});
+}
+
+ControllerFaultRecorder::ControllerFaultRecorder(uint64_t first_fault_tick)
+    : t0_(first_fault_tick) {}
+
+void ControllerFaultRecorder::Record(const sim::TickRow& row,
+                                     const drives::Master& master) noexcept {
+  if (t0_ == 0 || row.tick < t0_) return;
+  const int64_t dt = static_cast<int64_t>(row.tick - t0_);
+  const bool side = (row.controller_flags & tick::kFlagSideStopped) != 0;
+  const bool master_out = row.master_state != static_cast<int>(drives::MasterState::kOperational);
+  safe_stop_ |= master.state() == drives::MasterState::kSafeStop;
+  if ((side || master_out) && detect_ < 0) {
+    detect_ = dt;
+    if (master.state() != drives::MasterState::kOperational)
+      std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
+                    drives::MasterStateName(master.state()), master.error());
+    else
+      std::snprintf(reaction_, sizeof reaction_, "controller stopped: %s",
+                    (row.controller_flags & tick::kFlagEncoderImplausible)
+                        ? "implausible encoder step"
+                        : "non-finite input");
+  }
+}
+
+std::string ControllerFaultRecorder::Write(const std::string& path) const {
+  return WriteJson(
+      path,
+      json{{"detect_cycles", detect_}, {"master_safe_stop", safe_stop_}, {"reaction", reaction_}});
+}
+
+std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string, double>* M,
+                                   std::string* reaction) {
+  json p, c;
+  for (auto [name, j] : {std::pair{kPlantFaultFile, &p}, std::pair{kControllerFaultFile, &c}}) {
+    const std::string path = dir + "/" + name;
+    std::ifstream f(path);
+    if (!f) return path + ": missing (the side did not finish its run)";
+    try {
+      f >> *j;
+    } catch (const std::exception& e) {
+      return path + ": malformed: " + e.what();
+    }
+  }
+  try {
+    const int64_t pd = p.at("detect_cycles").get<int64_t>();
+    const int64_t cd = c.at("detect_cycles").get<int64_t>();
+    // The controller's reaction wins a tie (FaultMetrics names the master, then the controller
+    // side, then a drive).
+    int64_t d = -1;
+    reaction->clear();
+    if (cd >= 0 && (pd < 0 || cd <= pd)) {
+      d = cd;
+      *reaction = c.at("reaction").get<std::string>();
+    } else if (pd >= 0) {
+      d = pd;
+      *reaction = p.at("reaction").get<std::string>();
+    }
+    const int64_t safe = p.at("safe_cycles").get<int64_t>();
+    *M = {{"fault_detected", d >= 0 ? 1.0 : 0.0},
+          {"fault_detect_cycles", static_cast<double>(d)},
+          {"fault_safe", safe >= 0 ? 1.0 : 0.0},
+          {"fault_safe_cycles", static_cast<double>(safe)},
+          {"fault_zero_torque_cycles", p.at("zero_torque_cycles").get<double>()},
+          {"fault_travel_m", p.at("travel_m").get<double>()},
+          {"fault_travel_100ms_m", p.at("travel_100ms_m").get<double>()},
+          {"fault_peak_speed_mps", p.at("peak_speed_mps").get<double>()},
+          {"fault_master_safe_stop", c.at("master_safe_stop").get<bool>() ? 1.0 : 0.0},
+          {"fault_drives_faulted", p.at("drives_faulted").get<double>()},
+          {"fault_peak_torque_after_Nm", p.at("peak_torque_after_Nm").get<double>()}};
+  } catch (const std::exception& e) {
+    return dir + ": fault metrics files malformed: " + e.what();
+  }
+  return "";
+}
+
+}  // namespace rapr::split

@@ -1,0 +1,74 @@
+// The fault metrics of a split run (hil/sim/fault_metrics.h's `fault_*` names, the same
+// definitions), measured where the split run has the quantities: the plant process the drives'
+// states, the applied torque and the platform's motion; the controller process the master's state
+// and the controller side's stop. Each side writes its half next to its log
+// (fault_metrics_plant.json, fault_metrics_controller.json); MergeSplitFaultMetrics joins them:
+//
+//   fault_detect_cycles      the earlier of the two sides' first reactions (a drive out of
+//                            Operation enabled / unpowered; the master out of Operational or the
+//                            controller side stopped), cycles from the first fault's tick
+//   fault_safe_cycles, fault_zero_torque_cycles, fault_travel_m, fault_travel_100ms_m,
+//   fault_peak_speed_mps, fault_drives_faulted, fault_peak_torque_after_Nm: the plant's
+//   fault_master_safe_stop:  the controller's
+//
+// Both sides record a tick's state after the tick (as FaultMetrics does after the in-process
+// tick): the plant before the next tick's fault events run (faults.h's Advance). Record():
+// noexcept, no allocation.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "drives/drive_bank.h"
+#include "drives/master/master.h"
+#include "hil/sim/log_schema.h"
+
+namespace rapr::split {
+
+/// The plant's half.
+class PlantFaultRecorder {
+ public:
+  /// `first_fault_tick`: FaultInjection::first_fault_tick(); `period_us` the scenario's.
+  PlantFaultRecorder(uint64_t first_fault_tick, uint32_t period_us);
+  /// Tick row->tick is done (its plant columns and tau_applied filled); `bank` as after it.
+  void Record(const sim::TickRow& row, const drives::DriveBank& bank) noexcept;
+  /// Writes `path` (JSON). @return "" or the error.
+  std::string Write(const std::string& path) const;
+
+ private:
+  uint64_t t0_;
+  int64_t ticks_100ms_;
+  bool started_ = false;
+  robot::Vector3d p0_ = robot::Vector3d::Zero();
+  int64_t detect_ = -1, safe_ = -1, zero_ = -1;
+  double travel_ = 0, travel_100ms_ = 0, speed_ = 0, peak_tau_ = 0;
+  uint32_t faulted_mask_ = 0;
+  char reaction_[160] = "";
+};
+
+/// The controller's half.
+class ControllerFaultRecorder {
+ public:
+  explicit ControllerFaultRecorder(uint64_t first_fault_tick);
+  /// Tick row->tick is done (controller_flags, master_state filled); `master` as after it.
+  void Record(const sim::TickRow& row, const drives::Master& master) noexcept;
+  std::string Write(const std::string& path) const;
+
+ private:
+  uint64_t t0_;
+  int64_t detect_ = -1;
+  bool safe_stop_ = false;
+  char reaction_[320] = "";
+};
+
+inline constexpr const char* kPlantFaultFile = "fault_metrics_plant.json";
+inline constexpr const char* kControllerFaultFile = "fault_metrics_controller.json";
+
+/// Joins the two halves in `dir` into the `fault_*` metrics; *reaction: what reacted first (as
+/// FaultMetrics::reaction(), "" when nothing did). @return "" or the error (a file missing or
+/// malformed, naming it). Never throws.
+std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string, double>* metrics,
+                                   std::string* reaction);
+
+}  // namespace rapr::split
