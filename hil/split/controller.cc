@@ -168,12 +168,14 @@ class ControllerDriver final : public sim::TickDriver {
     ctrl_->AfterTick(row->phase_time_s, fb.fault_mask, row);
     if (loss_.lost) row->controller_flags = 0;
     row->tau_cmd_Nm = cmd.torque_Nm;
-    row->master_state = static_cast<int>(ms_->master().state());
     row->all_fresh = fb.all_fresh;
-    if (rec_) rec_->Record(*row, ms_->master());
     // Joint -> motor torque, SYNC + RPDOs (overrun: the master repeats the last command).
     if (faults_) faults_->FilterCommand(&cmd);
     ms_->WriteCommand(cmd, period_us_, bus_->router());
+    // The master's state after its cycle (its SYNC-time checks, e.g. a heartbeat timeout, run in
+    // WriteCommand), as the in-process row has it.
+    row->master_state = static_cast<int>(ms_->master().state());
+    if (rec_) rec_->Record(*row, ms_->master());
     ++cycle_;
     if (pacer_ && !loss_.lost) {
       pending_send_ = true;

@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include "drives/joint_io.h"
+#include "drives/master/master.h"
 #ifdef RAPR_BUS_HAVE_DDS
 #include "hil/bus/dds_transport.h"
 #endif
@@ -67,6 +68,8 @@ LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::
         auto f = bus::DriveNodeFilters(static_cast<uint8_t>(1 + b * nodes_per_bus_ + k));
         rx.filters.insert(rx.filters.end(), f.begin(), f.end());
       }
+      // The master's heartbeat: the drives consume it (0x1016, as on the in-process bus).
+      rx.filters.push_back({0x700u + drives::MasterConfig{}.master_node_id, 0x7FF});
       rx.filters.push_back({kMarkerFromController, 0x7FF});
     }
     transports_.push_back(

@@ -1,5 +1,6 @@
 #include "hil/split/log_compare.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -18,7 +19,7 @@ std::string Num(double v) {
 }  // namespace
 
 LogComparison CompareLogs(const std::string& reference, const std::string& candidate,
-                          double tolerance, bool all_rows) {
+                          double tolerance, bool all_rows, const std::vector<std::string>& ignore) {
   LogComparison r;
   sim::LogTable a, b;
   try {
@@ -38,6 +39,7 @@ LogComparison CompareLogs(const std::string& reference, const std::string& candi
   }
   std::vector<std::pair<size_t, size_t>> cols;  // (a, b)
   for (size_t j = 0; j < b.names.size(); ++j) {
+    if (std::find(ignore.begin(), ignore.end(), b.names[j]) != ignore.end()) continue;
     const int i = a.index(b.names[j]);
     if (i >= 0) cols.push_back({static_cast<size_t>(i), j});
   }

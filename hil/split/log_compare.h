@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace rapr::split {
 
@@ -19,8 +20,10 @@ struct LogComparison {
 
 /// Compares `candidate` with `reference`. Columns only in one file are ignored; `tick` must be in
 /// both. `all_rows`: the candidate must have every reference row (false: a prefix, e.g. a run cut
-/// short by a vanished peer). Never throws.
+/// short by a vanished peer). `ignore`: columns left out (e.g. `sync_seen`, which the in-process
+/// run logs as 1 on every tick while a split plant logs whether a SYNC reached it). Never throws.
 LogComparison CompareLogs(const std::string& reference, const std::string& candidate,
-                          double tolerance, bool all_rows = true);
+                          double tolerance, bool all_rows = true,
+                          const std::vector<std::string>& ignore = {});
 
 }  // namespace rapr::split
