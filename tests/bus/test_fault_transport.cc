@@ -151,3 +151,51 @@ TEST_CASE("fault transport: a wrapped in-process endpoint loses the injector's f
   CHECK(expected > 8000 * 0.65);
   CHECK(fa.stats().tx_frames == received);
 }
+
+TEST_CASE("fault transport: one direction only, and exempt COB-IDs pass a bus-off", "[fault]") {
+  InProcessBus bus("leg0");
+  InProcessTransport a(bus, "controller"), b(bus, "plant");
+  FaultInjector inj(3);
+  inj.AddRule(WireFaultRule{});  // bus-off: every frame lost, always
+  inj.SetTime(0);
+  FaultTransport send_only(a, inj, 0, 8, FaultTransport::Direction::kSend);
+  send_only.SetExempt(0x7F0, 0x7F1);
+  send_only.Open();
+  b.Open();
+  TimedFrame out[3], in[8];
+  out[0].frame = F(0x080, 0);  // SYNC: lost
+  out[1].frame = F(0x7F0);     // exempt (a lockstep cycle marker): passes
+  out[2].frame = F(0x204, 4);  // RPDO: lost
+  rapr::test::AllocScope alloc;
+  CHECK(send_only.Send(Span<const TimedFrame>(out, 3)) == 3);
+  REQUIRE(b.Receive(Span<TimedFrame>(in, 8)) == 1);
+  CHECK(in[0].frame.cob_id() == 0x7F0);
+  // The other direction is not filtered by a send-only decorator.
+  out[0].frame = F(0x184);
+  out[1].frame = F(0x7F1);
+  REQUIRE(b.Send(Span<const TimedFrame>(out, 2)) == 2);
+  CHECK(send_only.Receive(Span<TimedFrame>(in, 8)) == 2);
+  CHECK(alloc.news() == 0);
+  CHECK(inj.dropped() == 2);
+
+  // Receive only: what it sends passes, what it receives (but exempt ones) is lost.
+  InProcessBus bus2("leg1");
+  InProcessTransport c(bus2, "controller"), d(bus2, "plant");
+  FaultTransport recv_only(c, inj, 0, 8, FaultTransport::Direction::kReceive);
+  recv_only.SetExempt(0x7F1);
+  recv_only.Open();
+  d.Open();
+  out[0].frame = F(0x080, 0);
+  REQUIRE(recv_only.Send(Span<const TimedFrame>(out, 1)) == 1);
+  CHECK(d.Receive(Span<TimedFrame>(in, 8)) == 1);
+  out[0].frame = F(0x184);
+  out[1].frame = F(0x7F1);
+  REQUIRE(d.Send(Span<const TimedFrame>(out, 2)) == 2);
+  REQUIRE(recv_only.Receive(Span<TimedFrame>(in, 8)) == 1);
+  CHECK(in[0].frame.cob_id() == 0x7F1);
+  // An extended (29-bit) frame with the exempt identifier's low bits is not exempt.
+  out[0].frame = F(0x7F1);
+  out[0].frame.can_id |= kCanEffFlag;
+  REQUIRE(d.Send(Span<const TimedFrame>(out, 1)) == 1);
+  CHECK(recv_only.Receive(Span<TimedFrame>(in, 8)) == 0);
+}

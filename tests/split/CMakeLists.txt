@@ -1,10 +1,11 @@
-# tests/split: the split HIL (rapr plant / rapr controller). One Catch2 binary; the multi-process
+# tests/split: the split HIL (rapr plant / rapr controller), its fault injection (test_split_faults.cc:
+# fault scenarios split vs in-process). One Catch2 binary; the multi-process
 # cases spawn the `rapr` executable. Labels: unit (in-process pair, log comparison), dds (two
 # processes over Cyclone DDS on loopback), vcan (two processes over vcan0..2 in the QEMU guest).
 if(NOT TARGET rapr_split OR NOT TARGET rapr)
   return()
 endif()
-add_executable(test_split test_split.cc test_extmaster.cc)
+add_executable(test_split test_split.cc test_extmaster.cc test_split_faults.cc)
 target_link_libraries(test_split PRIVATE rapr::split rapr::test_common Catch2::Catch2 rapr::warnings)
 target_compile_definitions(test_split PRIVATE RAPR_EXE="$<TARGET_FILE:rapr>"
                                               RAPR_SOURCE_DIR_STR="${PROJECT_SOURCE_DIR}")
@@ -21,6 +22,8 @@ add_test(NAME split.vcan.guest
                  --include ${PROJECT_SOURCE_DIR}/tests/split/split_short.yaml
                  --include ${PROJECT_SOURCE_DIR}/scenes/rapr9.xml
                  --include ${PROJECT_SOURCE_DIR}/scenes/robot/rapr9.yaml
+                 --include ${PROJECT_SOURCE_DIR}/scenes/faults/drive_overcurrent.yaml
+                 --include ${PROJECT_SOURCE_DIR}/scenes/faults/frame_loss_burst.yaml
                  -- $<TARGET_FILE:test_split> "[vcan]" --durations yes)
 set_tests_properties(split.vcan.guest PROPERTIES LABELS "vcan" SKIP_RETURN_CODE 77 TIMEOUT 600)
 # An external CANopen master that is not ours (tests/extmaster/ext_master.py: python3-can on
