@@ -13,13 +13,17 @@
 #include "drives/canopen_drive_system.h"
 #include "drives/drive_bank.h"
 #include "hil/bus/bus_spec.h"
+#include "hil/bus/fault_transport.h"
 #include "hil/bus/transport_port.h"
+#include "hil/sim/faults.h"
 #include "hil/sim/plant_half.h"
 #include "hil/sim/run_log.h"
 #include "hil/sim/runner.h"
 #include "hil/sim/session.h"
 #include "hil/split/split_common.h"
+#include "hil/split/split_faults.h"
 #include "hil/time/realtime.h"
+#include "plugin/tick/controller_side.h"
 #include "plugin/tick/drive_config.h"
 
 namespace rapr::split {
@@ -86,7 +90,11 @@ class PlantMetrics final : public sim::SessionObserver {
 // what a drive receives (NMT, SYNC, its RPDOs and SDO requests, heartbeats).
 class Buses {
  public:
-  Buses(const std::vector<std::string>& specs, bus::InProcessHub* hub) {
+  /// `faults` (may be null): every frame sent or received on bus b crosses bus::FaultTransport
+  /// with this injector and bus index b (the master is not ours: both directions are filtered
+  /// here).
+  Buses(const std::vector<std::string>& specs, bus::InProcessHub* hub,
+        bus::FaultInjector* faults = nullptr) {
     if (specs.empty()) throw bus::BusError("plant: no --bus given");
     if (drives::kNumJoints % static_cast<int>(specs.size()) != 0)
       throw bus::BusError("plant: " + std::to_string(specs.size()) +
@@ -102,11 +110,18 @@ class Buses {
       rx.error_mask = 0;
       transports_.push_back(bus::MakeTransport(bus::ParseBusSpec(specs[b]), "plant", rx, hub));
       transports_.back()->Open();
-      ports_.push_back(std::make_unique<bus::TransportPort>(*transports_.back(), 1024, 512));
+      bus::Transport* t = transports_.back().get();
+      if (faults) {
+        faulty_.push_back(
+            std::make_unique<bus::FaultTransport>(*t, *faults, static_cast<int>(b), 1024));
+        t = faulty_.back().get();
+      }
+      ports_.push_back(std::make_unique<bus::TransportPort>(*t, 1024, 512));
     }
   }
   ~Buses() {
     ports_.clear();
+    faulty_.clear();
     for (auto& t : transports_) t->Close();
   }
   int size() const noexcept { return static_cast<int>(ports_.size()); }
@@ -125,14 +140,22 @@ class Buses {
  private:
   int per_bus_ = 3;
   std::vector<std::unique_ptr<bus::Transport>> transports_;
+  std::vector<std::unique_ptr<bus::FaultTransport>> faulty_;
   std::vector<std::unique_ptr<bus::TransportPort>> ports_;
 };
 
 class ExternalPlantDriver final : public sim::TickDriver {
  public:
   ExternalPlantDriver(const ExternalPlantOptions& o, sim::PlantHalf* plant, drives::DriveBank* bank,
-                      Buses* buses, uint32_t period_us, uint64_t max_ticks)
-      : o_(o), plant_(plant), bank_(bank), buses_(buses), period_us_(period_us) {
+                      Buses* buses, uint32_t period_us, uint64_t max_ticks,
+                      sim::FaultInjection* faults, PlantFaultRecorder* recorder)
+      : o_(o),
+        plant_(plant),
+        bank_(bank),
+        buses_(buses),
+        period_us_(period_us),
+        faults_(faults),
+        rec_(recorder) {
     for (int k = 0; k < 9; ++k) {
       drive_bus_[k] = buses->BusOf(k);
       tx_[k] = &buses->port(drive_bus_[k]);
@@ -166,7 +189,12 @@ class ExternalPlantDriver final : public sim::TickDriver {
     bank_->Process(0, tx_, &applied_);
     buses_->FlushAll(0);
     for (;;) {
-      if (StartConditionHolds()) return 0;
+      if (StartConditionHolds()) {
+        // Tick 1 begins with its faults (the in-process order); from now on they act.
+        if (faults_) faults_->Advance(1, plant_->model());
+        running_ = faults_ != nullptr;
+        return 0;
+      }
       if (time::MonotonicNs() > give_up) {
         *why = "plant: the physics did not start within " +
                std::to_string(o_.split.start_timeout_ms) + " ms: " + DriveStates() +
@@ -323,7 +351,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
   // plant's state after its last step) and the drives that saw it send their SYNC TPDOs.
   void AnswerSyncs() noexcept {
     if (sync_first_ns_ == 0) return;
-    bank_->Sample(state_, tx_);
+    Sample();
     buses_->FlushAll(static_cast<int64_t>(std::llround(plant_->time_s() * 1e9)));
     rt_.sync_to_feedback_ns.Add(time::MonotonicNs() - sync_first_ns_);
     sync_first_ns_ = 0;
@@ -353,7 +381,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
   // One drive cycle; with `physics` one plant step and a log row.
   bool RunCycle(bool physics, sim::TickRow* row) noexcept {
     if (sync_this_cycle_) ++syncs_;
-    bank_->Process(period_us_, tx_, &applied_);
+    bank_->Process(running_ ? faults_->JitterElapsed(period_us_) : period_us_, tx_, &applied_);
     if (physics) {
       if (commands_.size() < commands_.capacity()) {
         CommandRow c;
@@ -368,10 +396,14 @@ class ExternalPlantDriver final : public sim::TickDriver {
       }
       started_ = true;
       plant_->ApplyOperator(row->phase_time_s, row);
+      if (running_) faults_->ApplyForces(plant_->data(), &row->op_force_N);
       const bool ok = plant_->Step(&applied_, row);
       row->tau_applied_Nm = applied_.torque_Nm;
       row->drive_state_fault_mask = bank_->fault_mask();
       row->sync_seen = sync_this_cycle_;
+      if (rec_) rec_->Record(*row, *bank_);
+      // The next tick's faults begin before the encoders sample (the in-process order).
+      if (running_) faults_->Advance(row->tick + 1, plant_->model());
       if (!ok) {
         std::snprintf(error_, sizeof error_, "plant: the simulation diverged at t = %.6f s",
                       plant_->time_s());
@@ -381,7 +413,7 @@ class ExternalPlantDriver final : public sim::TickDriver {
     }
     // Sync clock: the cycle's TPDOs (sampled after the step). Wall clock: the encoders follow the
     // plant; the TPDOs went out when their SYNC came (AnswerSyncs), so none is due here.
-    bank_->Sample(state_, tx_);
+    Sample();
     buses_->FlushAll(static_cast<int64_t>(std::llround(plant_->time_s() * 1e9)));
     sync_this_cycle_ = false;
     sync_first_ns_ = 0;
@@ -389,11 +421,25 @@ class ExternalPlantDriver final : public sim::TickDriver {
     return true;
   }
 
+  // The encoders sample state_ (through the encoder faults once the physics runs).
+  void Sample() noexcept {
+    if (running_) {
+      drives::PlantJointState s;
+      faults_->FilterSample(state_, &s);
+      bank_->Sample(s, tx_);
+    } else {
+      bank_->Sample(state_, tx_);
+    }
+  }
+
   const ExternalPlantOptions& o_;
   sim::PlantHalf* plant_;
   drives::DriveBank* bank_;
   Buses* buses_;
   uint32_t period_us_;
+  sim::FaultInjection* faults_;
+  PlantFaultRecorder* rec_;
+  bool running_ = false;  // the physics runs with faults: they act
   std::array<int, 9> drive_bus_{};
   std::array<canopen::FrameSink*, 9> tx_{};
   std::array<const canopen::OdEntry*, 9> cw_{}, mode_{}, torque_{};
@@ -507,17 +553,37 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
   std::string e;
   sim::PlantHalf::Options po;
   po.scene_out_dir = o.split.out_dir;
+  po.caller_injects_faults = true;  // the plant-side faults, below
   std::unique_ptr<sim::PlantHalf> plant = sim::PlantHalf::Create(sc, po, &e);
   if (!plant) return fail(kExitBadInput, e);
   for (const std::string& w : plant->warnings())
     std::fprintf(stderr, "plant: warning: %s\n", w.c_str());
   drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(plant->robot(), sc.period_us);
   dc.drive.pdo_profile = o.pdo_profile;
+  const std::string fe = detail::CheckFaultScenario(sc, o.split);
+  if (!fe.empty()) return fail(kExitBadInput, fe);
+  for (const sim::FaultSpec& f : sc.faults)
+    if (sim::FaultInjection::SideOf(f.kind) == sim::FaultInjection::Side::kController ||
+        (f.kind == sim::FaultSpec::Kind::kNan && f.nan_target))
+      return fail(kExitBadInput, sc.file + ": key '" + f.key + "': " + f.kind_name +
+                                     " is the controller's fault; the external master is not ours");
+  if (!sc.faults.empty()) dc.drive.sync_missing_tolerated = 1;  // as in-process
   std::unique_ptr<drives::DriveBank> bank;
   std::unique_ptr<Buses> buses;
+  std::unique_ptr<sim::FaultInjection> faults;
+  std::unique_ptr<PlantFaultRecorder> rec;
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
-    buses = std::make_unique<Buses>(o.split.buses, o.split.hub);
+    if (!sc.faults.empty()) {
+      faults =
+          std::make_unique<sim::FaultInjection>(sc, plant->platform_body(), plant->handle_body());
+      faults->AttachDrives(bank.get(), dc.master.master_node_id,
+                           tick::JointEncoders(plant->robot()));
+      rec = std::make_unique<PlantFaultRecorder>(faults->first_fault_tick(), sc.period_us);
+    }
+    buses = std::make_unique<Buses>(
+        o.split.buses, o.split.hub,
+        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }
@@ -535,7 +601,7 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
                  : o.start == PhysicsStart::kAnyEnabled ? "a drive is in Operation enabled"
                                                         : "the first cycle runs");
   ExternalPlantDriver driver(o, plant.get(), bank.get(), buses.get(), dc.period_us,
-                             sim::Session::TotalTicks(sc));
+                             sim::Session::TotalTicks(sc), faults.get(), rec.get());
   std::string why;
   if (const int rc = driver.Boot(&why)) {
     log.Close(&e);
@@ -558,7 +624,9 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
   res.frames_in = driver.frames_in();
   sr.rt = std::move(driver.rt());
   res.commands_path = (std::filesystem::path(o.split.out_dir) / "commands.csv").string();
-  const std::string ce = WriteCommands(res.commands_path, driver.commands());
+  std::string ce = WriteCommands(res.commands_path, driver.commands());
+  if (rec && ce.empty())
+    ce = rec->Write((std::filesystem::path(o.split.out_dir) / kPlantFaultFile).string());
   if (run.failed) {
     sr.exit_code = kExitFailed;
     sr.message = run.error;

@@ -37,5 +37,9 @@ add_test(NAME split.cli.bus_timing_classic_profile
          COMMAND sh -c "out=$($<TARGET_FILE:rapr> bus timing --pdo-profile classic); rc=$?; echo \"$out\"; test $rc -eq 1 && echo \"$out\" | grep -q 'leg0 .* 4 .* 8 .*745.000 .*149.0%  NO' && $<TARGET_FILE:rapr> bus timing --pdo-profile classic --period-us 1000 | grep -q '745.000 .*74.5%  yes'")
 add_test(NAME split.cli.plant_option_misuse_exits_2
          COMMAND sh -c "$<TARGET_FILE:rapr> plant --pdo-profile classic ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2 && { $<TARGET_FILE:rapr> plant --clock bogus ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml; test $? -eq 2; } && { $<TARGET_FILE:rapr> split replay ${PROJECT_SOURCE_DIR}/tests/extmaster/hold.yaml /nonexistent/commands.csv 2>&1 | grep -q 'cannot be read'; }")
+# `rapr faults --split`: two scenarios split (threads over in-process buses) and compared with the
+# in-process run: the table's summary line says both are equal.
+add_test(NAME split.cli.faults_split_inproc
+         COMMAND sh -c "$<TARGET_FILE:rapr> faults --split inproc --only bus_off_leg --only drive_power_loss | grep -q '^2 of 2 fault scenarios equal split over inproc'")
 set_tests_properties(split.cli.bus_timing_classic_profile split.cli.plant_option_misuse_exits_2
-                     PROPERTIES LABELS "unit")
+                     split.cli.faults_split_inproc PROPERTIES LABELS "unit")
