@@ -218,12 +218,12 @@ struct TickAllocations final : rapr::sim::SessionObserver {
 
 Run RunPair(const std::string& out, int hold, bool slow,
             rapr::split::ExternalClock clock = rapr::split::ExternalClock::kSync,
-            TickAllocations* allocs = nullptr) {
+            TickAllocations* allocs = nullptr, const std::string& scenario = kHold) {
   rapr::bus::InProcessHub hub;
   for (int b = 0; b < 3; ++b) hub.Get("leg" + std::to_string(b));
   rapr::split::ExternalPlantOptions o;
   o.split.buses = {"inproc:leg0", "inproc:leg1", "inproc:leg2"};
-  o.split.scenario_file = kHold;
+  o.split.scenario_file = scenario;
   o.split.source_dir = kSrcX;
   o.split.out_dir = out;
   o.split.hub = &hub;
@@ -386,4 +386,55 @@ TEST_CASE("external plant: bad inputs are refused with the reason", "[split][ext
   CHECK_THAT(rapr::split::RunCommandReplay(kHold, kSrcX, bad, OutDir("bad4"),
                                            rapr::drives::PdoProfile::kFd, &ticks),
              Catch::Contains(":2: expected 28 integers"));
+}
+
+TEST_CASE("external plant: plant-side faults act for any master, controller-side ones refused",
+          "[split][extmaster]") {
+  // The hold scenario with a drive fault of joint 4 (node 5) at tick 300 of the physics.
+  const std::string dir = OutDir("fault");
+  std::string yaml;
+  {
+    std::ifstream in(kHold);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    yaml = ss.str();
+  }
+  const std::string sc = dir + "/hold_fault.yaml";
+  std::ofstream(sc) << yaml
+                    << "faults:\n  - {at_tick: 300, kind: drive_fault, cause: overcurrent, "
+                       "target: joint:4}\n";
+  Run r = RunPair(dir + "/out", 600, false, rapr::split::ExternalClock::kSync, nullptr, sc);
+  INFO(r.plant.split.message);
+  REQUIRE(r.plant.split.exit_code == 0);
+  CHECK(r.master.emcy >= 1);  // the drive's EMCY 0x2300 reached the master
+  const rapr::sim::LogTable t = rapr::sim::ReadLog(dir + "/out/plant.csv");
+  const auto& tick = t.col("tick");
+  const auto& mask = t.col("drive_state_fault_mask");
+  REQUIRE(t.rows() > 300);
+  for (size_t i = 0; i < t.rows(); ++i) {
+    INFO("tick " << tick[i]);
+    if (tick[i] < 300)
+      CHECK(mask[i] == 0);
+    else
+      CHECK((static_cast<int>(mask[i]) & (1 << 4)) != 0);  // from its tick on
+  }
+  std::ifstream fm(dir + "/out/fault_metrics_plant.json");
+  std::stringstream fs_;
+  fs_ << fm.rdbuf();
+  CHECK(fs_.str().find("\"detect_cycles\": 0") != std::string::npos);
+  CHECK(fs_.str().find("0x603F = 0x2300") != std::string::npos);
+
+  // An overrun is the controller's fault: exit 2 naming the key.
+  const std::string bad = dir + "/hold_overrun.yaml";
+  std::ofstream(bad) << yaml << "faults:\n  - {at_tick: 300, kind: overrun, ticks: 5}\n";
+  rapr::split::ExternalPlantOptions o;
+  o.split.buses = {"inproc:leg0", "inproc:leg1", "inproc:leg2"};
+  o.split.scenario_file = bad;
+  o.split.source_dir = kSrcX;
+  o.split.out_dir = dir + "/bad";
+  o.split.quiet = true;
+  const rapr::split::ExternalPlantResult b = rapr::split::RunExternalPlant(o);
+  CHECK(b.split.exit_code == 2);
+  CHECK(b.split.message.find("key 'faults[0]': overrun is the controller's fault") !=
+        std::string::npos);
 }
