@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include "drives/joint_io.h"
+#include "drives/master/master.h"
 #ifdef RAPR_BUS_HAVE_DDS
 #include "hil/bus/dds_transport.h"
 #endif
@@ -46,7 +47,8 @@ class LockstepBus::Router final : public canopen::FrameSink {
   LockstepBus& b_;
 };
 
-LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub)
+LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::InProcessHub* hub,
+                         bus::FaultInjector* faults)
     : role_(role), specs_(specs) {
   if (specs.empty())
     throw bus::BusError(
@@ -66,12 +68,21 @@ LockstepBus::LockstepBus(const std::vector<std::string>& specs, Role role, bus::
         auto f = bus::DriveNodeFilters(static_cast<uint8_t>(1 + b * nodes_per_bus_ + k));
         rx.filters.insert(rx.filters.end(), f.begin(), f.end());
       }
+      // The master's heartbeat: the drives consume it (0x1016, as on the in-process bus).
+      rx.filters.push_back({0x700u + drives::MasterConfig{}.master_node_id, 0x7FF});
       rx.filters.push_back({kMarkerFromController, 0x7FF});
     }
     transports_.push_back(
         bus::MakeTransport(s, role == Role::kController ? "controller" : "plant", rx, hub));
     transports_.back()->Open();
-    ports_.push_back(std::make_unique<bus::TransportPort>(*transports_.back(), 512, 512));
+    bus::Transport* t = transports_.back().get();
+    if (faults) {
+      faulty_.push_back(std::make_unique<bus::FaultTransport>(
+          *t, *faults, static_cast<int>(b), 512, bus::FaultTransport::Direction::kSend));
+      faulty_.back()->SetExempt(kMarkerFromController, kMarkerFromPlant);
+      t = faulty_.back().get();
+    }
+    ports_.push_back(std::make_unique<bus::TransportPort>(*t, 512, 512));
   }
   router_ = std::make_unique<Router>(*this);
 }
@@ -80,6 +91,7 @@ canopen::FrameSink& LockstepBus::router() noexcept { return *router_; }
 
 LockstepBus::~LockstepBus() {
   ports_.clear();
+  faulty_.clear();
   for (auto& t : transports_) t->Close();
 }
 
