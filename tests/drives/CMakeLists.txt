@@ -32,3 +32,10 @@ if(TARGET rapr)
   set_tests_properties(rapr_conform_wrong_identity_exits_1 rapr_conform_bad_option_exits_2
                        rapr_eds_matches_committed rapr_eds_unwritable_exits_2 PROPERTIES LABELS "unit")
 endif()
+# A driver of the CANopen HIL cycle for callgrind (issue 13; tests/drives/callgrind_cycle.sh): not
+# a test, but its digest run is one (the driver must boot and stay healthy).
+add_executable(drives_cycle_driver cycle_driver.cc)
+target_link_libraries(drives_cycle_driver PRIVATE rapr::tick rapr::warnings)
+target_compile_definitions(drives_cycle_driver PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME drives_cycle_driver_healthy COMMAND drives_cycle_driver 2000)
+set_tests_properties(drives_cycle_driver_healthy PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "healthy$")
