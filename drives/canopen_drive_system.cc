@@ -32,20 +32,24 @@ CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
   Reset();
 }
 
+// The frames are handed over in place in the port's queue (no copy): what a receiver sends goes
+// to the other ports only, so the frame stays put until Pop().
 void CanopenDriveSystem::DeliverToDrives() noexcept {
-  Frame f;
   for (int k = 0; k < kNumJoints; ++k) {
     MemoryBus::Port& p = bus_.port(k + 1);
-    while (p.Receive(&f))
-      if (!tap_ || tap_(tap_ctx_, k + 1, &f)) drives_.Deliver(k, f, p);
+    while (Frame* f = p.Front()) {
+      if (!tap_ || tap_(tap_ctx_, k + 1, f)) drives_.Deliver(k, *f, p);
+      p.Pop();
+    }
   }
 }
 
 void CanopenDriveSystem::DeliverToMaster() noexcept {
-  Frame f;
   MemoryBus::Port& p = bus_.port(0);
-  while (p.Receive(&f))
-    if (!tap_ || tap_(tap_ctx_, 0, &f)) master_.master().OnFrame(f, p);
+  while (Frame* f = p.Front()) {
+    if (!tap_ || tap_(tap_ctx_, 0, f)) master_.master().OnFrame(*f, p);
+    p.Pop();
+  }
 }
 
 void CanopenDriveSystem::WriteCommand(const JointCommand& command) noexcept {

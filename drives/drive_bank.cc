@@ -9,6 +9,7 @@ DriveBank::DriveBank(const DriveBankConfig& c) : cfg_(c) {
   if (!(cfg_.belt_ratio > 0)) throw std::invalid_argument("DriveBank: belt_ratio <= 0");
   for (int k = 0; k < kNumJoints; ++k) {
     drives_[k] = std::make_unique<Sgd7sNode>(cfg_.node_ids[k], cfg_.drive);
+    drives_[k]->ShareAcceptanceEpoch(epoch_.get());
     encoders_[k].quantiser.bits_per_turn = cfg_.drive.motor.encoder_bits_per_turn;
     encoders_[k].belt_ratio = cfg_.belt_ratio;
     encoders_[k].zero_offset_rad = cfg_.encoder_zero_offset_rad[k];

@@ -65,6 +65,9 @@ class DriveBank {
   std::array<std::unique_ptr<Sgd7sNode>, kNumJoints> drives_;
   std::array<JointEncoder, kNumJoints> encoders_;
   std::array<bool, kNumJoints> powered_{};
+  /// The drives' one acceptance epoch (Sgd7sNode::ShareAcceptanceEpoch): a MemoryBus with their
+  /// cached filters checks one counter per frame instead of nine. On the heap: DriveBank may move.
+  std::unique_ptr<uint32_t> epoch_ = std::make_unique<uint32_t>(0);
 };
 
 }  // namespace rapr::drives

@@ -29,7 +29,7 @@ void EmcyProducer::Clear(uint8_t reg_bits) noexcept {
     queue_[pending_++] = {kEmcyNoError, 0, 0};
 }
 
-void EmcyProducer::Flush(FrameSink& tx) noexcept {
+void EmcyProducer::SendPending(FrameSink& tx) noexcept {
   for (uint8_t i = 0; i < pending_; ++i) {
     if ((cob_id & 0x80000000u) == 0) {
       uint8_t d[8] = {};

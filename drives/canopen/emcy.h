@@ -58,7 +58,9 @@ class EmcyProducer {
   /// Clears `reg_bits`; when the register becomes 0 queues the "error reset" EMCY 0x0000.
   void Clear(uint8_t reg_bits) noexcept;
   /// Sends the queued frames.
-  void Flush(FrameSink& tx) noexcept;
+  void Flush(FrameSink& tx) noexcept {
+    if (pending_ != 0) SendPending(tx);  // nothing queued: nothing to do (inline)
+  }
   void Reset() noexcept {
     error_register = 0;
     pending_ = 0;
@@ -66,6 +68,7 @@ class EmcyProducer {
   uint32_t sent() const noexcept { return sent_; }
 
  private:
+  void SendPending(FrameSink& tx) noexcept;
   struct Pending {
     uint16_t code;
     uint8_t reg;

@@ -2,15 +2,10 @@
 
 namespace rapr::canopen {
 
-void HeartbeatProducer::Process(uint32_t elapsed_us, uint8_t node_id, NmtState state,
-                                FrameSink& tx) noexcept {
-  if (period_ms == 0 || state == NmtState::kInitialising) return;
-  since_us_ += elapsed_us;
-  if (since_us_ >= static_cast<uint64_t>(period_ms) * 1000) {
-    since_us_ = 0;
-    uint8_t d = static_cast<uint8_t>(state);
-    tx.Send(MakeFrame(CobId(FunctionCode::kHeartbeat, node_id), &d, 1));
-  }
+void HeartbeatProducer::Send(uint8_t node_id, NmtState state, FrameSink& tx) noexcept {
+  since_us_ = 0;
+  uint8_t d = static_cast<uint8_t>(state);
+  tx.Send(MakeFrame(CobId(FunctionCode::kHeartbeat, node_id), &d, 1));
 }
 
 bool DecodeHeartbeat(const Frame& f, uint8_t* node_id, NmtState* state) noexcept {
@@ -33,22 +28,6 @@ void HeartbeatConsumer::OnHeartbeat(uint8_t node_id, NmtState state) noexcept {
     active_[i] = state != NmtState::kInitialising;
     lost_[i] = false;
   }
-}
-
-uint8_t HeartbeatConsumer::Process(uint32_t elapsed_us) noexcept {
-  uint8_t lost_node = 0;
-  for (int i = 0; i < kMax; ++i) {
-    uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
-    uint16_t t = static_cast<uint16_t>(entries[i]);
-    if (n == 0 || t == 0 || !active_[i] || lost_[i]) continue;
-    since_us_[i] += elapsed_us;
-    if (since_us_[i] > static_cast<uint64_t>(t) * 1000) {
-      lost_[i] = true;
-      active_[i] = false;
-      if (lost_node == 0) lost_node = n;
-    }
-  }
-  return lost_node;
 }
 
 void HeartbeatConsumer::Reset() noexcept {

@@ -12,10 +12,15 @@ namespace rapr::canopen {
 class HeartbeatProducer {
  public:
   uint16_t period_ms = 0;  ///< 0x1017, 0 = off
-  void Process(uint32_t elapsed_us, uint8_t node_id, NmtState state, FrameSink& tx) noexcept;
+  void Process(uint32_t elapsed_us, uint8_t node_id, NmtState state, FrameSink& tx) noexcept {
+    if (period_ms == 0 || state == NmtState::kInitialising) return;
+    since_us_ += elapsed_us;
+    if (since_us_ >= static_cast<uint64_t>(period_ms) * 1000) Send(node_id, state, tx);
+  }
   void Reset() noexcept { since_us_ = 0; }
 
  private:
+  void Send(uint8_t node_id, NmtState state, FrameSink& tx) noexcept;
   uint64_t since_us_ = 0;
 };
 
@@ -30,8 +35,29 @@ class HeartbeatConsumer {
   /// A heartbeat frame; re-arms the monitor of that node.
   void OnHeartbeat(uint8_t node_id, NmtState state) noexcept;
   /// Advances timers; returns the node-ID whose heartbeat was just lost (once), else 0.
-  uint8_t Process(uint32_t elapsed_us) noexcept;
+  uint8_t Process(uint32_t elapsed_us) noexcept {
+    uint8_t lost_node = 0;
+    for (int i = 0; i < kMax; ++i) {
+      const uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
+      const uint16_t t = static_cast<uint16_t>(entries[i]);
+      if (n == 0 || t == 0 || !active_[i] || lost_[i]) continue;
+      since_us_[i] += elapsed_us;
+      if (since_us_[i] > static_cast<uint64_t>(t) * 1000) {
+        lost_[i] = true;
+        active_[i] = false;
+        if (lost_node == 0) lost_node = n;
+      }
+    }
+    return lost_node;
+  }
   void Reset() noexcept;
+  /// True when an entry monitors `node_id` (what OnHeartbeat acts on).
+  bool Monitors(uint8_t node_id) const noexcept {
+    for (uint32_t e : entries)
+      if (static_cast<uint8_t>(e >> 16) == node_id && node_id != 0 && static_cast<uint16_t>(e) != 0)
+        return true;
+    return false;
+  }
   /// True while some monitored node is in the lost state.
   bool any_lost() const noexcept;
 

@@ -4,8 +4,7 @@
 
 namespace rapr::canopen {
 
-MemoryBus::MemoryBus(int ports, size_t cap)
-    : ports_(static_cast<size_t>(ports)), route_(2048, 0), route_known_(2048, 0) {
+MemoryBus::MemoryBus(int ports, size_t cap) : ports_(static_cast<size_t>(ports)), route_(2048) {
   uncached_.reserve(static_cast<size_t>(ports));
   for (int i = 0; i < ports; ++i) {
     ports_[i].bus_ = this;
@@ -14,16 +13,9 @@ MemoryBus::MemoryBus(int ports, size_t cap)
   }
 }
 
-bool MemoryBus::Port::Receive(Frame* out) noexcept {
-  if (count_ == 0) return false;
-  *out = ring_[head_];
-  if (++head_ == ring_.size()) head_ = 0;  // no integer division on the cycle path
-  --count_;
-  return true;
-}
-
 void MemoryBus::RebuildRouteState() noexcept {
   cached_mask_ = open_mask_ = 0;
+  num_epochs_ = 0;
   uncached_.clear();  // capacity reserved at construction: no allocation
   for (auto& p : ports_) {
     const uint32_t bit = p.index_ < kMaxRoutedPorts ? 1u << p.index_ : 0u;
@@ -34,27 +26,30 @@ void MemoryBus::RebuildRouteState() noexcept {
         uncached_.push_back(p.index_);
     } else if (p.epoch_ && bit) {
       cached_mask_ |= bit;
-      p.cached_epoch_ = *p.epoch_;
+      int e = 0;
+      while (e < num_epochs_ && epochs_[static_cast<size_t>(e)] != p.epoch_) ++e;
+      if (e == num_epochs_) {
+        epochs_[static_cast<size_t>(e)] = p.epoch_;
+        epoch_values_[static_cast<size_t>(e)] = *p.epoch_;
+        ++num_epochs_;
+      }
     } else {
       uncached_.push_back(p.index_);
     }
   }
-  std::fill(route_known_.begin(), route_known_.end(), 0);
+  for (Route& r : route_) r.known = 0;
   routes_valid_ = true;
 }
 
-uint32_t MemoryBus::RouteFor(int from, const Frame& f) noexcept {
-  const uint16_t id = static_cast<uint16_t>(f.can_id & 0x7FFu);
-  if (!route_known_[id]) {
-    uint32_t mask = 0;
-    for (uint32_t m = cached_mask_; m; m &= m - 1) {
-      Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
-      if (p.accept_(p.accept_ctx_, from, f)) mask |= 1u << p.index_;
-    }
-    route_[id] = mask;
-    route_known_[id] = 1;
+void MemoryBus::ComputeRoute(Route& r, int from, const Frame& f) noexcept {
+  uint32_t mask = 0;
+  for (uint32_t m = cached_mask_; m; m &= m - 1) {
+    Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
+    if (p.accept_(p.accept_ctx_, from, f)) mask |= 1u << p.index_;
   }
-  return route_[id];
+  r.accepted = mask;
+  r.rejected = static_cast<uint8_t>(__builtin_popcount(cached_mask_ & ~mask));
+  r.known = 1;
 }
 
 bool MemoryBus::Deliver(Port& p, const Frame& f) noexcept {
@@ -78,15 +73,7 @@ bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   bytes_ += f.len;
   bool ok = true;
   // An epoch moved (a node's COB-IDs may have changed): the cached routes go.
-  if (routes_valid_)
-    for (uint32_t m = cached_mask_; m; m &= m - 1) {
-      const Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
-      if (*p.epoch_ != p.cached_epoch_) {
-        routes_valid_ = false;
-        break;
-      }
-    }
-  if (!routes_valid_) RebuildRouteState();
+  if (!routes_valid_ || EpochsMoved()) RebuildRouteState();
   // The frames a cached filter answers by COB-ID alone; others ask every filter.
   const bool plain = (f.can_id & 0xE0000000u) == 0 && IsValidLength(f.len, f.is_fd());
   const uint32_t self = from >= 0 && from < kMaxRoutedPorts ? 1u << from : 0u;
@@ -94,14 +81,18 @@ bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   if (cached_mask_) {
     uint32_t accepted = 0;
     if (plain) {
-      accepted = RouteFor(from, f);
+      Route& r = route_[f.can_id & 0x7FFu];
+      if (!r.known) ComputeRoute(r, from, f);
+      accepted = r.accepted;
+      // The sender is not a receiver: its own "no" is not a declined delivery.
+      rejected_ += r.rejected - ((cached_mask_ & ~accepted & self) ? 1u : 0u);
     } else {
       for (uint32_t m = cached_mask_ & ~self; m; m &= m - 1) {
         Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
         if (p.accept_(p.accept_ctx_, from, f)) accepted |= 1u << p.index_;
       }
+      rejected_ += static_cast<uint64_t>(__builtin_popcount(cached_mask_ & ~accepted & ~self));
     }
-    rejected_ += static_cast<uint64_t>(__builtin_popcount(cached_mask_ & ~accepted & ~self));
     to |= accepted;
   }
   for (int i : uncached_) {

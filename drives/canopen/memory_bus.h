@@ -19,7 +19,21 @@ class MemoryBus {
    public:
     bool Send(const Frame& f) noexcept override { return bus_->Broadcast(index_, f); }
     /// Next queued frame; false when empty.
-    bool Receive(Frame* out) noexcept;
+    bool Receive(Frame* out) noexcept {
+      const Frame* f = Front();
+      if (f == nullptr) return false;
+      *out = *f;
+      Pop();
+      return true;
+    }
+    /// The oldest queued frame without copying it (nullptr when empty); it stays valid, and may be
+    /// altered, until Pop(). Frames this port sends meanwhile do not touch its own queue.
+    Frame* Front() noexcept { return count_ ? &ring_[head_] : nullptr; }
+    /// Drops the oldest queued frame (Front() must have returned one).
+    void Pop() noexcept {
+      if (++head_ == ring_.size()) head_ = 0;  // no integer division on the cycle path
+      --count_;
+    }
     size_t pending() const noexcept { return count_; }
     int index() const noexcept { return index_; }
     /// Acceptance filter, as a CAN controller's: frames it rejects are not queued at this port
@@ -36,7 +50,8 @@ class MemoryBus {
     /// nine-drive cycle). Contract: for a frame without flag bits (29-bit, RTR, error) and with a
     /// valid length, `accept`'s answer depends only on the frame's COB-ID, for as long as `*epoch`
     /// is unchanged; the filter's owner increments `*epoch` whenever its answer may change (the
-    /// cache is then rebuilt on demand). Other frames always go through `accept`.
+    /// cache is then rebuilt on demand). Other frames always go through `accept`. Ports may share
+    /// one epoch (e.g. every drive of a DriveBank): the bus then checks it once per frame.
     void SetAcceptance(Filter accept, void* ctx, const uint32_t* epoch) noexcept {
       accept_ = accept;
       accept_ctx_ = ctx;
@@ -50,9 +65,8 @@ class MemoryBus {
     Filter accept_ = nullptr;
     void* accept_ctx_ = nullptr;
     // SetAcceptance with an epoch: the answers are cached in the bus's routes (valid while
-    // *epoch_ == cached_epoch_).
+    // *epoch_ keeps the value the routes were computed at).
     const uint32_t* epoch_ = nullptr;
-    uint32_t cached_epoch_ = 0;
     int index_ = 0;
     std::vector<Frame> ring_;
     size_t head_ = 0, count_ = 0;
@@ -82,16 +96,29 @@ class MemoryBus {
   bool Deliver(Port& p, const Frame& f) noexcept;
   // Routes of the cached filters (issue 13): for each 11-bit COB-ID the set of epoch-cached ports
   // that accept it (bit per port), computed on first use and dropped when an epoch moves.
+  struct Route {
+    uint32_t accepted = 0;  // cached ports that accept the COB-ID
+    uint8_t known = 0;      // computed
+    uint8_t rejected = 0;   // cached ports that decline it (popcount of cached & ~accepted)
+  };
   void RebuildRouteState() noexcept;
-  uint32_t RouteFor(int from, const Frame& f) noexcept;
+  void ComputeRoute(Route& r, int from, const Frame& f) noexcept;
+  bool EpochsMoved() const noexcept {
+    for (int e = 0; e < num_epochs_; ++e)
+      if (*epochs_[static_cast<size_t>(e)] != epoch_values_[static_cast<size_t>(e)]) return true;
+    return false;
+  }
   static constexpr int kMaxRoutedPorts = 32;
   std::vector<Port> ports_;
-  bool routes_valid_ = false;         // route state matches the ports' filters and epochs
-  uint32_t cached_mask_ = 0;          // ports with an epoch-cached filter
-  uint32_t open_mask_ = 0;            // ports without a filter (accept everything)
-  std::vector<int> uncached_;         // ports with a filter and no epoch (asked for every frame)
-  std::vector<uint32_t> route_;       // per COB-ID: accepting cached ports
-  std::vector<uint8_t> route_known_;  // per COB-ID: route_ computed
+  bool routes_valid_ = false;  // route state matches the ports' filters and epochs
+  uint32_t cached_mask_ = 0;   // ports with an epoch-cached filter
+  uint32_t open_mask_ = 0;     // ports without a filter (accept everything)
+  // The distinct epochs of the cached ports and their values when the routes were computed.
+  std::array<const uint32_t*, kMaxRoutedPorts> epochs_{};
+  std::array<uint32_t, kMaxRoutedPorts> epoch_values_{};
+  int num_epochs_ = 0;
+  std::vector<int> uncached_;  // ports with a filter and no epoch (asked for every frame)
+  std::vector<Route> route_;   // per COB-ID
   Filter filter_ = nullptr;
   void* filter_ctx_ = nullptr;
   uint64_t sent_ = 0, dropped_ = 0, bytes_ = 0, rejected_ = 0;

@@ -5,6 +5,28 @@
 namespace rapr::canopen {
 namespace {
 
+// The mapped objects are integers of 1, 2, 4 or 8 bytes (CheckPdoMapping): a copy of a size known
+// at compile time per case instead of a memcpy call of a run-time size (issue 13).
+inline void CopyMapped(uint8_t* dst, const uint8_t* src, uint8_t size) noexcept {
+  switch (size) {
+    case 1:
+      *dst = *src;
+      break;
+    case 2:
+      std::memcpy(dst, src, 2);
+      break;
+    case 4:
+      std::memcpy(dst, src, 4);
+      break;
+    case 8:
+      std::memcpy(dst, src, 8);
+      break;
+    default:
+      std::memcpy(dst, src, size);
+      break;
+  }
+}
+
 bool InOperational(const Pdo* p) { return p->nmt && *p->nmt == NmtState::kOperational; }
 
 uint32_t CommHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) {
@@ -170,17 +192,9 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
 void Rpdo::Apply(const uint8_t* data) noexcept {
   size_t off = 0;
   for (uint8_t i = 0; i < nrefs_; ++i) {
-    std::memcpy(refs_[i].data, data + off, refs_[i].size);
+    CopyMapped(refs_[i].data, data + off, refs_[i].size);
     off += refs_[i].size;
   }
-}
-
-bool Rpdo::ProcessDeadline(uint32_t elapsed_us) noexcept {
-  if (event_timer_ms == 0 || received_ == 0 || timed_out_ || !valid()) return false;
-  since_us_ += elapsed_us;
-  if (since_us_ <= static_cast<uint64_t>(event_timer_ms) * 1000) return false;
-  timed_out_ = true;
-  return true;
 }
 
 bool Rpdo::ApplySync() noexcept {
@@ -195,7 +209,7 @@ Frame Tpdo::Encode() const noexcept {
   f.can_id = cob();
   uint8_t off = 0;
   for (uint8_t i = 0; i < nrefs_; ++i) {
-    std::memcpy(f.data + off, refs_[i].data, refs_[i].size);
+    CopyMapped(f.data + off, refs_[i].data, refs_[i].size);
     off = static_cast<uint8_t>(off + refs_[i].size);
   }
   if (length_ > kClassicMaxLen) {
@@ -207,8 +221,7 @@ Frame Tpdo::Encode() const noexcept {
   return f;
 }
 
-bool Tpdo::ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
-  if (!valid() || synchronous() || event_timer_ms == 0) return false;
+bool Tpdo::AdvanceTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
   timer_us_ += elapsed_us;
   if (timer_us_ < static_cast<uint64_t>(event_timer_ms) * 1000) return false;
   timer_us_ = 0;

@@ -73,7 +73,13 @@ class Rpdo : public Pdo {
   void Apply(const uint8_t* data) noexcept;
   /// Deadline monitoring (sub 5 = event timer, ms; 0 = off): true once when no RPDO arrived within
   /// the time after the first one (caller sends EMCY 0x8250).
-  bool ProcessDeadline(uint32_t elapsed_us) noexcept;
+  bool ProcessDeadline(uint32_t elapsed_us) noexcept {
+    if (event_timer_ms == 0 || received_ == 0 || timed_out_ || !valid()) return false;
+    since_us_ += elapsed_us;
+    if (since_us_ <= static_cast<uint64_t>(event_timer_ms) * 1000) return false;
+    timed_out_ = true;
+    return true;
+  }
   uint32_t received() const noexcept { return received_; }
 
  private:
@@ -92,13 +98,17 @@ class Tpdo : public Pdo {
   /// Called at each SYNC: sends when the transmission type's SYNC count is reached.
   bool OnSync(FrameSink& tx) noexcept;
   /// Event-driven (254/255) with an event timer (sub 5, ms): sends when the timer expires.
-  bool ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept;
+  bool ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
+    if (!valid() || synchronous() || event_timer_ms == 0) return false;  // inline: nearly always
+    return AdvanceTimer(elapsed_us, tx);
+  }
   void ResetCounter() noexcept {
     sync_count_ = 0;
     timer_us_ = 0;
   }
 
  private:
+  bool AdvanceTimer(uint32_t elapsed_us, FrameSink& tx) noexcept;
   uint8_t sync_count_ = 0;
   uint64_t timer_us_ = 0;
 };

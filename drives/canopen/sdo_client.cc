@@ -172,8 +172,7 @@ void SdoClient::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
 }
 
-void SdoClient::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
-  if (status_ != Status::kBusy) return;
+void SdoClient::ProcessTransfer(uint32_t elapsed_us, FrameSink& tx) noexcept {
   since_us_ += elapsed_us;
   if (since_us_ >= timeout_us) {
     if (phase_ != Phase::kRaw)

@@ -29,7 +29,9 @@ class SdoClient {
   /// A frame from the bus (only 0x580+server is looked at).
   void OnFrame(const Frame& f, FrameSink& tx) noexcept;
   /// Advances the response timeout; on expiry sends abort 0x05040000 and ends with kTimeout.
-  void Process(uint32_t elapsed_us, FrameSink& tx) noexcept;
+  void Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
+    if (status_ == Status::kBusy) ProcessTransfer(elapsed_us, tx);  // else nothing (inline)
+  }
   /// Sends a raw request frame (conformance: malformed requests) and waits for any answer.
   void SendRaw(const uint8_t d[8], FrameSink& tx) noexcept;
 
@@ -45,6 +47,7 @@ class SdoClient {
   void Reset() noexcept { status_ = Status::kIdle; }
 
  private:
+  void ProcessTransfer(uint32_t elapsed_us, FrameSink& tx) noexcept;
   enum class Phase : uint8_t { kNone, kInitUpload, kUploadSeg, kInitDownload, kDownloadSeg, kRaw };
   void Send(FrameSink& tx, const uint8_t* d) noexcept;
   void SendNextSegment(FrameSink& tx) noexcept;

@@ -161,8 +161,7 @@ void SdoServer::UploadSegment(const Frame& f, FrameSink& tx) noexcept {
   Send(tx, d);
 }
 
-void SdoServer::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
-  if (state_ == State::kIdle) return;
+void SdoServer::ProcessTransfer(uint32_t elapsed_us, FrameSink& tx) noexcept {
   since_us_ += elapsed_us;
   if (since_us_ >= timeout_us) Abort(tx, index_, sub_, kAbortTimeout);
 }

@@ -44,7 +44,9 @@ class SdoServer {
   /// counted.
   void OnFrame(const Frame& f, FrameSink& tx) noexcept;
   /// Advances the segmented-transfer timeout; on expiry sends abort 0x05040000.
-  void Process(uint32_t elapsed_us, FrameSink& tx) noexcept;
+  void Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
+    if (state_ != State::kIdle) ProcessTransfer(elapsed_us, tx);  // idle: nothing (inline)
+  }
   void Reset() noexcept { state_ = State::kIdle; }
 
   uint32_t timeout_us = 1000000;
@@ -53,6 +55,7 @@ class SdoServer {
   uint32_t last_abort() const noexcept { return last_abort_; }
 
  private:
+  void ProcessTransfer(uint32_t elapsed_us, FrameSink& tx) noexcept;
   enum class State : uint8_t { kIdle, kDownload, kUpload };
   void Abort(FrameSink& tx, uint16_t index, uint8_t sub, uint32_t code) noexcept;
   void InitiateDownload(const Frame& f, FrameSink& tx) noexcept;

@@ -12,16 +12,6 @@ SyncEvent SyncConsumer::OnFrame(const Frame& f) noexcept {
   return SyncEvent::kSync;
 }
 
-SyncEvent SyncConsumer::Process(uint32_t elapsed_us, bool monitor) noexcept {
-  since_us_ += elapsed_us;
-  if (!monitor || period_us == 0 || !seen_ || timed_out_) return SyncEvent::kNone;
-  if (since_us_ * 2 > static_cast<uint64_t>(period_us) * (3 + 2 * uint64_t{missing_tolerated})) {
-    timed_out_ = true;
-    return SyncEvent::kTimeout;
-  }
-  return SyncEvent::kNone;
-}
-
 void SyncProducer::Send(FrameSink& tx) noexcept {
   if (counter_overflow >= 2) {
     counter_ = counter_ >= counter_overflow ? 1 : static_cast<uint8_t>(counter_ + 1);

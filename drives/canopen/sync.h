@@ -25,7 +25,15 @@ class SyncConsumer {
   SyncEvent OnFrame(const Frame& f) noexcept;
   /// Advances the timeout monitor; kTimeout once when no SYNC came for 1.5 (+ missing_tolerated)
   /// periods after the first.
-  SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept;
+  SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept {
+    since_us_ += elapsed_us;
+    if (!monitor || period_us == 0 || !seen_ || timed_out_) return SyncEvent::kNone;
+    if (since_us_ * 2 > static_cast<uint64_t>(period_us) * (3 + 2 * uint64_t{missing_tolerated})) {
+      timed_out_ = true;
+      return SyncEvent::kTimeout;
+    }
+    return SyncEvent::kNone;
+  }
   void Reset() noexcept {
     since_us_ = 0;
     seen_ = false;

@@ -33,28 +33,6 @@ Command DecodeCommand(uint16_t cw) noexcept {
   return Command::kNone;
 }
 
-uint16_t StateBits(State s) noexcept {
-  switch (s) {
-    case State::kNotReadyToSwitchOn:
-      return 0x0000;
-    case State::kSwitchOnDisabled:
-      return 0x0040;
-    case State::kReadyToSwitchOn:
-      return 0x0021;
-    case State::kSwitchedOn:
-      return 0x0023;
-    case State::kOperationEnabled:
-      return 0x0027;
-    case State::kQuickStopActive:
-      return 0x0007;
-    case State::kFaultReactionActive:
-      return 0x000F;
-    case State::kFault:
-      return 0x0008;
-  }
-  return 0;
-}
-
 State StateFromStatusword(uint16_t sw) noexcept {
   if ((sw & 0x004F) == 0x0000) return State::kNotReadyToSwitchOn;
   if ((sw & 0x004F) == 0x0040) return State::kSwitchOnDisabled;
@@ -74,12 +52,14 @@ bool IsValidQuickStopOption(int16_t v) noexcept {
 
 void StateMachine::PowerOn() noexcept {
   state_ = State::kNotReadyToSwitchOn;  // transition 0
+  idle_key_ = 0;
   prev_cw_ = 0;
   self_test_done_ = false;
 }
 
-StepResult StateMachine::Step(uint16_t cw, int16_t qs_option, bool fault, bool fault_cleared,
+StepResult StateMachine::StepUncached(uint16_t cw, int16_t qs_option, bool fault, bool fault_cleared,
                               bool quick_stop_done, bool fault_reaction_done) noexcept {
+  idle_key_ = 0;
   StepResult r;
   bool reset_edge = (cw & kCwFaultReset) && !(prev_cw_ & kCwFaultReset);
   prev_cw_ = cw;

@@ -67,7 +67,11 @@ enum class Command : uint8_t {
 Command DecodeCommand(uint16_t controlword) noexcept;
 
 /// The state bits of the statusword (bits 0,1,2,3,5,6), as the table of CiA 402 gives them.
-uint16_t StateBits(State s) noexcept;
+inline uint16_t StateBits(State s) noexcept {
+  constexpr uint16_t kBits[8] = {0x0000, 0x0040, 0x0021, 0x0023, 0x0027, 0x0007, 0x000F, 0x0008};
+  const unsigned i = static_cast<unsigned>(s);
+  return i < 8 ? kBits[i] : 0;
+}
 /// The state a statusword encodes (mask per CiA 402); kNotReadyToSwitchOn when unrecognised.
 State StateFromStatusword(uint16_t sw) noexcept;
 
@@ -95,8 +99,30 @@ class StateMachine {
   /// `fault_reaction_done` ends Fault reaction active (14); `quick_stop_done` ends Quick stop
   /// active for options 0..2 (12); `fault_cleared` allows a fault reset (15) on a rising edge of
   /// bit 7.
+  ///
+  /// A step with the same inputs as the last one, which made no transition, makes none either (the
+  /// fault reset edge of bit 7 was consumed then): it returns at once (issue 13: the 2 kHz cycle
+  /// runs in Operation enabled with an unchanged controlword nearly always).
   StepResult Step(uint16_t controlword, int16_t quick_stop_option, bool fault, bool fault_cleared,
-                  bool quick_stop_done, bool fault_reaction_done) noexcept;
+                  bool quick_stop_done, bool fault_reaction_done) noexcept {
+    const uint64_t key =
+        uint64_t{controlword} | uint64_t{static_cast<uint16_t>(quick_stop_option)} << 16 |
+        uint64_t{fault} << 32 | uint64_t{fault_cleared} << 33 | uint64_t{quick_stop_done} << 34 |
+        uint64_t{fault_reaction_done} << 35 | uint64_t{1} << 36;  // bit 36: a key was recorded
+    if (key == idle_key_) {
+      StepResult r;
+      r.state = state_;
+      return r;
+    }
+    StepResult r = StepUncached(controlword, quick_stop_option, fault, fault_cleared,
+                                quick_stop_done, fault_reaction_done);
+    idle_key_ = r.transition < 0 ? key : 0;
+    return r;
+  }
+  /// The same step without that shortcut (tests compare the two; forgets the recorded inputs).
+  StepResult StepUncached(uint16_t controlword, int16_t quick_stop_option, bool fault,
+                          bool fault_cleared, bool quick_stop_done,
+                          bool fault_reaction_done) noexcept;
   State state() const noexcept { return state_; }
   /// True when the power stage is on (torque can be produced).
   bool power_enabled() const noexcept {
@@ -106,6 +132,7 @@ class StateMachine {
 
  private:
   State state_ = State::kNotReadyToSwitchOn;
+  uint64_t idle_key_ = 0;  ///< inputs of the last step when it made no transition (else 0)
   uint16_t prev_cw_ = 0;
   bool self_test_done_ = false;
 };

@@ -10,6 +10,7 @@
 #include "drives/canopen/nmt.h"
 #include "drives/canopen/pdo.h"
 #include "drives/cia402/state_machine.h"
+#include "drives/fast_math.h"
 
 namespace rapr::drives {
 
@@ -98,6 +99,7 @@ Master::Master(const MasterConfig& config) : cfg_(config) {
       if (cfg_.nodes[j].node_id == id)
         throw std::invalid_argument("master: duplicate node-ID " + std::to_string(id));
     nodes_[i].cfg = cfg_.nodes[i];
+    node_index_[id] = static_cast<int8_t>(i);
     nodes_[i].sdo.SetServer(id);
     nodes_[i].sdo.timeout_us = cfg_.sdo_timeout_us;
   }
@@ -209,6 +211,35 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     return;
   }
   const uint16_t id = f.cob_id();
+  // TPDO1 first: the cyclic traffic (the ranges below are disjoint, so the order changes nothing).
+  if (id >= 0x181 && id <= 0x1FF) {  // TPDO1
+    const int i = node_index_[id - 0x180];  // Find(id - 0x180), by table
+    if (i < 0) return;
+    Node& n = nodes_[i];
+    const uint8_t need = cfg_.compact_pdos ? 12 : 9;
+    if (f.len < need) {
+      ++ignored_;
+      return;
+    }
+    n.fb.statusword = GetU16(f.data);
+    int32_t raw = static_cast<int32_t>(GetU32(f.data + 2));
+    if (!n.have_pos) {
+      n.fb.position_counts = raw;
+      n.have_pos = true;
+    } else {
+      n.fb.position_counts +=
+          static_cast<int32_t>(static_cast<uint32_t>(raw) - static_cast<uint32_t>(n.last_raw_pos));
+    }
+    n.last_raw_pos = raw;
+    if (cfg_.compact_pdos) {
+      n.fb.velocity_counts_per_s = static_cast<int32_t>(GetU32(f.data + 6));
+      n.fb.torque_actual_per_mille = static_cast<int16_t>(GetU16(f.data + 10));
+    } else {
+      n.fb.torque_actual_per_mille = static_cast<int16_t>(GetU16(f.data + 6));
+    }
+    n.tpdo_this_cycle = true;
+    return;
+  }
   uint8_t hb_node;
   NmtState hb_state;
   if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
@@ -244,34 +275,6 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   if (id >= 0x581 && id <= 0x5FF) {
     int i = Find(static_cast<uint8_t>(id - 0x580));
     if (i >= 0) nodes_[i].sdo.OnFrame(f, tx);
-    return;
-  }
-  if (id >= 0x181 && id <= 0x1FF) {  // TPDO1
-    int i = Find(static_cast<uint8_t>(id - 0x180));
-    if (i < 0) return;
-    Node& n = nodes_[i];
-    const uint8_t need = cfg_.compact_pdos ? 12 : 9;
-    if (f.len < need) {
-      ++ignored_;
-      return;
-    }
-    n.fb.statusword = GetU16(f.data);
-    int32_t raw = static_cast<int32_t>(GetU32(f.data + 2));
-    if (!n.have_pos) {
-      n.fb.position_counts = raw;
-      n.have_pos = true;
-    } else {
-      n.fb.position_counts +=
-          static_cast<int32_t>(static_cast<uint32_t>(raw) - static_cast<uint32_t>(n.last_raw_pos));
-    }
-    n.last_raw_pos = raw;
-    if (cfg_.compact_pdos) {
-      n.fb.velocity_counts_per_s = static_cast<int32_t>(GetU32(f.data + 6));
-      n.fb.torque_actual_per_mille = static_cast<int16_t>(GetU16(f.data + 10));
-    } else {
-      n.fb.torque_actual_per_mille = static_cast<int16_t>(GetU16(f.data + 6));
-    }
-    n.tpdo_this_cycle = true;
     return;
   }
 }
@@ -416,7 +419,7 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
     Node& n = nodes_[i];
     double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
     if (!std::isfinite(pm)) pm = 0;
-    pm = std::fmax(-32767.0, std::fmin(32767.0, std::round(pm)));
+    pm = FMax(-32767.0, FMin(32767.0, RoundHalfAway(pm)));
     n.target_torque = static_cast<int16_t>(pm);
   }
 }

@@ -189,6 +189,13 @@ class Master {
   MasterConfig cfg_;
   std::array<Node, kMaxNodes> nodes_;
   int num_nodes_ = 0;
+  /// Node-ID -> index in nodes_ (-1: not configured): Find() without the search, for the TPDOs.
+  std::array<int8_t, 128> node_index_ = MakeEmptyIndex();
+  static constexpr std::array<int8_t, 128> MakeEmptyIndex() noexcept {
+    std::array<int8_t, 128> a{};
+    for (auto& v : a) v = -1;
+    return a;
+  }
   std::vector<SdoStep> steps_;  ///< per-node SDO sequence (node-ID relative values fixed per node)
   MasterState state_ = MasterState::kIdle;
   uint64_t cycle_ = 0;

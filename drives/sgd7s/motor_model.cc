@@ -19,12 +19,17 @@ MotorStep MotorModel::Step(double demand, double limit, bool power, double dt) n
     s.limited = true;
   }
   double t0 = torque_;
+  if (dt > 0 && dt != dt_) {
+    dt_ = dt;
+    torque_decay_ = std::exp(-dt / std::max(cfg_.torque_time_constant_s, 1e-9));
+    thermal_decay_ = std::exp(-dt / cfg_.overload_time_constant_s);
+  }
   if (!power) {
     torque_ = 0;
     s.torque_avg_Nm = 0;
   } else if (dt > 0) {
     double tc = std::max(cfg_.torque_time_constant_s, 1e-9);
-    double e = std::exp(-dt / tc);
+    double e = torque_decay_;
     torque_ = demand + (t0 - demand) * e;
     s.torque_avg_Nm = demand + (t0 - demand) * tc / dt * (1 - e);
   } else {
@@ -33,7 +38,7 @@ MotorStep MotorModel::Step(double demand, double limit, bool power, double dt) n
   s.torque_end_Nm = torque_;
   if (dt > 0) {
     double i = s.torque_avg_Nm / cfg_.rated_torque_Nm;
-    double a = std::exp(-dt / cfg_.overload_time_constant_s);
+    double a = thermal_decay_;
     thermal_ = i * i + (thermal_ - i * i) * a;
   }
   return s;
@@ -53,12 +58,5 @@ bool MotorModel::overspeed(double v) const noexcept {
   return !(std::fabs(v) <= cfg_.overspeed_rpm * 2 * M_PI / 60);  // NaN counts as overspeed
 }
 
-double MotorModel::counts_per_rad() const noexcept {
-  return EncoderQuantiser{cfg_.encoder_bits_per_turn}.counts_per_motor_rad();
-}
-
-int64_t MotorModel::Counts(double angle) const noexcept {
-  return EncoderQuantiser{cfg_.encoder_bits_per_turn}.Counts(angle);
-}
 
 }  // namespace rapr::drives

@@ -4,6 +4,7 @@
 // returns torque.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "drives/encoder.h"
@@ -40,7 +41,9 @@ struct MotorStep {
 
 class MotorModel {
  public:
-  explicit MotorModel(const MotorConfig& c) noexcept : cfg_(c) {}
+  explicit MotorModel(const MotorConfig& c) noexcept
+      : cfg_(c),
+        counts_per_rad_(EncoderQuantiser{c.encoder_bits_per_turn}.counts_per_motor_rad()) {}
   const MotorConfig& config() const noexcept { return cfg_; }
 
   /// Advances the torque loop by dt with `demand_Nm`, limited to ±min(limit_Nm, peak). `power`
@@ -52,8 +55,13 @@ class MotorModel {
   bool overload_cleared() const noexcept;
   bool overspeed(double motor_velocity_rad_per_s) const noexcept;
   /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
-  int64_t Counts(double motor_angle_rad) const noexcept;
-  double counts_per_rad() const noexcept;
+  int64_t Counts(double motor_angle_rad) const noexcept {
+    // EncoderQuantiser::Counts with its counts per radian computed once (the same double).
+    const double c = std::floor(motor_angle_rad * counts_per_rad_);
+    if (!(c > -9.0e18 && c < 9.0e18)) return 0;
+    return static_cast<int64_t>(c);
+  }
+  double counts_per_rad() const noexcept { return counts_per_rad_; }
   void Reset() noexcept {
     torque_ = 0;
     thermal_ = 0;
@@ -64,8 +72,12 @@ class MotorModel {
 
  private:
   MotorConfig cfg_;
+  double counts_per_rad_;
   double torque_ = 0;
   double thermal_ = 0;
+  // The step's decay factors exp(-dt/τ) and exp(-dt/T) for the last dt (the bus period: computed
+  // once, not per cycle). dt_ < 0: none yet.
+  double dt_ = -1, torque_decay_ = 0, thermal_decay_ = 0;
 };
 
 }  // namespace rapr::drives

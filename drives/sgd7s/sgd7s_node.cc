@@ -1,5 +1,7 @@
 #include "drives/sgd7s/sgd7s_node.h"
 
+#include "drives/fast_math.h"
+
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -230,7 +232,7 @@ void Sgd7sNode::BuildOd() {
 
 void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
   auto* self = static_cast<Sgd7sNode*>(ctx);
-  ++self->accept_epoch_;  // COB-IDs (0x1005, 0x14xx, ...) may have changed: WantsFrame
+  ++*self->epoch_;  // COB-IDs (0x1005, 0x14xx, ...) may have changed: WantsFrame
   if (index >= 0x1400 && index <= 0x1403) self->rpdo_[index - 0x1400].Rebuild();
   if (index >= 0x1600 && index <= 0x1603) self->rpdo_[index - 0x1600].Rebuild();
   if (index >= 0x1800 && index <= 0x1803) self->tpdo_[index - 0x1800].Rebuild();
@@ -241,7 +243,7 @@ void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
 }
 
 void Sgd7sNode::ResetCommunication() noexcept {
-  ++accept_epoch_;
+  ++*epoch_;
   od_.RestoreDefaults(0x1000, 0x1FFF);
   sdo_.Reset();
   sync_.Reset();
@@ -261,7 +263,7 @@ void Sgd7sNode::ResetCommunication() noexcept {
 }
 
 void Sgd7sNode::ResetApplication() noexcept {
-  ++accept_epoch_;
+  ++*epoch_;
   od_.RestoreDefaults(0x2000, 0xFFFF);
   sm_.PowerOn();
   pending_fault_ = 0;
@@ -293,7 +295,9 @@ bool Sgd7sNode::WantsFrame(const Frame& f) const noexcept {
   if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) return true;  // counted
   const uint16_t id = f.cob_id();
   if (id == 0x000 || id == sdo_.rx_cob_id() || sync_.Matches(f)) return true;
-  if (id > 0x700 && id <= 0x77F) return true;  // heartbeats (consumer)
+  // Heartbeats of the nodes the consumer monitors (0x1016); the others change nothing in OnFrame
+  // (HeartbeatConsumer::OnHeartbeat matches no entry; no RPDO can sit at 0x7xx).
+  if (id > 0x700 && id <= 0x77F) return hb_consumer_.Monitors(static_cast<uint8_t>(id - 0x700));
   for (const auto& p : rpdo_)
     if (p.valid() && p.cob() == id) return true;
   return false;
@@ -404,7 +408,7 @@ double Sgd7sNode::Demand(double dt) noexcept {
     double err = v_ref - motor_velocity_;
     vel_integral_ += err * dt;
     double imax = m.peak_torque_Nm / std::max(m.velocity_ki_Nm_per_rad, 1e-9);
-    vel_integral_ = std::fmax(-imax, std::fmin(imax, vel_integral_));
+    vel_integral_ = FMax(-imax, FMin(imax, vel_integral_));
     return m.velocity_kp_Nm_per_rad_s * err + m.velocity_ki_Nm_per_rad * vel_integral_;
   };
   following_error_ = false;
@@ -526,7 +530,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
 
   double demand = Demand(dt);
   const double rated = cfg_.motor.rated_torque_Nm;
-  double limit = std::fmin(max_torque_ * rated / 1000.0, cfg_.motor.peak_torque_Nm);
+  double limit = FMin(max_torque_ * rated / 1000.0, cfg_.motor.peak_torque_Nm);
   if (sm_.state() == State::kQuickStopActive &&
       (quick_stop_option_ == cia402::kQsSlowDown || quick_stop_option_ == cia402::kQsSlowDownStay))
     limit *= 0.5;
@@ -537,8 +541,8 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
   auto per_mille = [&](double t) {
-    double v = std::round(t / rated * 1000.0);
-    return static_cast<int16_t>(std::fmax(-32768.0, std::fmin(32767.0, v)));
+    double v = RoundHalfAway(t / rated * 1000.0);
+    return static_cast<int16_t>(FMax(-32768.0, FMin(32767.0, v)));
   };
   torque_actual_ = per_mille(s.torque_end_Nm);
   torque_demand_ = per_mille(power_on ? demand : 0.0);
@@ -575,8 +579,8 @@ void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
   motor_velocity_ = velocity;
   counts_ = motor_.Counts(angle);
   position_actual_ = static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
-  double v = std::round(velocity * motor_.counts_per_rad());
-  velocity_actual_ = static_cast<int32_t>(std::fmax(-2147483648.0, std::fmin(2147483647.0, v)));
+  double v = RoundHalfAway(velocity * motor_.counts_per_rad());
+  velocity_actual_ = static_cast<int32_t>(FMax(-2147483648.0, FMin(2147483647.0, v)));
   if (!std::isfinite(v)) velocity_actual_ = 0;
 }
 

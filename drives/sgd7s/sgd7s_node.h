@@ -78,7 +78,15 @@ class Sgd7sNode {
   /// Incremented whenever WantsFrame's answer may change (an SDO write, an NMT reset, power-on,
   /// mutable access to the OD): the epoch of a cached acceptance filter,
   /// `bus.port(k).SetAcceptance(&Sgd7sNode::AcceptFrame, &node, node.acceptance_epoch())`.
-  const uint32_t* acceptance_epoch() const noexcept { return &accept_epoch_; }
+  const uint32_t* acceptance_epoch() const noexcept { return epoch_; }
+  /// Counts the epoch in `*shared` (which must outlive the node) instead of the node's own: nodes
+  /// sharing one epoch let a MemoryBus check it once per frame. Any node's change moves it, so
+  /// the cached routes of all are recomputed then (conservative, never stale). The counter is
+  /// moved at once (a new epoch for the caches).
+  void ShareAcceptanceEpoch(uint32_t* shared) noexcept {
+    epoch_ = shared != nullptr ? shared : &accept_epoch_;
+    ++*epoch_;
+  }
   /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
   /// mode's loop and the motor model. EMCY frames go out here.
   void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;
@@ -98,7 +106,7 @@ class Sgd7sNode {
   const MotorModel& motor() const noexcept { return motor_; }
   /// Mutable OD access: WantsFrame may change with it (acceptance_epoch() is incremented).
   canopen::ObjectDictionary& od() noexcept {
-    ++accept_epoch_;
+    ++*epoch_;
     return od_;
   }
   const canopen::ObjectDictionary& od() const noexcept { return od_; }
@@ -194,8 +202,9 @@ class Sgd7sNode {
   uint16_t injected_fault_ = 0;
   int last_transition_ = -1;
   bool hb_lost_ = false;
-  uint32_t accept_epoch_ = 0;  // acceptance_epoch()
-  uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
+  uint32_t accept_epoch_ = 0;         // the node's own epoch
+  uint32_t* epoch_ = &accept_epoch_;  // acceptance_epoch(): own or shared
+  uint64_t fra_us_ = 0;               ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
   /// Communication conditions present (kComm* bits): what keeps 0x1001 bit 4 set.
   uint8_t comm_conditions_ = 0;

@@ -1,6 +1,8 @@
 // CiA 402 state machine: every transition 0..16 with its statusword.
 #include <catch2/catch.hpp>
 
+#include <random>
+
 #include "drives/cia402/state_machine.h"
 
 using namespace rapr::cia402;
@@ -105,4 +107,43 @@ TEST_CASE("fault from every state but Fault and Not ready", "[cia402]") {
     if (cw >= 0x0F) Go(m, 0x0F);
     CHECK(Go(m, cw, kQsQuickStopRamp, true).transition == 13);
   }
+}
+
+TEST_CASE("Step's shortcut for repeated inputs changes nothing (against StepUncached)",
+          "[cia402]") {
+  // Random input sequences in which every input is often repeated (as on the bus at 2 kHz): the
+  // shortcut machine and the one always evaluating must agree in every step.
+  std::mt19937 rng(402);
+  const uint16_t kCw[] = {0x0000, 0x0002, 0x0006, 0x0007, 0x000F, 0x0080, 0x0086, 0x008F, 0x000B};
+  const int16_t kQs[] = {0, 1, 2, 5, 6};
+  int transitions = 0;
+  for (int run = 0; run < 200; ++run) {
+    StateMachine a, b;
+    a.PowerOn();
+    b.PowerOn();
+    uint16_t cw = 0;
+    int16_t qs = 2;
+    bool fault = false, cleared = true, qs_done = false, fra_done = false;
+    for (int i = 0; i < 400; ++i) {
+      const unsigned change = rng() % 16;  // most steps repeat the last inputs
+      if (change == 0) cw = kCw[rng() % (sizeof kCw / sizeof kCw[0])];
+      if (change == 1) qs = kQs[rng() % 5];
+      if (change == 2) fault = !fault;
+      if (change == 3) cleared = !cleared;
+      if (change == 4) qs_done = !qs_done;
+      if (change == 5) fra_done = !fra_done;
+      if (change == 6 && (rng() % 8) == 0) {  // an occasional power-on of both
+        a.PowerOn();
+        b.PowerOn();
+      }
+      const StepResult ra = a.Step(cw, qs, fault, cleared, qs_done, fra_done);
+      const StepResult rb = b.StepUncached(cw, qs, fault, cleared, qs_done, fra_done);
+      INFO("run " << run << " step " << i);
+      REQUIRE(ra.transition == rb.transition);
+      REQUIRE(ra.state == rb.state);
+      REQUIRE(a.state() == b.state());
+      transitions += ra.transition >= 0;
+    }
+  }
+  CHECK(transitions > 1000);  // the sequences went through the machine, not around it
 }

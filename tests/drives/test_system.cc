@@ -463,3 +463,29 @@ TEST_CASE("a cached acceptance filter follows a COB-ID change (acceptance_epoch)
   bus.port(0).Send(rtr);
   CHECK(bus.port(1).pending() == 2);
 }
+
+TEST_CASE("the acceptance filter takes the heartbeats of monitored nodes only (0x1016)",
+          "[system]") {
+  Sgd7sNode node(1, Sgd7sConfig{});
+  MemoryBus bus(2, 16);
+  bus.port(1).SetAcceptance(&Sgd7sNode::AcceptFrame, &node, node.acceptance_epoch());
+  Frame hb;
+  hb.can_id = 0x705;  // node 5's heartbeat, operational
+  hb.len = 1;
+  hb.data[0] = 0x05;
+  REQUIRE_FALSE(node.WantsFrame(hb));  // 0x1016 empty after power-on
+  bus.port(0).Send(hb);
+  CHECK(bus.port(1).pending() == 0);
+  // Monitor node 5 (as an SDO download of 0x1016:1 would): its heartbeats are taken now.
+  OdEntry* e = node.od().Find(0x1016, 1);
+  REQUIRE(e != nullptr);
+  const uint8_t v[4] = {100, 0, 5, 0};  // node 5, 100 ms
+  REQUIRE(node.od().Write(*e, v, 4, false) == 0u);
+  CHECK(node.WantsFrame(hb));
+  bus.port(0).Send(hb);
+  CHECK(bus.port(1).pending() == 1);
+  hb.can_id = 0x706;  // node 6: still not monitored
+  CHECK_FALSE(node.WantsFrame(hb));
+  bus.port(0).Send(hb);
+  CHECK(bus.port(1).pending() == 1);
+}

@@ -1,0 +1,41 @@
+// std::round, std::fmin and std::fmax without the libm calls (issue 13: ~20 instructions a round,
+// 36 rounds and ~70 fmin/fmax per CANopen cycle). The same results for every double, NaN and the
+// sign of zero included (tests/drives/test_fast_math.cc compares them bit for bit with libm's).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace rapr::drives {
+
+/// Rounds half away from zero, exactly as std::round: |x| >= 2^52, infinities and NaN are returned
+/// as they are (already integral, or NaN); otherwise the integer part is exact in int64 and the
+/// fraction x - trunc(x) is exact, so comparing it with ±0.5 decides as std::round does.
+inline double RoundHalfAway(double x) noexcept {
+  if (!(std::fabs(x) < 4503599627370496.0)) return x;  // 2^52
+  double t = static_cast<double>(static_cast<int64_t>(x));
+  const double frac = x - t;
+  if (frac >= 0.5)
+    t += 1.0;
+  else if (frac <= -0.5)
+    t -= 1.0;
+  return std::copysign(t, x);  // -0.3 -> -0.0, as std::round
+}
+
+/// libm's fmin: the other operand when one is NaN; otherwise a < b ? a : b (x86-64's minsd:
+/// fmin(-0.0, +0.0) is +0.0; GCC's own inline expansion of std::fmin gives -0.0 there, the only
+/// case where the two differ).
+inline double FMin(double a, double b) noexcept {
+  if (std::isnan(a)) return b;
+  if (std::isnan(b)) return a;
+  return a < b ? a : b;
+}
+
+/// libm's fmax: the other operand when one is NaN; otherwise a > b ? a : b (x86-64's maxsd).
+inline double FMax(double a, double b) noexcept {
+  if (std::isnan(a)) return b;
+  if (std::isnan(b)) return a;
+  return a > b ? a : b;
+}
+
+}  // namespace rapr::drives
