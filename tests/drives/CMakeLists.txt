@@ -39,4 +39,4 @@ add_executable(drives_cycle_driver cycle_driver.cc)
 target_link_libraries(drives_cycle_driver PRIVATE rapr::tick rapr::warnings)
 target_compile_definitions(drives_cycle_driver PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME drives_cycle_driver_healthy COMMAND drives_cycle_driver 2000)
-set_tests_properties(drives_cycle_driver_healthy PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "healthy$")
+set_tests_properties(drives_cycle_driver_healthy PROPERTIES LABELS "unit")  # exit 1 unless healthy
