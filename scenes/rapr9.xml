@@ -170,10 +170,6 @@
     <motor name="m_q32" joint="q32" gear="1" ctrllimited="true" ctrlrange="-31.7647058824 31.7647058824"/>
     <motor name="m_q33" joint="q33" gear="1" ctrllimited="true" ctrlrange="-31.7647058824 31.7647058824"/>
   </actuator>
-  <sensor>
-    <force name="handle_force" site="handle_ft"/>
-    <torque name="handle_torque" site="handle_ft"/>
-  </sensor>
   <custom>
     <numeric name="rapr_period_us" size="1" data="500"/>
     <numeric name="rapr_substeps" size="1" data="1"/>

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <stdexcept>
@@ -62,16 +63,29 @@ int BenchFormulations(int scale) {
     mjModel* m = nullptr;
     mjData* d = nullptr;
     scene::MotionStudyResult first;
-    std::vector<double> step_us, ratio;
+    std::vector<double> step_us, ratio;           // tracked, each step timed
+    std::vector<double> replay_us, replay_ratio;  // open-loop replay, timed as one batch
   };
   std::vector<Variant> vs;
-  auto add = [&](const std::string& name, const scene::SceneOptions& o) {
+  // `edit` (optional) rewrites the generated MJCF for a lever the generator has no option for.
+  auto add = [&](const std::string& name, const scene::SceneOptions& o,
+                 const std::function<std::string(std::string)>& edit = nullptr) {
     std::string err;
     Variant v;
     v.name = name;
-    v.m = scene::LoadMjcfString(scene::GenerateMjcf(desc, o), name, &err);
+    std::string xml = scene::GenerateMjcf(desc, o);
+    if (edit) xml = edit(xml);
+    v.m = scene::LoadMjcfString(xml, name, &err);
     if (!v.m) throw std::runtime_error(err);
     vs.push_back(std::move(v));
+  };
+  auto replace = [](const std::string& from, const std::string& to) {
+    return [from, to](std::string xml) {
+      const size_t at = xml.find(from);
+      if (at == std::string::npos)
+        throw std::runtime_error("bench hil: no '" + from + "' in the MJCF");
+      return xml.replace(at, from.size(), to);
+    };
   };
   // Variations of one option set: mount, tolerance, dmin (= the closures' impedance at um
   // violations), dense Jacobian, collision detection off.
@@ -100,7 +114,43 @@ int BenchFormulations(int scale) {
     add("ball, solimp 0.998 0.999, contact off", with(before, kBall, 1e-10, 0.998, false, true));
     add("ball, solimp 0.9995, contact off, tol 1e-8",
         with(before, kBall, 1e-8, 0.9995, false, true));
-    add("generator default: ball, solimp 0.9995, contact off", scene::SceneOptions{});
+    // Issue 13, second round: levers on the scene before this round (ball, solimp 0.9995,
+    // contact off, MuJoCo's F/T sensors in the step).
+    scene::SceneOptions ft = scene::SceneOptions{};
+    ft.handle_ft_sensors = true;
+    add("ball, 0.9995, contact off, in-step F/T sensors", ft);
+    add("  + warmstart off", ft,
+        replace("<flag contact=\"disable\"/>",
+                "<flag contact=\"disable\" warmstart=\"disable\"/>"));
+    add("  + clampctrl, refsafe off", ft,
+        replace("<flag contact=\"disable\"/>",
+                "<flag contact=\"disable\" clampctrl=\"disable\" refsafe=\"disable\"/>"));
+    {
+      scene::SceneOptions it1 = ft;
+      it1.solver_iterations = 1;
+      add("  + iterations 1", it1);
+    }
+    add("  + joint limits off (cost only: limits are physics)", ft,
+        replace("<flag contact=\"disable\"/>", "<flag contact=\"disable\" limit=\"disable\"/>"));
+    add("  + friction loss off (cost only: physics)", ft,
+        replace("<flag contact=\"disable\"/>",
+                "<flag contact=\"disable\" frictionloss=\"disable\"/>"));
+    // Viscous friction on nine fixed tendons (explicit) instead of joint damping (Euler then
+    // skips its second factorisation of M + h B; differs by h B / M ~ 4e-4 of the damping force).
+    add("  + damping as 9 fixed tendons (explicit)", ft, [&](std::string xml) {
+      std::string t = "  <tendon>\n";
+      for (const auto& n : robot::JointNames(desc))
+        t += "    <fixed name=\"damp_" + n + "\" damping=\"" +
+             std::to_string(desc.friction.viscous_Nms_per_rad) + "\"><joint joint=\"" + n +
+             "\" coef=\"1\"/></fixed>\n";
+      t += "  </tendon>\n  <actuator>";
+      xml = replace("  <actuator>", t)(xml);
+      char crank_damping[64];
+      std::snprintf(crank_damping, sizeof crank_damping, "damping=\"%.12g\" frictionloss",
+                    desc.friction.viscous_Nms_per_rad);
+      return replace(crank_damping, "damping=\"0\" frictionloss")(xml);
+    });
+    add("generator default: ball, 0.9995, contact off, F/T after the step", scene::SceneOptions{});
   } catch (const std::exception& e) {
     std::cerr << "bench hil: " << e.what() << "\n";
     return kExitInternal;
@@ -123,25 +173,36 @@ int BenchFormulations(int scale) {
       scene::MotionStudyResult res = scene::Run2gMotion(desc, v.m, v.d);
       if (r == 0) v.first = res;
       v.step_us.push_back(res.step_us);
+      v.replay_us.push_back(scene::ReplayStepUs(v.m, v.d, v.first.ctrl));
     }
   for (auto& v : vs)
-    for (int r = 0; r < rounds; ++r) v.ratio.push_back(v.step_us[r] / vs[0].step_us[r]);
-  std::cout << "  -- plant formulations: the 2g motion (" << vs[0].first.steps
-            << " steps, commanded peak " << vs[0].first.peak_acc_cmd_mps2 / 9.81 << " g), "
-            << rounds << " interleaved rounds; mj_step as the median over rounds\n";
-  std::printf("  %-50s %3s %4s %11s %10s %11s %6s %9s %12s\n", "formulation", "nv", "rows",
-              "closure um", "FK um", "FK urad", "iter", "mj_step", "/ baseline");
+    for (int r = 0; r < rounds; ++r) {
+      v.ratio.push_back(v.step_us[r] / vs[0].step_us[r]);
+      v.replay_ratio.push_back(v.replay_us[r] / vs[0].replay_us[r]);
+    }
+  std::cout
+      << "  -- plant formulations: the 2g motion (" << vs[0].first.steps
+      << " steps, commanded peak " << vs[0].first.peak_acc_cmd_mps2 / 9.81 << " g), " << rounds
+      << " interleaved rounds; medians over rounds. mj_step: each step timed in\n"
+         "  the tracked motion (includes ~0.2 us of the timer); replay: the same torques open "
+         "loop,\n"
+         "  timed as one batch like bench hil's bare mj_step (the figure for the 0.8x target)\n";
+  std::printf("  %-58s %3s %4s %10s %7s %8s %5s %9s %8s %9s %8s\n", "formulation", "nv", "rows",
+              "closure um", "FK um", "FK urad", "iter", "mj_step", "/ base", "replay", "/ base");
   bool ok = true;
   for (auto& v : vs) {
     const auto& f = v.first;
     ok = ok && f.ok;
     int rows = 0;
     for (int e = 0; e < v.m->neq; ++e) rows += v.m->eq_type[e] == mjEQ_CONNECT ? 3 : 0;
-    std::printf("  %-50s %3d %4d %11.3f %10.3f %11.3f %6.2f %6.1f us %11.3fx%s\n", v.name.c_str(),
-                v.m->nv, rows, f.max_closure_m * 1e6, f.max_fk_dp_m * 1e6, f.max_fk_dr_rad * 1e6,
-                f.mean_solver_iter, Median(v.step_us), Median(v.ratio), f.ok ? "" : "  FAILED");
+    std::printf("  %-58s %3d %4d %10.3f %7.3f %8.3f %5.2f %6.2f us %7.3fx %6.2f us %7.3fx%s\n",
+                v.name.c_str(), v.m->nv, rows, f.max_closure_m * 1e6, f.max_fk_dp_m * 1e6,
+                f.max_fk_dr_rad * 1e6, f.mean_solver_iter, Median(v.step_us), Median(v.ratio),
+                Median(v.replay_us), Median(v.replay_ratio), f.ok ? "" : "  FAILED");
   }
-  std::cout << "  (targets: the shipped scene <= 0.8x the baseline, closures <= 2 um at 2 g)\n";
+  std::cout
+      << "  (targets: the shipped scene <= 0.8x the baseline, closures <= 2 um at 2 g; a scene\n"
+         "   without the F/T sensors is timed as mj_step + the plant's post-step F/T and cacc)\n";
   for (auto& v : vs) {
     mj_deleteData(v.d);
     mj_deleteModel(v.m);

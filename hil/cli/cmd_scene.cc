@@ -52,6 +52,10 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
   sub->add_flag("--legacy", *legacy,
                 "The formulation before issue 13 (freejoint platform + 3 connects, solimp 0.99 "
                 "0.999, collision detection on); --platform and --tolerance are then ignored");
+  auto ft_sensors = std::make_shared<bool>(false);
+  sub->add_flag("--ft-sensors", *ft_sensors,
+                "Keep MuJoCo's handle_force / handle_torque sensors (every step then runs "
+                "mj_rnePostConstraint over all bodies; --legacy has them)");
   sub->add_flag("--check", *check, "Compare with the existing file instead of writing; exit 1 if it differs");
   sub->callback([=]() {
     robot::RobotDescription desc = LoadRobotOrExit(*robot);
@@ -62,6 +66,7 @@ CommandRegistrar reg_scene(30, [](CLI::App& app, int* exit_code) {
       opt.platform_mount = *platform == "free" ? scene::PlatformMount::kFreeJoint
                                                : scene::PlatformMount::kBallOnLeg1Distal;
       opt.solver_tolerance = *tolerance;
+      opt.handle_ft_sensors = *ft_sensors;
     }
     opt.timestep_s = *timestep;
     // The robot file as seen from the MJCF's directory (custom text rapr_robot_file).

@@ -11,6 +11,7 @@
 #include "hil/sim/operator.h"
 #include "plugin/mujoco/plant_probe.h"
 #include "plugin/mujoco/rapr_plugin.h"
+#include "plugin/scene/mjcf_io.h"
 #include "plugin/scene/scene_generator.h"
 #include "plugin/tick/controller_side.h"
 #include "plugin/tick/drive_config.h"
@@ -115,6 +116,7 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
   p->force_adr_ = fs_id >= 0 ? m->sensor_adr[fs_id] : -1;
   p->torque_adr_ = ts_id >= 0 ? m->sensor_adr[ts_id] : -1;
   p->ft_site_ = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  p->qvel_step_.assign(m->nv, 0);
   if (!sc.faults.empty() && !opt.install_plugin) {
     *error =
         sc.file + ": key 'faults': fault injection runs in-process only (rapr run, rapr faults)";
@@ -211,14 +213,25 @@ bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noex
     for (int k = 0; k < 9; ++k) d_->ctrl[actuator_[k]] = applied->torque_Nm[k];
   for (int k = 0; k < 9; ++k) row->q_true_rad[k] = d_->qpos[qpos_adr_[k]];
   // The F/T sensors of the previous step (what the plugin's tick sees inside mj_step).
-  const Vector6d ft = plugin::SensorWrench(d_, force_adr_, torque_adr_);
+  const bool ft_sensors = force_adr_ >= 0 || torque_adr_ >= 0;
+  const Vector6d ft = ft_sensors ? plugin::SensorWrench(d_, force_adr_, torque_adr_)
+                                 : Vector6d(Eigen::Map<const Vector6d>(ft_prev_));
   row->time_s = d_->time;
+  if (!ft_sensors && sc_->substeps == 1) mju_copy(qvel_step_.data(), d_->qvel, m_->nv);
   mj_step(m_, d_);
   // This step's kinematics (still in xpos / xmat after mj_step).
   row->pose_true = plugin::BodyPose(d_, platform_body_);
   row->V_WP_W = plugin::BodyTwist(m_, d_, platform_body_, /*at_com=*/false);
-  for (int s = 1; s < sc_->substeps; ++s) mj_step(m_, d_);
+  for (int s = 1; s < sc_->substeps; ++s) {
+    if (!ft_sensors && s == sc_->substeps - 1) mju_copy(qvel_step_.data(), d_->qvel, m_->nv);
+    mj_step(m_, d_);
+  }
   row->time_after_s = d_->time;
+  // No F/T sensors in the scene: the same reading, from this step's qacc along the handle's chain
+  // (what mj_step's mj_rnePostConstraint would give, without its pass over all 21 bodies).
+  if (!ft_sensors && ft_site_ >= 0 &&
+      scene::ChainAcceleration(m_, d_, m_->site_bodyid[ft_site_], qvel_step_.data()))
+    scene::LeafSiteForceTorque(m_, d_, ft_site_, ft_prev_, ft_prev_ + 3);
   if (ft_site_ >= 0) {
     // Signed as the force the operator puts through the handle, world frame.
     Eigen::Map<const plugin::RowMajor3> Rs(d_->site_xmat + 9 * ft_site_);
@@ -232,8 +245,8 @@ bool PlantHalf::Step(const drives::PlantJointTorque* applied, TickRow* row) noex
     row->A_WP_W.tail<3>() = Rp * Eigen::Map<const Vector3d>(d_->qacc + platform_dof_ + 3);
   } else {
     // The platform on a ball joint (the default scene): from MuJoCo's cacc, which mj_step computed
-    // for the handle's F/T sensors (a scene without them gets it computed here).
-    if (force_adr_ < 0 && torque_adr_ < 0) mj_rnePostConstraint(m_, d_);
+    // for the handle's F/T sensors, or (no sensors) computed here along the platform's chain.
+    if (!ft_sensors) scene::ChainAcceleration(m_, d_, platform_body_, qvel_step_.data());
     row->A_WP_W = plugin::BodyAcceleration(m_, d_, platform_body_);
   }
   row->kinetic_energy_J = d_->energy[1];

@@ -93,6 +93,11 @@ class PlantHalf {
   std::array<int, 9> qpos_adr_{}, dof_adr_{}, actuator_{};
   int platform_body_ = -1, handle_body_ = -1, platform_dof_ = -1;
   int force_adr_ = -1, torque_adr_ = -1, ft_site_ = -1;
+  /// Scenes without MuJoCo's F/T sensors (the default since issue 13): the handle's [f; τ] in the
+  /// site frame as the sensors would read it, computed after the previous step along the handle's
+  /// chain (scene::LeafSiteForceTorque).
+  mjtNum ft_prev_[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<mjtNum> qvel_step_;  ///< qvel before the last mj_step (sized nv at creation)
   const OperatorSpec* op_ = nullptr;
   Vector3d handle_start_ = Vector3d::Zero();
   Eigen::Matrix3d R_grip_ = Eigen::Matrix3d::Identity();

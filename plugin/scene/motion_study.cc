@@ -69,6 +69,13 @@ MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m
   }
   const int platform = mj_name2id(m, mjOBJ_BODY, "platform");
   if (platform < 0) return r.ok = false, r;
+  // A scene without MuJoCo's handle F/T sensors: the plant computes their reading (and the
+  // platform's acceleration) after each step along the handle's chain; that is counted in the
+  // step's cost, since mj_step does it for a scene with the sensors.
+  const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  const bool post_step_ft = ft_site >= 0 && mj_name2id(m, mjOBJ_SENSOR, "handle_force") < 0 &&
+                            mj_name2id(m, mjOBJ_SENSOR, "handle_torque") < 0;
+  std::vector<mjtNum> qvel_step(m->nv);
   auto q = [&] {
     Vector9d v;
     for (int k = 0; k < 9; ++k) v[k] = d->qpos[qadr[k]];
@@ -120,10 +127,17 @@ MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m
           tau_ff + kp_Nm_per_rad * (qd - q()) + kd_Nms_per_rad * (st.J * des.twist - qdot());
       for (int k = 0; k < 9; ++k) {
         d->ctrl[act[k]] = tau[k];
+        if (k == 8) r.ctrl.insert(r.ctrl.end(), d->ctrl, d->ctrl + m->nu);
         r.peak_tau_Nm = std::max(r.peak_tau_Nm, std::abs(tau[k]));
       }
       const double t0 = ThreadCpuSeconds();
+      if (post_step_ft) mju_copy(qvel_step.data(), d->qvel, m->nv);
       mj_step(m, d);
+      if (post_step_ft) {
+        mjtNum f[3], t[3];
+        ChainAcceleration(m, d, m->site_bodyid[ft_site], qvel_step.data());
+        LeafSiteForceTorque(m, d, ft_site, f, t);
+      }
       step_s += ThreadCpuSeconds() - t0;
       ++r.steps;
       r.mean_solver_iter += d->solver_iter;
@@ -154,6 +168,29 @@ MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m
   r.step_us = 1e6 * step_s / r.steps;
   r.mean_solver_iter /= r.steps;
   return r;
+}
+
+double ReplayStepUs(const mjModel* m, mjData* d, const std::vector<double>& ctrl) {
+  if (m->nu < 1 || ctrl.empty() || ctrl.size() % m->nu != 0) return 0;
+  const int ft_site = mj_name2id(m, mjOBJ_SITE, "handle_ft");
+  const bool post_step_ft = ft_site >= 0 && mj_name2id(m, mjOBJ_SENSOR, "handle_force") < 0 &&
+                            mj_name2id(m, mjOBJ_SENSOR, "handle_torque") < 0;
+  std::vector<mjtNum> qvel_step(m->nv);
+  const size_t steps = ctrl.size() / m->nu;
+  mj_resetData(m, d);
+  mj_forward(m, d);
+  mjtNum f[3], t[3];
+  const double t0 = ThreadCpuSeconds();
+  for (size_t s = 0; s < steps; ++s) {
+    mju_copy(d->ctrl, ctrl.data() + s * m->nu, m->nu);
+    if (post_step_ft) mju_copy(qvel_step.data(), d->qvel, m->nv);
+    mj_step(m, d);
+    if (post_step_ft) {
+      ChainAcceleration(m, d, m->site_bodyid[ft_site], qvel_step.data());
+      LeafSiteForceTorque(m, d, ft_site, f, t);
+    }
+  }
+  return 1e6 * (ThreadCpuSeconds() - t0) / static_cast<double>(steps);
 }
 
 }  // namespace rapr::scene

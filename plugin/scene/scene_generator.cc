@@ -91,6 +91,7 @@ SceneOptions BeforeIssue13Options() {
   o.closure_solimp = {0.99, 0.999, 0.001, 0.5, 2.0};
   o.disable_contact = false;
   o.solver_tolerance = 1e-10;
+  o.handle_ft_sensors = true;
   return o;
 }
 
@@ -328,10 +329,12 @@ std::string GenerateMjcf(const robot::RobotDescription& d, const SceneOptions& o
     }
   w.Close("</actuator>");
 
-  w.Open("<sensor>");
-  w.Line("<force name=\"handle_force\" site=\"handle_ft\"/>");
-  w.Line("<torque name=\"handle_torque\" site=\"handle_ft\"/>");
-  w.Close("</sensor>");
+  if (o.handle_ft_sensors) {
+    w.Open("<sensor>");
+    w.Line("<force name=\"handle_force\" site=\"handle_ft\"/>");
+    w.Line("<torque name=\"handle_torque\" site=\"handle_ft\"/>");
+    w.Close("</sensor>");
+  }
 
   w.Open("<custom>");
   w.Line("<numeric name=\"rapr_period_us\" size=\"1\" data=\"" + std::to_string(period_us) + "\"/>");

@@ -2,30 +2,34 @@
 //
 // Assembly: every body is placed at its HOME position, computed with the model's inverse kinematics
 // of `description.home`. MuJoCo 2.2 computes the second anchor of each `connect` equality at qpos0,
-// so qpos0 must be an assembled configuration. Each hinge carries `ref` = its home angle, so qpos0 is
-// the home configuration AND qpos of an actuated hinge equals the robot's joint angle q (the
+// so qpos0 must be an assembled configuration. Each hinge carries `ref` = its home angle, so qpos0
+// is the home configuration AND qpos of an actuated hinge equals the robot's joint angle q (the
 // convention of scenes/robot/README.md): no offset is needed anywhere, the joint `range` is the
 // YAML's `limits_rad` unchanged. The home angles are also recorded, for information, in the custom
 // numeric `rapr_q_home` (9 values, joint order).
 //
 // Naming contract (the plugin relies on it; keep it stable):
-//   hinges     q11 q12 q13 q21 ... q33 (actuated cranks, YAML limits, armature, damping, frictionloss;
+//   hinges     q11 q12 q13 q21 ... q33 (actuated cranks, YAML limits, armature, damping,
+//   frictionloss;
 //              per-joint damping/frictionloss attributes only where the robot file overrides them)
-//   actuators  m_q11 ... m_q33, in that order, <motor> on the joint (gear 1), ctrlrange = +-peak torque
-//   bodies     leg<i>_crank<k>, leg<i>_distal (U joint at B: leg<i>_ub1 // crank axis, leg<i>_ub2),
-//              leg<i>_rod2, leg<i>_rod3 (U joint at C_j: leg<i>_uc<j>_1 // crank axis, leg<i>_uc<j>_2),
-//              platform (site `platform_com` at P), handle (site handle_ft); the platform is
-//              carried either by a ball joint `platform_ball` at S_1 on leg1_distal (the default,
-//              PlatformMount::kBallOnLeg1Distal: the platform body is a child of leg1_distal) or by a
-//              freejoint `platform_free` (PlatformMount::kFreeJoint, the formulation before issue 13).
-//              Read the platform's pose from xpos/xmat of body `platform`, never from qpos.
-//              payload (only when the robot file has a `payload` block: child of platform, no joint,
-//              frame at the payload's COM, site payload_com)
+//   actuators  m_q11 ... m_q33, in that order, <motor> on the joint (gear 1), ctrlrange = +-peak
+//   torque bodies     leg<i>_crank<k>, leg<i>_distal (U joint at B: leg<i>_ub1 // crank axis,
+//   leg<i>_ub2),
+//              leg<i>_rod2, leg<i>_rod3 (U joint at C_j: leg<i>_uc<j>_1 // crank axis,
+//              leg<i>_uc<j>_2), platform (site `platform_com` at P), handle (site handle_ft); the
+//              platform is carried either by a ball joint `platform_ball` at S_1 on leg1_distal
+//              (the default, PlatformMount::kBallOnLeg1Distal: the platform body is a child of
+//              leg1_distal) or by a freejoint `platform_free` (PlatformMount::kFreeJoint, the
+//              formulation before issue 13). Read the platform's pose from xpos/xmat of body
+//              `platform`, never from qpos. payload (only when the robot file has a `payload`
+//              block: child of platform, no joint, frame at the payload's COM, site payload_com)
 //   equalities leg<i>_rod<j>_closure (rod -> distal link at E_j), leg<i>_platform_closure (distal
 //              link -> platform at S_i; i = 2, 3 only with the ball mount); all `connect`
-//   sensors    handle_force, handle_torque (site handle_ft; validation only)
+//   sensors    handle_force, handle_torque (site handle_ft) only with handle_ft_sensors (the
+//              legacy formulation); else the plant computes the same reading (LeafSiteForceTorque)
 //   cameras    overview, top
-//   custom     numeric rapr_period_us, rapr_substeps, rapr_q_home; text rapr_robot_file (path of the
+//   custom     numeric rapr_period_us, rapr_substeps, rapr_q_home; text rapr_robot_file (path of
+//   the
 //              robot YAML relative to the directory of the MJCF file)
 //
 // Closure stiffness: see SceneOptions and plugin/scene/README.md.
@@ -79,6 +83,11 @@ struct SceneOptions {
   /// contype = conaffinity = 0 everywhere). Joint limits and equalities are unaffected.
   bool disable_contact = true;
   double solver_tolerance = 1e-10;
+  /// MuJoCo `<force>`/`<torque>` sensors `handle_force`, `handle_torque` on site handle_ft. They
+  /// make every mj_step run mj_rnePostConstraint over all bodies (~9 % of a step). Off by default
+  /// since issue 13: the plant computes the same reading after the step along the handle's chain
+  /// (LeafSiteForceTorque in mjcf_io.h, what hil/sim's plant does when the scene has no sensors).
+  bool handle_ft_sensors = false;
   /// Slender links: the (near-zero) inertia about a link's own axis, as a fraction of the
   /// perpendicular inertia (MuJoCo needs a positive-definite inertia).
   double axial_inertia_fraction = 0.01;

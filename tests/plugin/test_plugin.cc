@@ -235,6 +235,8 @@ TEST_CASE("plant probe: BodyAcceleration (cacc) equals a freejoint's qacc", "[pl
       rapr::robot::LoadRobotDescription(kSrc + "/scenes/robot/rapr9.yaml");
   rapr::scene::SceneOptions o;
   o.platform_mount = rapr::scene::PlatformMount::kFreeJoint;
+  o.handle_ft_sensors =
+      true;  // MuJoCo's own cacc of the step (its F/T sensors make mj_step compute it)
   std::string err;
   mjModel* m = rapr::scene::LoadMjcfString(rapr::scene::GenerateMjcf(desc, o), "free", &err);
   REQUIRE(m != nullptr);

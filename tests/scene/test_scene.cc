@@ -239,8 +239,8 @@ TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names
     CHECK(mj_name2id(m, mjOBJ_BODY, b) >= 0);
   for (const char* site : {"platform_com", "handle_ft"}) CHECK(mj_name2id(m, mjOBJ_SITE, site) >= 0);
   for (const char* cam : {"overview", "top"}) CHECK(mj_name2id(m, mjOBJ_CAMERA, cam) >= 0);
-  CHECK(mj_name2id(m, mjOBJ_SENSOR, "handle_force") >= 0);
-  CHECK(mj_name2id(m, mjOBJ_SENSOR, "handle_torque") >= 0);
+  // No in-step F/T sensors since issue 13 (the plant computes their reading: LeafSiteForceTorque).
+  CHECK(m->nsensor == 0);
   int period = mj_name2id(m, mjOBJ_NUMERIC, "rapr_period_us");
   REQUIRE(period >= 0);
   CHECK(m->numeric_data[m->numeric_adr[period]] == 500);
@@ -430,6 +430,69 @@ TEST_CASE("ball-mounted and freejoint platforms: same forced dynamics, both asse
   CHECK(max_dr < 200e-6);
 }
 
+TEST_CASE("the handle's F/T and the platform's cacc computed after the step equal MuJoCo's sensors",
+          "[scene]") {
+  // The same scene with MuJoCo's <force>/<torque> sensors (mj_step then runs mj_rnePostConstraint
+  // over all bodies): the chain-only computation must give what the sensors read, under a tracked
+  // motion with an operator force and torque on the handle. Also on the freejoint formulation.
+  for (const auto mount :
+       {scene::PlatformMount::kBallOnLeg1Distal, scene::PlatformMount::kFreeJoint}) {
+    scene::SceneOptions o;
+    o.platform_mount = mount;
+    o.handle_ft_sensors = true;
+    Sim s(scene::GenerateMjcf(Desc(), o));
+    const int site = mj_name2id(s.m, mjOBJ_SITE, "handle_ft");
+    const int fs = mj_name2id(s.m, mjOBJ_SENSOR, "handle_force");
+    const int ts = mj_name2id(s.m, mjOBJ_SENSOR, "handle_torque");
+    const int handle = mj_name2id(s.m, mjOBJ_BODY, "handle");
+    REQUIRE(site >= 0);
+    REQUIRE(fs >= 0);
+    REQUIRE(ts >= 0);
+    REQUIRE(handle >= 0);
+    // A parent body is refused (its interaction force would need its subtree).
+    mjtNum f[3], t[3];
+    CHECK_FALSE(
+        scene::LeafSiteForceTorque(s.m, s.d, mj_name2id(s.m, mjOBJ_SITE, "platform_com"), f, t));
+    CHECK_FALSE(scene::LeafSiteForceTorque(s.m, s.d, -1, f, t));
+    CHECK_FALSE(scene::ChainAcceleration(s.m, s.d, s.m->nbody));
+    Tracker tr;
+    const Pose home = Desc().home;
+    const Pose to = Offset(home, Vector3d(0.03, -0.02, 0.02), Vector3d(1, 0, 1), 10 * M_PI / 180);
+    double worst_ft = 0, peak_ft = 0, worst_acc = 0, peak_acc = 0;
+    std::vector<mjtNum> cacc(6 * s.m->nbody);
+    for (double time = 0; time < 0.2; time += s.m->opt.timestep) {
+      REQUIRE(tr.Apply(Interpolate(home, to, time, 0.15), &s));
+      mjtNum* xfrc = s.d->xfrc_applied + 6 * handle;
+      for (int k = 0; k < 6; ++k) xfrc[k] = (k < 3 ? 4.0 : 0.3) * std::sin(40 * time + k);
+      std::vector<mjtNum> qvel_step(s.d->qvel, s.d->qvel + s.m->nv);
+      mj_step(s.m, s.d);
+      std::copy(s.d->cacc, s.d->cacc + 6 * s.m->nbody, cacc.begin());
+      std::fill(s.d->cacc, s.d->cacc + 6 * s.m->nbody, 0.0);  // nothing left from mj_step
+      REQUIRE(scene::ChainAcceleration(s.m, s.d, handle, qvel_step.data()));
+      REQUIRE(scene::LeafSiteForceTorque(s.m, s.d, site, f, t));
+      for (int k = 0; k < 3; ++k) {
+        const mjtNum* sf = s.d->sensordata + s.m->sensor_adr[fs];
+        const mjtNum* st = s.d->sensordata + s.m->sensor_adr[ts];
+        worst_ft = std::max({worst_ft, std::abs(f[k] - sf[k]), std::abs(t[k] - st[k])});
+        peak_ft = std::max({peak_ft, std::abs(sf[k]), std::abs(st[k])});
+      }
+      for (int k = 0; k < 6; ++k) {
+        const mjtNum a = cacc[6 * s.platform + k];
+        worst_acc = std::max(worst_acc, std::abs(s.d->cacc[6 * s.platform + k] - a));
+        peak_acc = std::max(peak_acc, std::abs(a));
+      }
+    }
+    std::printf(
+        "[scene] %s: post-step F/T vs MuJoCo's sensors max |diff| %.3g (peak %.3g); "
+        "platform cacc %.3g (peak %.3g)\n",
+        scene::ToString(mount), worst_ft, peak_ft, worst_acc, peak_acc);
+    CHECK(peak_ft > 1);  // the operator force and the motion loaded the handle
+    CHECK(peak_acc > 1);
+    CHECK(worst_ft <= 1e-12 * peak_ft);
+    CHECK(worst_acc <= 1e-12 * peak_acc);
+  }
+}
+
 TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses and COMs agree)", "[scene]") {
   const auto& D = Desc();
   Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
@@ -457,8 +520,10 @@ TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses
     for (int k = 0; k < 9; ++k) s.d->ctrl[k] = t[k];
     for (int n = 0; n < 600; ++n) mj_step(s.m, s.d);
     mj_forward(s.m, s.d);
-    const int fs = mj_name2id(s.m, mjOBJ_SENSOR, "handle_force");
-    const mjtNum* f = s.d->sensordata + s.m->sensor_adr[fs];
+    const int site = mj_name2id(s.m, mjOBJ_SITE, "handle_ft");
+    mjtNum f[3], torque[3];
+    REQUIRE(scene::ChainAcceleration(s.m, s.d, s.m->site_bodyid[site]));
+    REQUIRE(scene::LeafSiteForceTorque(s.m, s.d, site, f, torque));
     if (force_z) *force_z = f[2];
     return PoseError(s.platform_pose(), D.home);
   };

@@ -236,3 +236,55 @@ TEST_CASE("session: the scenario's period and filter win over the scene's, with 
   CHECK_THAT(bad.error, Catch::Matchers::Contains("rapr_qpos_offset_rad") &&
                             Catch::Matchers::Contains("encoder_zero_offset_rad"));
 }
+
+TEST_CASE(
+    "session: the plant's post-step handle F/T equals MuJoCo's in-step sensors, tick for tick",
+    "[session]") {
+  // The committed scene has no F/T sensors (issue 13): the plant computes the handle's reading
+  // after each step (scene::LeafSiteForceTorque). The same scene with MuJoCo's <force>/<torque>
+  // sensors added must log the same rows, under a hand pushing the handle.
+  std::ifstream in(kSrc + "/scenes/rapr9.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  REQUIRE(xml.find("<sensor>") == std::string::npos);
+  const std::string dir = Tmp("ft");
+  fs::create_directories(dir + "/robot");
+  fs::copy_file(kSrc + "/scenes/robot/rapr9.yaml", dir + "/robot/rapr9.yaml");
+  auto run = [&](const std::string& name, const std::string& scene_xml) {
+    std::ofstream(dir + "/" + name + ".xml") << scene_xml;
+    std::ofstream(dir + "/" + name + ".yaml")
+        << "name: " << name << "\nscene: " << name << ".xml\n"
+        << "phases:\n  - name: push\n    mode: collaborative\n    duration_s: 0.3\n"
+        << "    operator: {type: hand, stiffness_N_per_m: 200, damping_Ns_per_m: 20,\n"
+        << "               path: [{offset_m: [0.02, 0.01, 0], duration_s: 0.3}]}\n";
+    RunOptions o;
+    o.out_dir = dir + "/" + name + "_run";
+    o.progress = false;
+    const RunResult r = RunScenario(LoadScenario(dir + "/" + name + ".yaml", kSrc), o);
+    INFO(r.error);
+    REQUIRE(r.completed);
+    return ReadLog(o.out_dir);
+  };
+  std::string with = xml;
+  with.replace(with.find("  <custom>"), 0,
+               "  <sensor>\n    <force name=\"handle_force\" site=\"handle_ft\"/>\n"
+               "    <torque name=\"handle_torque\" site=\"handle_ft\"/>\n  </sensor>\n");
+  const LogTable a = run("post_step", xml), b = run("in_step", with);
+  REQUIRE(a.rows() == b.rows());
+  REQUIRE(a.rows() > 500);
+  REQUIRE(a.names == b.names);
+  double peak_fx = 0;
+  for (size_t c = 0; c < a.names.size(); ++c) {
+    if (a.names[c].find("wall") != std::string::npos) continue;
+    INFO("column " << a.names[c]);
+    for (size_t r = 0; r < a.rows(); ++r) {
+      const double x = a.columns[c][r], y = b.columns[c][r];
+      if (!(x == y || (std::isnan(x) && std::isnan(y)))) {
+        INFO("row " << r << ": " << x << " vs " << y);
+        FAIL_CHECK("differs");
+        break;
+      }
+    }
+  }
+  for (double f : a.col("ft_fx_N")) peak_fx = std::max(peak_fx, std::abs(f));
+  CHECK(peak_fx > 0.5);  // the hand loaded the handle
+}
