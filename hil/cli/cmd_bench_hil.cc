@@ -150,7 +150,7 @@ int BenchFormulations(int scale) {
                     desc.friction.viscous_Nms_per_rad);
       return replace(crank_damping, "damping=\"0\" frictionloss")(xml);
     });
-    add("generator default: ball, 0.9995, contact off, F/T after the step", scene::SceneOptions{});
+    add("generator default: ball, 0.9995, no F/T sensors", scene::SceneOptions{});
   } catch (const std::exception& e) {
     std::cerr << "bench hil: " << e.what() << "\n";
     return kExitInternal;
