@@ -37,8 +37,9 @@ inline robot::Vector6d BodyTwist(const mjModel* m, const mjData* d, int body,
 
 /// Acceleration [a; α] in the world frame of `body`'s frame origin (e.g. the platform's P), from
 /// MuJoCo's cacc of the current step: valid after mj_step when mj_rnePostConstraint ran in it (a
-/// force, torque or accelerometer sensor in the model makes mj_sensorAcc run it; the generated
-/// scene has the handle's F/T pair). MuJoCo's cacc carries -gravity (the world body's acceleration is
+/// force, torque or accelerometer sensor in the model makes mj_sensorAcc run it: `--ft-sensors`,
+/// `--legacy` scenes), or after scene::ChainAcceleration on the body's path (hil/sim's plant does
+/// that for the shipped scene, which has no in-step sensors since issue 13). MuJoCo's cacc carries -gravity (the world body's acceleration is
 /// set to -g so that accelerometers read specific force); it is added back, so a body at rest reads
 /// zero. Needed for a platform without a freejoint (the ball mount); with a freejoint this equals the
 /// freejoint's qacc (world linear, body-frame angular rotated to world) to rounding (test_plugin).
