@@ -38,4 +38,12 @@ inline double FMax(double a, double b) noexcept {
   return a > b ? a : b;
 }
 
+/// FMax(lo, FMin(hi, RoundHalfAway(x))) for integral bounds lo < hi, both nonzero: inside
+/// (lo, hi) the rounded value is already within [lo, hi] (rounding is monotonic and keeps
+/// integers), so the clamps are skipped; NaN, infinities and everything else take the full path.
+inline double RoundClamped(double x, double lo, double hi) noexcept {
+  if (x > lo && x < hi) return RoundHalfAway(x);
+  return FMax(lo, FMin(hi, RoundHalfAway(x)));
+}
+
 }  // namespace rapr::drives

@@ -26,6 +26,10 @@ void HeartbeatConsumer::OnHeartbeat(uint8_t node_id, NmtState state) noexcept {
     since_us_[i] = 0;
     // A boot-up (state initialising) does not arm the monitor (CiA 301).
     active_[i] = state != NmtState::kInitialising;
+    if (active_[i])
+      active_mask_ |= static_cast<uint8_t>(1u << i);
+    else
+      active_mask_ &= static_cast<uint8_t>(~(1u << i));
     lost_[i] = false;
   }
 }
@@ -33,6 +37,7 @@ void HeartbeatConsumer::OnHeartbeat(uint8_t node_id, NmtState state) noexcept {
 void HeartbeatConsumer::Reset() noexcept {
   since_us_.fill(0);
   active_.fill(false);
+  active_mask_ = 0;
   lost_.fill(false);
 }
 

@@ -37,7 +37,9 @@ class HeartbeatConsumer {
   /// Advances timers; returns the node-ID whose heartbeat was just lost (once), else 0.
   uint8_t Process(uint32_t elapsed_us) noexcept {
     uint8_t lost_node = 0;
-    for (int i = 0; i < kMax; ++i) {
+    // Only the armed entries (active_mask_ mirrors active_: a lost entry is not active either).
+    for (unsigned m = active_mask_; m; m &= m - 1) {
+      const int i = __builtin_ctz(m);
       const uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
       const uint16_t t = static_cast<uint16_t>(entries[i]);
       if (n == 0 || t == 0 || !active_[i] || lost_[i]) continue;
@@ -45,6 +47,7 @@ class HeartbeatConsumer {
       if (since_us_[i] > static_cast<uint64_t>(t) * 1000) {
         lost_[i] = true;
         active_[i] = false;
+        active_mask_ &= static_cast<uint8_t>(~(1u << i));
         if (lost_node == 0) lost_node = n;
       }
     }
@@ -65,6 +68,7 @@ class HeartbeatConsumer {
   std::array<uint64_t, kMax> since_us_{};
   std::array<bool, kMax> active_{};
   std::array<bool, kMax> lost_{};
+  uint8_t active_mask_ = 0;  ///< bit i: active_[i]
 };
 
 }  // namespace rapr::canopen

@@ -9,7 +9,9 @@ MemoryBus::MemoryBus(int ports, size_t cap) : ports_(static_cast<size_t>(ports))
   for (int i = 0; i < ports; ++i) {
     ports_[i].bus_ = this;
     ports_[i].index_ = i;
-    ports_[i].ring_.resize(cap);
+    ports_[i].storage_.resize(cap);
+    ports_[i].ring_ = ports_[i].storage_.data();
+    ports_[i].cap_ = cap;
   }
 }
 
@@ -39,6 +41,10 @@ void MemoryBus::RebuildRouteState() noexcept {
   }
   for (Route& r : route_) r.known = 0;
   routes_valid_ = true;
+  fast_ = filter_ == nullptr && uncached_.empty() && ports_.size() <= kMaxRoutedPorts &&
+          num_epochs_ <= 1;
+  fast_epoch_ = num_epochs_ == 1 ? epochs_[0] : &kNoEpoch;
+  fast_epoch_value_ = *fast_epoch_;
 }
 
 void MemoryBus::ComputeRoute(Route& r, int from, const Frame& f) noexcept {
@@ -47,24 +53,13 @@ void MemoryBus::ComputeRoute(Route& r, int from, const Frame& f) noexcept {
     Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
     if (p.accept_(p.accept_ctx_, from, f)) mask |= 1u << p.index_;
   }
-  r.accepted = mask;
-  r.rejected = static_cast<uint8_t>(__builtin_popcount(cached_mask_ & ~mask));
+  r.to = mask | open_mask_;
+  r.declined = cached_mask_ & ~mask;
+  r.rejected = static_cast<uint8_t>(__builtin_popcount(r.declined));
   r.known = 1;
 }
 
-bool MemoryBus::Deliver(Port& p, const Frame& f) noexcept {
-  if (p.count_ == p.ring_.size()) {
-    ++dropped_;
-    return false;
-  }
-  size_t tail = p.head_ + p.count_;
-  if (tail >= p.ring_.size()) tail -= p.ring_.size();
-  p.ring_[tail] = f;
-  ++p.count_;
-  return true;
-}
-
-bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
+bool MemoryBus::BroadcastGeneral(int from, const Frame& f) noexcept {
   if (filter_ && !filter_(filter_ctx_, from, f)) {
     ++dropped_;
     return true;  // lost on the wire: the sender does not know
@@ -78,21 +73,19 @@ bool MemoryBus::Broadcast(int from, const Frame& f) noexcept {
   const bool plain = (f.can_id & 0xE0000000u) == 0 && IsValidLength(f.len, f.is_fd());
   const uint32_t self = from >= 0 && from < kMaxRoutedPorts ? 1u << from : 0u;
   uint32_t to = open_mask_;
-  if (cached_mask_) {
+  if (plain) {
+    Route& r = route_[f.can_id & 0x7FFu];
+    if (!r.known) ComputeRoute(r, from, f);
+    to = r.to;
+    // The sender is not a receiver: its own "no" is not a declined delivery.
+    rejected_ += r.rejected - ((r.declined & self) ? 1u : 0u);
+  } else if (cached_mask_) {
     uint32_t accepted = 0;
-    if (plain) {
-      Route& r = route_[f.can_id & 0x7FFu];
-      if (!r.known) ComputeRoute(r, from, f);
-      accepted = r.accepted;
-      // The sender is not a receiver: its own "no" is not a declined delivery.
-      rejected_ += r.rejected - ((cached_mask_ & ~accepted & self) ? 1u : 0u);
-    } else {
-      for (uint32_t m = cached_mask_ & ~self; m; m &= m - 1) {
-        Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
-        if (p.accept_(p.accept_ctx_, from, f)) accepted |= 1u << p.index_;
-      }
-      rejected_ += static_cast<uint64_t>(__builtin_popcount(cached_mask_ & ~accepted & ~self));
+    for (uint32_t m = cached_mask_ & ~self; m; m &= m - 1) {
+      Port& p = ports_[static_cast<size_t>(__builtin_ctz(m))];
+      if (p.accept_(p.accept_ctx_, from, f)) accepted |= 1u << p.index_;
     }
+    rejected_ += static_cast<uint64_t>(__builtin_popcount(cached_mask_ & ~accepted & ~self));
     to |= accepted;
   }
   for (int i : uncached_) {

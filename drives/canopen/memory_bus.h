@@ -28,11 +28,13 @@ class MemoryBus {
     }
     /// The oldest queued frame without copying it (nullptr when empty); it stays valid, and may be
     /// altered, until Pop(). Frames this port sends meanwhile do not touch its own queue.
-    Frame* Front() noexcept { return count_ ? &ring_[head_] : nullptr; }
+    Frame* Front() noexcept { return count_ ? ring_ + head_ : nullptr; }
     /// Drops the oldest queued frame (Front() must have returned one).
     void Pop() noexcept {
-      if (++head_ == ring_.size()) head_ = 0;  // no integer division on the cycle path
-      --count_;
+      if (++head_ == cap_) head_ = 0;  // no integer division on the cycle path
+      // An emptied queue starts again at its first slot: the few frames of a cycle then reuse
+      // the same cache lines instead of walking through the whole ring (issue 13).
+      if (--count_ == 0) head_ = 0;
     }
     size_t pending() const noexcept { return count_; }
     int index() const noexcept { return index_; }
@@ -44,7 +46,7 @@ class MemoryBus {
       accept_ = accept;
       accept_ctx_ = ctx;
       epoch_ = nullptr;
-      bus_->routes_valid_ = false;
+      bus_->routes_valid_ = bus_->fast_ = false;
     }
     /// The same filter with its answers cached by COB-ID (issue 13: the filter was ~30 % of a
     /// nine-drive cycle). Contract: for a frame without flag bits (29-bit, RTR, error) and with a
@@ -56,7 +58,7 @@ class MemoryBus {
       accept_ = accept;
       accept_ctx_ = ctx;
       epoch_ = epoch;
-      bus_->routes_valid_ = false;
+      bus_->routes_valid_ = bus_->fast_ = false;
     }
 
    private:
@@ -68,7 +70,9 @@ class MemoryBus {
     // *epoch_ keeps the value the routes were computed at).
     const uint32_t* epoch_ = nullptr;
     int index_ = 0;
-    std::vector<Frame> ring_;
+    std::vector<Frame> storage_;  // the queue's frames (allocated at construction)
+    Frame* ring_ = nullptr;       // storage_.data()
+    size_t cap_ = 0;              // storage_.size()
     size_t head_ = 0, count_ = 0;
   };
 
@@ -82,6 +86,7 @@ class MemoryBus {
   void SetFilter(Filter f, void* ctx) noexcept {
     filter_ = f;
     filter_ctx_ = ctx;
+    routes_valid_ = fast_ = false;  // the fast path of Broadcast is for buses without a filter
   }
   void Clear() noexcept;
 
@@ -92,14 +97,42 @@ class MemoryBus {
   uint64_t frames_rejected() const noexcept { return rejected_; }
 
  private:
-  bool Broadcast(int from, const Frame& f) noexcept;
-  bool Deliver(Port& p, const Frame& f) noexcept;
+  /// Inline fast path (issue 13): no bus filter, every filtered port cached, routes valid, a plain
+  /// frame; the rest goes through BroadcastGeneral, which does the same with every case.
+  bool Broadcast(int from, const Frame& f) noexcept {
+    if (!fast_ || *fast_epoch_ != fast_epoch_value_ || (f.can_id & 0xE0000000u) != 0 ||
+        !IsValidLength(f.len, f.is_fd()))
+      return BroadcastGeneral(from, f);
+    ++sent_;
+    bytes_ += f.len;
+    Route& r = route_[f.can_id & 0x7FFu];
+    if (!r.known) ComputeRoute(r, from, f);
+    // The sender is not a receiver: its own "no" is not a declined delivery. (fast_: from < 32.)
+    rejected_ += r.rejected - ((r.declined >> from) & 1u);
+    bool ok = true;
+    for (uint32_t m = r.to & ~(1u << from); m; m &= m - 1)
+      ok = Deliver(ports_[static_cast<size_t>(__builtin_ctz(m))], f) && ok;
+    return ok;
+  }
+  bool BroadcastGeneral(int from, const Frame& f) noexcept;
+  bool Deliver(Port& p, const Frame& f) noexcept {
+    if (p.count_ == p.cap_) {
+      ++dropped_;
+      return false;
+    }
+    size_t tail = p.head_ + p.count_;
+    if (tail >= p.cap_) tail -= p.cap_;
+    p.ring_[tail] = f;
+    ++p.count_;
+    return true;
+  }
   // Routes of the cached filters (issue 13): for each 11-bit COB-ID the set of epoch-cached ports
   // that accept it (bit per port), computed on first use and dropped when an epoch moves.
   struct Route {
-    uint32_t accepted = 0;  // cached ports that accept the COB-ID
+    uint32_t to = 0;        // receivers: the cached ports that accept the COB-ID + the open ones
+    uint32_t declined = 0;  // the cached ports that decline it
     uint8_t known = 0;      // computed
-    uint8_t rejected = 0;   // cached ports that decline it (popcount of cached & ~accepted)
+    uint8_t rejected = 0;   // popcount(declined)
   };
   void RebuildRouteState() noexcept;
   void ComputeRoute(Route& r, int from, const Frame& f) noexcept;
@@ -111,6 +144,11 @@ class MemoryBus {
   static constexpr int kMaxRoutedPorts = 32;
   std::vector<Port> ports_;
   bool routes_valid_ = false;  // route state matches the ports' filters and epochs
+  bool fast_ = false;  // routes valid, no bus filter, no uncached filter, <= 32 ports, <= 1 epoch
+  // The one epoch of the fast path (a constant 0 when no port has one) and its value.
+  const uint32_t* fast_epoch_ = &kNoEpoch;
+  uint32_t fast_epoch_value_ = 0;
+  static constexpr uint32_t kNoEpoch = 0;
   uint32_t cached_mask_ = 0;   // ports with an epoch-cached filter
   uint32_t open_mask_ = 0;     // ports without a filter (accept everything)
   // The distinct epochs of the cached ports and their values when the routes were computed.

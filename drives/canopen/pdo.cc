@@ -86,7 +86,7 @@ uint32_t CheckPdoMapping(const ObjectDictionary& od, uint32_t value, bool rpdo) 
 
 bool Pdo::Rebuild() noexcept {
   nrefs_ = 0;
-  length_ = 0;
+  length_ = wire_len_ = wire_flags_ = 0;
   mapping_ok_ = false;
   if (od == nullptr || map_count > kPdoMaxMapped) return false;
   unsigned len = 0;
@@ -100,6 +100,8 @@ bool Pdo::Rebuild() noexcept {
   if (len > kFdMaxLen) return false;
   nrefs_ = map_count;
   length_ = static_cast<uint8_t>(len);
+  wire_len_ = length_ > kClassicMaxLen ? FdPaddedLength(length_) : length_;
+  wire_flags_ = length_ > kClassicMaxLen ? static_cast<uint8_t>(kFlagFd | kFlagBrs) : 0;
   mapping_ok_ = true;
   return true;
 }
@@ -181,7 +183,9 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
   since_us_ = 0;
   timed_out_ = false;
   if (synchronous()) {
-    std::memcpy(buffer_.data(), f.data, length_);
+    // The whole payload area (a fixed-size copy, not a memcpy call of length_): Apply reads the
+    // first length_ bytes only.
+    std::memcpy(buffer_.data(), f.data, kFdMaxLen);
     pending_ = true;
     return r;
   }
@@ -190,10 +194,12 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
 }
 
 void Rpdo::Apply(const uint8_t* data) noexcept {
-  size_t off = 0;
-  for (uint8_t i = 0; i < nrefs_; ++i) {
-    CopyMapped(refs_[i].data, data + off, refs_[i].size);
-    off += refs_[i].size;
+  // Locals: the stores into the OD may alias this object, which would reload nrefs_ every entry.
+  const Ref* r = refs_.data();
+  const Ref* const end = r + nrefs_;
+  for (; r != end; ++r) {
+    CopyMapped(r->data, data, r->size);
+    data += r->size;
   }
 }
 
@@ -207,17 +213,15 @@ bool Rpdo::ApplySync() noexcept {
 Frame Tpdo::Encode() const noexcept {
   Frame f;
   f.can_id = cob();
-  uint8_t off = 0;
-  for (uint8_t i = 0; i < nrefs_; ++i) {
-    CopyMapped(f.data + off, refs_[i].data, refs_[i].size);
-    off = static_cast<uint8_t>(off + refs_[i].size);
+  uint8_t* out = f.data;
+  const Ref* r = refs_.data();
+  const Ref* const end = r + nrefs_;
+  for (; r != end; ++r) {
+    CopyMapped(out, r->data, r->size);
+    out += r->size;
   }
-  if (length_ > kClassicMaxLen) {
-    f.flags = kFlagFd | kFlagBrs;
-    f.len = FdPaddedLength(length_);
-  } else {
-    f.len = length_;
-  }
+  f.flags = wire_flags_;  // FD (padded) when longer than 8 bytes, computed by Rebuild
+  f.len = wire_len_;
   return f;
 }
 

@@ -53,6 +53,8 @@ class Pdo {
   std::array<Ref, kPdoMaxMapped> refs_{};
   uint8_t nrefs_ = 0;
   uint8_t length_ = 0;
+  uint8_t wire_len_ = 0;    ///< length_ as sent: FD-padded when > 8 bytes (Rebuild)
+  uint8_t wire_flags_ = 0;  ///< kFlagFd | kFlagBrs when > 8 bytes (Rebuild)
   bool mapping_ok_ = false;
 };
 

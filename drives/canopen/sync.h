@@ -22,7 +22,15 @@ class SyncConsumer {
 
   bool Matches(const Frame& f) const noexcept { return f.cob_id() == (cob_id & 0x7FF); }
   /// A SYNC frame: kSync (counter() updated) or kBadLength (EMCY 0x8240, frame ignored).
-  SyncEvent OnFrame(const Frame& f) noexcept;
+  SyncEvent OnFrame(const Frame& f) noexcept {
+    const uint8_t want = counter_overflow >= 2 ? 1 : 0;
+    if (f.len != want) return SyncEvent::kBadLength;
+    counter_ = want ? f.data[0] : 0;
+    since_us_ = 0;
+    seen_ = true;
+    timed_out_ = false;
+    return SyncEvent::kSync;
+  }
   /// Advances the timeout monitor; kTimeout once when no SYNC came for 1.5 (+ missing_tolerated)
   /// periods after the first.
   SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept {

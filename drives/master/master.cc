@@ -212,7 +212,7 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   const uint16_t id = f.cob_id();
   // TPDO1 first: the cyclic traffic (the ranges below are disjoint, so the order changes nothing).
-  if (id >= 0x181 && id <= 0x1FF) {  // TPDO1
+  if (id >= 0x181 && id <= 0x1FF) {         // TPDO1
     const int i = node_index_[id - 0x180];  // Find(id - 0x180), by table
     if (i < 0) return;
     Node& n = nodes_[i];
@@ -419,7 +419,7 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
     Node& n = nodes_[i];
     double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
     if (!std::isfinite(pm)) pm = 0;
-    pm = FMax(-32767.0, FMin(32767.0, RoundHalfAway(pm)));
+    pm = RoundClamped(pm, -32767.0, 32767.0);
     n.target_torque = static_cast<int16_t>(pm);
   }
 }

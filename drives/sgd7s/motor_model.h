@@ -4,6 +4,7 @@
 // returns torque.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -48,12 +49,50 @@ class MotorModel {
 
   /// Advances the torque loop by dt with `demand_Nm`, limited to ±min(limit_Nm, peak). `power`
   /// false: amplifier off, torque 0 at once.
-  MotorStep Step(double demand_Nm, double limit_Nm, bool power, double dt_s) noexcept;
+  /// Inline (issue 13: called for every drive every cycle).
+  MotorStep Step(double demand_Nm, double limit_Nm, bool power, double dt_s) noexcept {
+    MotorStep s;
+    if (!std::isfinite(demand_Nm)) demand_Nm = 0;
+    const double lim = std::min(std::max(limit_Nm, 0.0), cfg_.peak_torque_Nm);
+    if (demand_Nm > lim) {
+      demand_Nm = lim;
+      s.limited = true;
+    } else if (demand_Nm < -lim) {
+      demand_Nm = -lim;
+      s.limited = true;
+    }
+    const double t0 = torque_;
+    if (dt_s > 0 && dt_s != dt_) UpdateDecay(dt_s);
+    if (!power) {
+      torque_ = 0;
+      s.torque_avg_Nm = 0;
+    } else if (dt_s > 0) {
+      const double tc = std::max(cfg_.torque_time_constant_s, 1e-9);
+      const double e = torque_decay_;  // exp(-dt/τ)
+      torque_ = demand_Nm + (t0 - demand_Nm) * e;
+      s.torque_avg_Nm = demand_Nm + (t0 - demand_Nm) * tc / dt_s * (1 - e);
+    } else {
+      s.torque_avg_Nm = t0;
+    }
+    s.torque_end_Nm = torque_;
+    if (dt_s > 0) {
+      const double i = s.torque_avg_Nm / cfg_.rated_torque_Nm;
+      const double a = thermal_decay_;  // exp(-dt/T)
+      thermal_ = i * i + (thermal_ - i * i) * a;
+    }
+    return s;
+  }
   /// Thermal state relative to rated² (1.0 = continuous rated torque).
   double thermal() const noexcept { return thermal_; }
-  bool overloaded() const noexcept;
+  bool overloaded() const noexcept {
+    const double r = cfg_.overload_continuous_ratio;
+    return thermal_ > r * r;
+  }
   bool overload_cleared() const noexcept;
-  bool overspeed(double motor_velocity_rad_per_s) const noexcept;
+  bool overspeed(double motor_velocity_rad_per_s) const noexcept {
+    // NaN counts as overspeed.
+    return !(std::fabs(motor_velocity_rad_per_s) <= cfg_.overspeed_rpm * 2 * M_PI / 60);
+  }
   /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
   int64_t Counts(double motor_angle_rad) const noexcept {
     // EncoderQuantiser::Counts with its counts per radian computed once (the same double).
@@ -71,6 +110,7 @@ class MotorModel {
   double torque_Nm() const noexcept { return torque_; }
 
  private:
+  void UpdateDecay(double dt_s) noexcept;
   MotorConfig cfg_;
   double counts_per_rad_;
   double torque_ = 0;

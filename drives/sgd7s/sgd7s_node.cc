@@ -287,6 +287,21 @@ void Sgd7sNode::PowerOn() noexcept {
   UpdateStatusword();
 }
 
+void Sgd7sNode::RebuildPlan() noexcept {
+  plan_ = PdoPlan{};
+  for (int i = 0; i < 4; ++i) {
+    const uint8_t bit = static_cast<uint8_t>(1u << i);
+    const Rpdo& r = rpdo_[static_cast<size_t>(i)];
+    const Tpdo& t = tpdo_[static_cast<size_t>(i)];
+    if (r.valid()) plan_.rpdo_valid |= bit;
+    if (r.valid() && r.event_timer_ms != 0) plan_.rpdo_deadline |= bit;
+    if (t.valid() && t.synchronous()) plan_.tpdo_sync |= bit;
+    if (t.valid() && !t.synchronous() && t.event_timer_ms != 0) plan_.tpdo_timer |= bit;
+  }
+  plan_epoch_ = *epoch_;
+  plan_known_ = true;
+}
+
 uint32_t Sgd7sNode::ignored_frames() const noexcept {
   return nmt_.ignored_frames() + sdo_.ignored_frames() + malformed_;
 }
@@ -339,7 +354,8 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     ClearComm(kCommSyncLength | kCommSyncLost);
     sync_seen_ = true;
     if (st == NmtState::kOperational) {
-      for (auto& p : rpdo_) p.ApplySync();
+      for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1))
+        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySync();
       tpdo_due_ = true;
     }
     return;
@@ -348,15 +364,10 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     if (st != NmtState::kStopped) sdo_.OnFrame(f, tx);
     return;
   }
-  uint8_t hb_node;
-  NmtState hb_state;
-  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
-    hb_consumer_.OnHeartbeat(hb_node, hb_state);
-    return;
-  }
   if (st == NmtState::kOperational) {
-    for (auto& p : rpdo_) {
-      if (!p.valid() || p.cob() != id) continue;
+    for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1)) {
+      Rpdo& p = rpdo_[static_cast<size_t>(__builtin_ctz(m))];
+      if (p.cob() != id) continue;
       switch (p.OnFrame(f)) {
         case Rpdo::Result::kTooShort:
           RaiseComm(kCommPdoShort, kEmcyPdoLength);
@@ -375,6 +386,14 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
       return;
     }
   }
+  // Heartbeats after the RPDOs (the cyclic traffic): no RPDO can sit at 0x701..0x77F (COB-IDs
+  // 0x181..0x57F only, CommHook), so the order changes nothing.
+  uint8_t hb_node;
+  NmtState hb_state;
+  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
+    hb_consumer_.OnHeartbeat(hb_node, hb_state);
+    return;
+  }
   // Not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
 }
 
@@ -383,8 +402,7 @@ void Sgd7sNode::RaiseComm(uint8_t bit, uint16_t code) noexcept {
   emcy_.Raise(code, kErrRegCommunication);
 }
 
-void Sgd7sNode::ClearComm(uint8_t bits) noexcept {
-  if ((comm_conditions_ & bits) == 0) return;
+void Sgd7sNode::ClearPresentComm(uint8_t bits) noexcept {
   comm_conditions_ &= static_cast<uint8_t>(~bits);
   if (comm_conditions_ != 0) return;
   // A latched fault of the communication class (SYNC or heartbeat loss with power on) keeps the
@@ -463,9 +481,12 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     ClearComm(kCommHeartbeat);
   }
   if (nmt_.state() == NmtState::kOperational) {
-    for (auto& p : rpdo_)
-      if (p.ProcessDeadline(elapsed_us)) RaiseComm(kCommRpdoTimeout, kEmcyRpdoTimeout);
-    for (auto& p : tpdo_) p.ProcessTimer(elapsed_us, tx);
+    const PdoPlan& plan = Plan();
+    for (uint8_t m = plan.rpdo_deadline; m; m &= static_cast<uint8_t>(m - 1))
+      if (rpdo_[static_cast<size_t>(__builtin_ctz(m))].ProcessDeadline(elapsed_us))
+        RaiseComm(kCommRpdoTimeout, kEmcyRpdoTimeout);
+    for (uint8_t m = plan.tpdo_timer; m; m &= static_cast<uint8_t>(m - 1))
+      tpdo_[static_cast<size_t>(__builtin_ctz(m))].ProcessTimer(elapsed_us, tx);
   }
   if (sync_.Process(elapsed_us, nmt_.state() == NmtState::kOperational) == SyncEvent::kTimeout) {
     if (power)
@@ -541,8 +562,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
   auto per_mille = [&](double t) {
-    double v = RoundHalfAway(t / rated * 1000.0);
-    return static_cast<int16_t>(FMax(-32768.0, FMin(32767.0, v)));
+    return static_cast<int16_t>(RoundClamped(t / rated * 1000.0, -32768.0, 32767.0));
   };
   torque_actual_ = per_mille(s.torque_end_Nm);
   torque_demand_ = per_mille(power_on ? demand : 0.0);
@@ -579,16 +599,18 @@ void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
   motor_velocity_ = velocity;
   counts_ = motor_.Counts(angle);
   position_actual_ = static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
-  double v = RoundHalfAway(velocity * motor_.counts_per_rad());
-  velocity_actual_ = static_cast<int32_t>(FMax(-2147483648.0, FMin(2147483647.0, v)));
-  if (!std::isfinite(v)) velocity_actual_ = 0;
+  // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
+  const double v = velocity * motor_.counts_per_rad();
+  velocity_actual_ =
+      std::isfinite(v) ? static_cast<int32_t>(RoundClamped(v, -2147483648.0, 2147483647.0)) : 0;
 }
 
 void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {
   if (!tpdo_due_) return;
   tpdo_due_ = false;
   if (nmt_.state() != NmtState::kOperational) return;
-  for (auto& p : tpdo_) p.OnSync(tx);
+  for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
+    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSync(tx);
 }
 
 }  // namespace rapr::drives

@@ -66,8 +66,9 @@ class Sgd7sNode {
   /// A frame from the bus. Answers (SDO) go to tx at once; others wait for Process.
   void OnFrame(const canopen::Frame& f, canopen::FrameSink& tx) noexcept;
   /// True when OnFrame would do anything with `f` in the present configuration (NMT, this node's
-  /// SYNC, SDO and RPDO COB-IDs, heartbeats, and malformed frames, which are counted): the rest
-  /// (other nodes' PDOs, SDOs, EMCYs) is "nothing to do". Follows COB-ID changes made over SDO.
+  /// SYNC, SDO and RPDO COB-IDs, the heartbeats of the nodes 0x1016 monitors, and malformed frames,
+  /// which are counted): the rest (other nodes' PDOs, SDOs, EMCYs) is "nothing to do". Follows
+  /// COB-ID changes made over SDO.
   bool WantsFrame(const canopen::Frame& f) const noexcept;
   /// WantsFrame as a canopen::MemoryBus acceptance filter (ctx = the node):
   /// `bus.port(k).SetAcceptance(&Sgd7sNode::AcceptFrame, &node)`.
@@ -129,7 +130,27 @@ class Sgd7sNode {
   /// no communication condition is left (and no latched fault holds the communication bit), the
   /// bit clears; the register at 0 sends EMCY 0x0000 (error reset).
   void RaiseComm(uint8_t bit, uint16_t code) noexcept;
-  void ClearComm(uint8_t bit) noexcept;
+  void ClearComm(uint8_t bits) noexcept {
+    if ((comm_conditions_ & bits) != 0) ClearPresentComm(bits);  // none present: nothing (inline)
+  }
+  void ClearPresentComm(uint8_t bits) noexcept;
+
+  /// Which PDOs the cycle has to look at (issue 13: four RPDOs and four TPDOs asked every cycle,
+  /// one or two of them in use). A bit per PDO number; skipping the others changes nothing (their
+  /// OnSync/ApplySync/ProcessTimer/ProcessDeadline/OnFrame return at once without side effects).
+  /// Recomputed whenever the acceptance epoch has moved: every way a PDO's COB-ID, transmission
+  /// type, event timer or mapping can change moves it (SDO writes, resets, mutable OD access).
+  struct PdoPlan {
+    uint8_t rpdo_valid = 0;     ///< valid()
+    uint8_t rpdo_deadline = 0;  ///< valid() and an event timer (deadline monitoring)
+    uint8_t tpdo_sync = 0;      ///< valid() and synchronous()
+    uint8_t tpdo_timer = 0;     ///< valid(), event-driven, with an event timer
+  };
+  const PdoPlan& Plan() noexcept {
+    if (!plan_known_ || plan_epoch_ != *epoch_) RebuildPlan();
+    return plan_;
+  }
+  void RebuildPlan() noexcept;
 
   uint8_t node_id_;
   Sgd7sConfig cfg_;
@@ -204,7 +225,10 @@ class Sgd7sNode {
   bool hb_lost_ = false;
   uint32_t accept_epoch_ = 0;         // the node's own epoch
   uint32_t* epoch_ = &accept_epoch_;  // acceptance_epoch(): own or shared
-  uint64_t fra_us_ = 0;               ///< time spent in Fault reaction active
+  PdoPlan plan_;
+  uint32_t plan_epoch_ = 0;  // *epoch_ when plan_ was computed
+  bool plan_known_ = false;
+  uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
   /// Communication conditions present (kComm* bits): what keeps 0x1001 bit 4 set.
   uint8_t comm_conditions_ = 0;

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 
 #include "drives/canopen_drive_system.h"
 #include "plugin/robot/robot_description.h"
@@ -47,6 +48,12 @@ int main(int argc, char** argv) {
   PlantJointTorque applied;
   JointFeedback fb;
   uint64_t h = 0xcbf29ce484222325ull;
+  double cpu_s = 0;  // thread CPU time of the four calls only (a rough figure: load-dependent)
+  auto now = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  };
   for (int i = 0; i < cycles; ++i) {
     const double t = i * 500e-6;
     for (int k = 0; k < kNumJoints; ++k) {
@@ -54,10 +61,12 @@ int main(int argc, char** argv) {
       plant.position_rad[k] = 0.3 * std::sin(2.0 * t + 0.5 * k);
       plant.velocity_rad_per_s[k] = 0.6 * std::cos(2.0 * t + 0.5 * k);
     }
+    const double t0 = now();
     sys.WriteCommand(cmd);
     sys.ProcessCycle(500, &applied);
     sys.SampleFeedback(plant);
     sys.ReadFeedback(&fb);
+    cpu_s += now() - t0;
     h = Fnv(h, applied.torque_Nm.data(), sizeof(applied.torque_Nm));
     h = Fnv(h, fb.motor_position_counts.data(), sizeof(fb.motor_position_counts));
     h = Fnv(h, fb.torque_actual_Nm.data(), sizeof(fb.torque_actual_Nm));
@@ -66,6 +75,8 @@ int main(int argc, char** argv) {
     h = Fnv(h, &fb.all_fresh, sizeof(fb.all_fresh));
   }
   const bool healthy = sys.master().state() == MasterState::kOperational && fb.all_fresh;
+  std::printf("cpu %.3f us per cycle (thread CPU time, incl. two clock reads)\n",
+              1e6 * cpu_s / cycles);
   std::printf("cycles %d  digest %016llx  frames %llu  %s\n", cycles,
               static_cast<unsigned long long>(h),
               static_cast<unsigned long long>(sys.bus().frames_sent()),
