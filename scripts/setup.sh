@@ -10,10 +10,11 @@ PKGS=(
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
   can-utils iproute2 clang libfuzzer-14-dev libclang-rt-14-dev
   libasan8 libubsan1 libtsan2
-  libzstd-dev zstd
+  libzstd-dev zstd valgrind
   libpng-dev chromium ffmpeg
   python3 python3-distributed python3-numpy python3-scipy python3-pandas python3-matplotlib python3-yaml
 )
+# valgrind: tests/drives/callgrind_cycle.sh (instructions per CANopen cycle, issue 13).
 # python3-*: `rapr sweep` (scripts/rapr-sweep, hil/sweep): Dask distributed, the analysis and its plots.
 # libclang-rt-14-dev: clang's ASan/UBSan runtimes for the fuzzers (scripts/fuzz.sh); libasan8,
 # libubsan1, libtsan2: gcc-12's sanitizer runtimes (scripts/sanitize.sh).
