@@ -1,5 +1,5 @@
-// Fault injection for a scenario's `faults:` list (fault_spec.h), in the in-process run. Each
-// fault acts where the real one would:
+// Fault injection for a scenario's `faults:` list (fault_spec.h), in the in-process run and (see
+// below) in the split processes. Each fault acts where the real one would:
 //
 //   fault                      where (never a special case in the controller)
 //   drive_fault                the drive's OD 0x2F00 (what an SDO download of it does): the drive's

@@ -18,6 +18,11 @@
 // EMCY 0x8100 and applies zero torque -- logs them and exits kExitPeerLost; the controller runs
 // master cycles without TPDOs -- the master quick-stops every drive (kSafeStop, "TPDO missing")
 // after max_missed_tpdo_cycles + 1 = 3 cycles -- logs them and exits kExitPeerLost.
+//
+// Faults (a scenario's `faults:`, lockstep, three buses for the wire faults): the plant injects the
+// drive-side and plant faults, the controller the overrun and NaN targets, and each side's sending
+// endpoints go through bus::FaultTransport (hil/sim/faults.h has the split of the list); each side
+// writes its half of the fault metrics next to its log (split_faults.h).
 #pragma once
 
 #include <cstdint>
