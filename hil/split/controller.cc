@@ -284,7 +284,7 @@ SplitResult RunController(const SplitOptions& opt) {
 
   if (opt.realtime) driver.StartRealtime(sim::Session::TotalTicks(sc));
   std::string le;
-  detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
+  detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le, opt.controller_observers);
   if (rec) {
     const std::string we =
         rec->Write((std::filesystem::path(opt.out_dir) / kControllerFaultFile).string());

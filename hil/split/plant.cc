@@ -246,7 +246,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
   if (!opt.quiet) std::fprintf(stderr, "plant: booted in %u cycles, stepping\n", driver.cycle());
 
   std::string le;
-  const sim::SessionResult sr = detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le);
+  const sim::SessionResult sr =
+      detail::RunSide(sc, &driver, &log, driver.loss(), &res, &le, opt.plant_observers);
   if (rec) {
     const std::string we =
         rec->Write((std::filesystem::path(opt.out_dir) / kPlantFaultFile).string());

@@ -109,9 +109,11 @@ struct PeerLoss {
 /// and loss figures. @return the session's result; *log_error is set when the log failed.
 inline sim::SessionResult RunSide(const sim::Scenario& sc, sim::TickDriver* driver,
                                   sim::RunLog* log, const PeerLoss& loss, SplitResult* res,
-                                  std::string* log_error) {
+                                  std::string* log_error,
+                                  const std::vector<sim::SessionObserver*>& observers = {}) {
   sim::Session session(sc, driver);
   session.AddObserver(log);
+  for (sim::SessionObserver* o : observers) session.AddObserver(o);
   const sim::SessionResult sr = session.Run(sim::SessionOptions{});
   res->ticks = sr.ticks;
   log->Close(log_error);

@@ -31,6 +31,7 @@
 
 #include "hil/bus/bus_spec.h"
 #include "hil/exit_codes.h"
+#include "hil/sim/session.h"
 #include "hil/time/realtime.h"
 
 namespace rapr::split {
@@ -49,6 +50,9 @@ struct SplitOptions {
   bool realtime = false;         ///< 2 kHz absolute deadlines (controller), SYNC-driven plant
   bool quiet = false;
   bus::InProcessHub* hub = nullptr;  ///< inproc buses (both sides in one process)
+  /// More observers of the plant's / the controller's session (tests: allocation counting on the
+  /// side's thread). Not owned.
+  std::vector<sim::SessionObserver*> plant_observers, controller_observers;
 };
 
 struct SplitResult {

@@ -20,6 +20,7 @@
 #include "hil/split/log_compare.h"
 #include "hil/split/split_faults.h"
 #include "hil/split/split_run.h"
+#include "tests/common/alloc_counter.h"
 
 extern char** environ;
 
@@ -104,6 +105,16 @@ void RequireFaultSeen(const std::string& name, const InProcess& ref) {
   }
 }
 
+// Counts the side's thread's heap allocations from its 10th tick to its last.
+struct TickAllocations final : rapr::sim::SessionObserver {
+  void OnTick(rapr::sim::Session&, const rapr::sim::TickRow& r) noexcept override {
+    if (r.tick == 10) at10 = rapr::test::ThreadAllocationCount();
+    if (r.tick >= 10) last = rapr::test::ThreadAllocationCount();
+    ticks = r.tick;
+  }
+  uint64_t at10 = 0, last = 0, ticks = 0;
+};
+
 pid_t Spawn(std::vector<std::string> args) {
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -173,10 +184,18 @@ TEST_CASE("split faults: the pair (in-process buses) injects each side's faults 
     o.source_dir = kSrc;
     o.out_dir = FaultDir(name + "-pair");
     o.quiet = true;
+    TickAllocations plant_allocs, controller_allocs;
+    o.plant_observers = {&plant_allocs};
+    o.controller_observers = {&controller_allocs};
     const rapr::split::SplitResult r = rapr::split::RunInProcessPair(o);
     INFO(name << ": " << r.message);
     REQUIRE(r.exit_code == 0);
     RequireSplitEqual(name, o.out_dir, ref);
+    // Each side's tick, with its faults injected, allocates nothing.
+    CHECK(plant_allocs.ticks == 2000);
+    CHECK(controller_allocs.ticks == 2000);
+    CHECK(plant_allocs.last - plant_allocs.at10 == 0);
+    CHECK(controller_allocs.last - controller_allocs.at10 == 0);
   }
 }
 
