@@ -20,33 +20,6 @@ using robot::Vector3d;
 using robot::Vector6d;
 using robot::Vector9d;
 
-struct Desired {
-  Pose pose;
-  Vector6d twist = Vector6d::Zero();  // [v; w], base frame
-  Vector6d accel = Vector6d::Zero();
-};
-
-// Quintic 0 -> 1 over T: s, s', s''.
-void Quintic(double t, double T, double* s, double* sd, double* sdd) {
-  double x = std::min(std::max(t / T, 0.0), 1.0);
-  *s = x * x * x * (10 - 15 * x + 6 * x * x);
-  *sd = (t < 0 || t > T) ? 0 : 30 * x * x * (1 - x) * (1 - x) / T;
-  *sdd = (t < 0 || t > T) ? 0 : 60 * x * (1 - x) * (1 - 2 * x) / (T * T);
-}
-
-Desired Interpolate(const Pose& a, const Pose& b, double t, double T) {
-  double s, sd, sdd;
-  Quintic(t, T, &s, &sd, &sdd);
-  Eigen::AngleAxisd aa(b.R_WB * a.R_WB.transpose());
-  Desired des;
-  Vector3d dp = b.p_WP_W - a.p_WP_W;
-  des.pose.p_WP_W = a.p_WP_W + s * dp;
-  des.pose.R_WB = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * a.R_WB;
-  des.twist << sd * dp, sd * aa.angle() * aa.axis();
-  des.accel << sdd * dp, sdd * aa.angle() * aa.axis();
-  return des;
-}
-
 // This thread's CPU time: on a shared machine the time a step is descheduled does not count.
 double ThreadCpuSeconds() {
   timespec ts;
@@ -55,6 +28,43 @@ double ThreadCpuSeconds() {
 }
 
 }  // namespace
+
+DesiredMotion QuinticMove(const Pose& a, const Pose& b, double t, double T) {
+  // Quintic 0 -> 1 over T: s, s', s''.
+  const double x = std::min(std::max(t / T, 0.0), 1.0);
+  const double s = x * x * x * (10 - 15 * x + 6 * x * x);
+  const double sd = (t < 0 || t > T) ? 0 : 30 * x * x * (1 - x) * (1 - x) / T;
+  const double sdd = (t < 0 || t > T) ? 0 : 60 * x * (1 - x) * (1 - 2 * x) / (T * T);
+  const Eigen::AngleAxisd aa(b.R_WB * a.R_WB.transpose());
+  DesiredMotion des;
+  const Vector3d dp = b.p_WP_W - a.p_WP_W;
+  des.pose.p_WP_W = a.p_WP_W + s * dp;
+  des.pose.R_WB = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * a.R_WB;
+  des.twist << sd * dp, sd * aa.angle() * aa.axis();
+  des.accel << sdd * dp, sdd * aa.angle() * aa.axis();
+  return des;
+}
+
+ComputedTorqueTracker::ComputedTorqueTracker(const robot::RobotDescription& D) : kin_(D), dyn_(D) {}
+
+bool ComputedTorqueTracker::Torque(const DesiredMotion& des, const Vector9d& q,
+                                   const Vector9d& qdot, Vector9d* tau) const {
+  Vector9d qd;
+  if (kin_.InverseKinematics(des.pose, &qd) != robot::IkStatus::kOk) return false;
+  robot::KinematicState st;
+  kin_.Evaluate(des.pose, qd, &st);
+  if (!st.valid) return false;
+  Matrix96d Jdot;
+  kin_.JacobianDerivative(st, des.twist, &Jdot);
+  robot::DynamicsTerms terms;
+  dyn_.Compute(st, des.twist, Jdot, robot::DynamicsOptions{}, &terms);
+  const Vector6d u = terms.M * des.accel + terms.C * des.twist + terms.g;
+  const Eigen::LLT<robot::Matrix6d> llt(st.J.transpose() * st.J);
+  if (llt.info() != Eigen::Success) return false;
+  *tau =
+      st.J * llt.solve(u) + kp_Nm_per_rad * (qd - q) + kd_Nms_per_rad * (st.J * des.twist - qdot);
+  return true;
+}
 
 MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m, mjData* d) {
   MotionStudyResult r;
@@ -86,9 +96,8 @@ MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m
     for (int k = 0; k < 9; ++k) v[k] = d->qvel[dadr[k]];
     return v;
   };
-  robot::RobotKinematics kin(D);
-  robot::RobotDynamics dyn(D);
-  const double kp_Nm_per_rad = 3000, kd_Nms_per_rad = 12;
+  const ComputedTorqueTracker tracker(D);
+  const robot::RobotKinematics& kin = tracker.kinematics();
   struct Seg {
     Vector3d to;
     double T;
@@ -107,24 +116,10 @@ MotionStudyResult Run2gMotion(const robot::RobotDescription& D, const mjModel* m
     Pose to = home;
     to.p_WP_W = home.p_WP_W + sg.to;
     for (double t = 0; t < sg.T + 0.02; t += dt) {
-      const Desired des = Interpolate(from, to, t, sg.T);
+      const DesiredMotion des = QuinticMove(from, to, t, sg.T);
       r.peak_acc_cmd_mps2 = std::max(r.peak_acc_cmd_mps2, des.accel.head<3>().norm());
-      // Computed torque + joint PD about the IK.
-      Vector9d qd;
-      if (kin.InverseKinematics(des.pose, &qd) != robot::IkStatus::kOk) return r.ok = false, r;
-      robot::KinematicState st;
-      kin.Evaluate(des.pose, qd, &st);
-      if (!st.valid) return r.ok = false, r;
-      Matrix96d Jdot;
-      kin.JacobianDerivative(st, des.twist, &Jdot);
-      robot::DynamicsTerms terms;
-      dyn.Compute(st, des.twist, Jdot, robot::DynamicsOptions{}, &terms);
-      const Vector6d u = terms.M * des.accel + terms.C * des.twist + terms.g;
-      const Eigen::LLT<robot::Matrix6d> llt(st.J.transpose() * st.J);
-      if (llt.info() != Eigen::Success) return r.ok = false, r;
-      const Vector9d tau_ff = st.J * llt.solve(u);
-      const Vector9d tau =
-          tau_ff + kp_Nm_per_rad * (qd - q()) + kd_Nms_per_rad * (st.J * des.twist - qdot());
+      Vector9d tau;
+      if (!tracker.Torque(des, q(), qdot(), &tau)) return r.ok = false, r;
       for (int k = 0; k < 9; ++k) {
         d->ctrl[act[k]] = tau[k];
         if (k == 8) r.ctrl.insert(r.ctrl.end(), d->ctrl, d->ctrl + m->nu);

@@ -10,9 +10,38 @@
 
 #include <vector>
 
+#include "plugin/robot/dynamics.h"
+#include "plugin/robot/kinematics.h"
 #include "plugin/robot/robot_description.h"
 
 namespace rapr::scene {
+
+/// A desired platform state: pose, twist V_WP_W = [v; w] and its rate, both in the base frame.
+struct DesiredMotion {
+  robot::Pose pose;
+  robot::Vector6d twist = robot::Vector6d::Zero();
+  robot::Vector6d accel = robot::Vector6d::Zero();
+};
+
+/// Quintic point-to-point motion from `a` to `b` over T seconds, at time t (clamped to [0, T]): the
+/// position along the line, the rotation about the fixed axis of R_b R_a^T.
+DesiredMotion QuinticMove(const robot::Pose& a, const robot::Pose& b, double t, double T);
+
+/// The model's computed torque tau_ff = J (J^T J)^-1 (M a + C t + g) (eq. 18 with W = I, tau0 = 0)
+/// plus a stiff joint PD about the model's IK of the desired pose. Allocation-free per call.
+class ComputedTorqueTracker {
+ public:
+  explicit ComputedTorqueTracker(const robot::RobotDescription& description);
+  /// @return false when the IK, the kinematic state or J^T J fails at the desired pose.
+  bool Torque(const DesiredMotion& des, const robot::Vector9d& q_rad,
+              const robot::Vector9d& qdot_rad_per_s, robot::Vector9d* tau_Nm) const;
+  const robot::RobotKinematics& kinematics() const { return kin_; }
+  double kp_Nm_per_rad = 3000, kd_Nms_per_rad = 12;
+
+ private:
+  robot::RobotKinematics kin_;
+  robot::RobotDynamics dyn_;
+};
 
 struct MotionStudyResult {
   double peak_acc_cmd_mps2 = 0;  ///< commanded peak platform acceleration

@@ -93,7 +93,8 @@ struct Sim {
   }
   Pose platform_pose() const {
     Pose p;
-    p.p_WP_W = Vector3d(d->xpos[3 * platform], d->xpos[3 * platform + 1], d->xpos[3 * platform + 2]);
+    p.p_WP_W =
+        Vector3d(d->xpos[3 * platform], d->xpos[3 * platform + 1], d->xpos[3 * platform + 2]);
     const mjtNum* q = d->xquat + 4 * platform;
     p.R_WB = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
     return p;
@@ -114,43 +115,13 @@ std::pair<double, double> FkError(const robot::RobotKinematics& kin, const Sim& 
   return PoseError(fk, s.platform_pose());
 }
 
-// A desired platform state.
-struct Desired {
-  Pose pose;
-  Vector6d twist = Vector6d::Zero();   // [v; w], base frame
-  Vector6d accel = Vector6d::Zero();
-};
-
-// Quintic 0 -> 1 over T: s, s', s''.
-void Quintic(double t, double T, double* s, double* sd, double* sdd) {
-  double x = std::min(std::max(t / T, 0.0), 1.0);
-  *s = x * x * x * (10 - 15 * x + 6 * x * x);
-  *sd = (t < 0 || t > T) ? 0 : 30 * x * x * (1 - x) * (1 - x) / T;
-  *sdd = (t < 0 || t > T) ? 0 : 60 * x * (1 - x) * (1 - 2 * x) / (T * T);
-}
-
-// Computed-torque feed-forward of the model (tau = T (M a + C t + g), eq. 18 with W = I) plus a stiff
-// joint-space PD about the model's IK of the desired pose. Returns false when the IK fails.
+// The model's computed torque plus a stiff joint PD (scene::ComputedTorqueTracker) into ctrl.
 struct Tracker {
-  robot::RobotKinematics kin{Desc()};
-  robot::RobotDynamics dyn{Desc()};
-  control::TorqueDistribution dist;
-  double kp_Nm_per_rad = 3000, kd_Nms_per_rad = 12;
-  bool Apply(const Desired& des, Sim* s) {
-    Vector9d qd;
-    if (kin.InverseKinematics(des.pose, &qd) != robot::IkStatus::kOk) return false;
-    robot::KinematicState st;
-    kin.Evaluate(des.pose, qd, &st);
-    if (!st.valid) return false;
-    Matrix96d Jdot;
-    kin.JacobianDerivative(st, des.twist, &Jdot);
-    robot::DynamicsTerms terms;
-    dyn.Compute(st, des.twist, Jdot, robot::DynamicsOptions{}, &terms);
-    Vector6d u = terms.M * des.accel + terms.C * des.twist + terms.g;
-    Vector9d tau_ff;
-    if (!dist.Distribute(st.J, u, Vector9d::Zero(), &tau_ff)) return false;
-    Vector9d qdot_d = st.J * des.twist;
-    Vector9d tau = tau_ff + kp_Nm_per_rad * (qd - s->q()) + kd_Nms_per_rad * (qdot_d - s->qdot());
+  scene::ComputedTorqueTracker ct{Desc()};
+  const robot::RobotKinematics& kin = ct.kinematics();
+  bool Apply(const scene::DesiredMotion& des, Sim* s) {
+    Vector9d tau;
+    if (!ct.Torque(des, s->q(), s->qdot(), &tau)) return false;
     for (int k = 0; k < 9; ++k) s->d->ctrl[k] = tau[k];
     return true;
   }
@@ -165,27 +136,13 @@ Pose Offset(const Pose& home, const Vector3d& dp, const Vector3d& axis, double a
   return p;
 }
 
-// Smooth (quintic) motion from a to b over T, the rotation about a fixed axis.
-Desired Interpolate(const Pose& a, const Pose& b, double t, double T) {
-  double s, sd, sdd;
-  Quintic(t, T, &s, &sd, &sdd);
-  Eigen::AngleAxisd aa(b.R_WB * a.R_WB.transpose());
-  Desired des;
-  Vector3d dp = b.p_WP_W - a.p_WP_W;
-  des.pose.p_WP_W = a.p_WP_W + s * dp;
-  des.pose.R_WB = Eigen::AngleAxisd(s * aa.angle(), aa.axis()).toRotationMatrix() * a.R_WB;
-  des.twist << sd * dp, sd * aa.angle() * aa.axis();
-  des.accel << sdd * dp, sdd * aa.angle() * aa.axis();
-  return des;
-}
-
 }  // namespace
 
 TEST_CASE("the committed scene equals the generator's output", "[scene]") {
   const std::string xml = scene::GenerateMjcf(Desc(), scene::SceneOptions{});
   const std::string committed = ReadFile(kSceneFile);
   INFO("scenes/rapr9.xml differs from the generator at line " << FirstDifferentLine(committed, xml)
-       << "; regenerate with `rapr scene`");
+                                                              << "; regenerate with `rapr scene`");
   CHECK(committed == xml);
   // Deterministic, and sensitive to the robot file (the check above can fail).
   CHECK(scene::GenerateMjcf(Desc(), scene::SceneOptions{}) == xml);
@@ -194,7 +151,8 @@ TEST_CASE("the committed scene equals the generator's output", "[scene]") {
   CHECK(scene::GenerateMjcf(other, scene::SceneOptions{}) != xml);
 }
 
-TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names and values", "[scene]") {
+TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names and values",
+          "[scene]") {
   const auto& D = Desc();
   Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
   const mjModel* m = s.m;
@@ -235,9 +193,11 @@ TEST_CASE("the scene loads in MuJoCo assembled at home with the contract's names
   int damped = 0;
   for (int v = 0; v < m->nv; ++v) damped += m->dof_damping[v] > 0 || m->dof_frictionloss[v] > 0;
   CHECK(damped == 9);
-  for (const char* b : {"platform", "handle", "leg1_distal", "leg2_rod2", "leg3_rod3", "leg1_crank1"})
+  for (const char* b :
+       {"platform", "handle", "leg1_distal", "leg2_rod2", "leg3_rod3", "leg1_crank1"})
     CHECK(mj_name2id(m, mjOBJ_BODY, b) >= 0);
-  for (const char* site : {"platform_com", "handle_ft"}) CHECK(mj_name2id(m, mjOBJ_SITE, site) >= 0);
+  for (const char* site : {"platform_com", "handle_ft"})
+    CHECK(mj_name2id(m, mjOBJ_SITE, site) >= 0);
   for (const char* cam : {"overview", "top"}) CHECK(mj_name2id(m, mjOBJ_CAMERA, cam) >= 0);
   // No in-step F/T sensors since issue 13 (the plant computes their reading: LeafSiteForceTorque).
   CHECK(m->nsensor == 0);
@@ -303,7 +263,7 @@ TEST_CASE("MuJoCo's platform pose equals the model's FK of the nine joint angles
   for (const Pose& to : targets) {
     const double T = 0.6, hold = 0.3;
     for (double t = 0; t < T + hold; t += s.m->opt.timestep) {
-      REQUIRE(tr.Apply(Interpolate(from, to, t, T), &s));
+      REQUIRE(tr.Apply(scene::QuinticMove(from, to, t, T), &s));
       mj_step(s.m, s.d);
       mj_kinematics(s.m, s.d);  // mj_step leaves xpos at the pre-integration qpos
       auto [dp, dr] = FkError(tr.kin, s);
@@ -315,9 +275,10 @@ TEST_CASE("MuJoCo's platform pose equals the model's FK of the nine joint angles
     final_target_dp = std::max(final_target_dp, PoseError(s.platform_pose(), to).first);
     from = to;
   }
-  std::printf("[scene] FK vs MuJoCo over 5 poses: max %.4g mm, %.4g mrad; closure max %.4g mm; "
-              "pose reached within %.3g mm\n",
-              max_dp * 1e3, max_dr * 1e3, max_closure * 1e3, final_target_dp * 1e3);
+  std::printf(
+      "[scene] FK vs MuJoCo over 5 poses: max %.4g mm, %.4g mrad; closure max %.4g mm; "
+      "pose reached within %.3g mm\n",
+      max_dp * 1e3, max_dr * 1e3, max_closure * 1e3, final_target_dp * 1e3);
   CHECK(final_target_dp < 2e-3);
   CHECK(max_dp < 1e-4);
   CHECK(max_dr < 1e-3);
@@ -330,14 +291,15 @@ TEST_CASE("closure violation stays below 2 um during a 2g motion at dt = 0.5 ms"
   Sim s(scene::GenerateMjcf(Desc(), scene::SceneOptions{}));
   REQUIRE(s.m->opt.timestep == Approx(0.0005));
   MotionResult r = Run2gMotion(s);
-  std::printf("[scene] 2g motion: commanded peak %.3g g, measured peak %.3g g (5 ms mean), peak |tau| "
-              "%.3g Nm, closure max %.4g mm, FK vs MuJoCo max %.4g mm / %.4g mrad, mj_step %.1f us\n",
-              r.peak_acc_cmd_mps2 / 9.81, r.peak_acc_mps2 / 9.81, r.peak_tau_Nm, r.max_closure_m * 1e3,
-              r.max_fk_dp_m * 1e3, r.max_fk_dr_rad * 1e3, r.step_us);
+  std::printf(
+      "[scene] 2g motion: commanded peak %.3g g, measured peak %.3g g (5 ms mean), peak |tau| "
+      "%.3g Nm, closure max %.4g mm, FK vs MuJoCo max %.4g mm / %.4g mrad, mj_step %.1f us\n",
+      r.peak_acc_cmd_mps2 / 9.81, r.peak_acc_mps2 / 9.81, r.peak_tau_Nm, r.max_closure_m * 1e3,
+      r.max_fk_dp_m * 1e3, r.max_fk_dr_rad * 1e3, r.step_us);
   REQUIRE(r.ok);
   CHECK(r.peak_acc_cmd_mps2 >= 2 * 9.81);
-  CHECK(r.peak_acc_mps2 >= 2 * 9.81);   // the plant really moved at 2g
-  CHECK(r.max_closure_m < 2e-6);  // issue 13: closures <= 2 um at 2 g
+  CHECK(r.peak_acc_mps2 >= 2 * 9.81);  // the plant really moved at 2g
+  CHECK(r.max_closure_m < 2e-6);       // issue 13: closures <= 2 um at 2 g
   CHECK(r.max_fk_dp_m < 1e-4);
   CHECK(r.max_fk_dr_rad < 1e-3);
 }
@@ -354,16 +316,67 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
     double timestep = 0.0005;
   };
   const std::vector<Variant> variants = {
-      {"MuJoCo defaults (0.02 1 / 0.9 0.95 0.001), Newton, sparse", 0.02, 1, {0.9, 0.95, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
-      {"solref 0.005 1, solimp 0.99 0.999, Newton, sparse", 0.005, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
-      {"chosen: solref 0.001 1, solimp 0.99 0.999, Newton, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE},
-      {"chosen but tolerance 1e-8", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-8},
-      {"solref 0.001 1, solimp 0.99 0.999, Newton, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_DENSE},
-      {"solref 0.001 1, solimp 0.99 0.999, CG, sparse", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_CG, mjJAC_SPARSE},
-      {"solref 0.001 1, solimp 0.99 0.999, PGS, dense", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_PGS, mjJAC_DENSE},
-      // refsafe: at dt = 1 ms MuJoCo raises timeconst to 2 dt, so these two rows should be identical.
-      {"dt 1 ms, solref 0.001 1 (refsafe -> 0.002)", 0.001, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-10, 0.001},
-      {"dt 1 ms, solref 0.002 1", 0.002, 1, {0.99, 0.999, 0.001, 0.5, 2}, mjSOL_NEWTON, mjJAC_SPARSE, 1e-10, 0.001},
+      {"MuJoCo defaults (0.02 1 / 0.9 0.95 0.001), Newton, sparse",
+       0.02,
+       1,
+       {0.9, 0.95, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE},
+      {"solref 0.005 1, solimp 0.99 0.999, Newton, sparse",
+       0.005,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE},
+      {"chosen: solref 0.001 1, solimp 0.99 0.999, Newton, sparse",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE},
+      {"chosen but tolerance 1e-8",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE,
+       1e-8},
+      {"solref 0.001 1, solimp 0.99 0.999, Newton, dense",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_DENSE},
+      {"solref 0.001 1, solimp 0.99 0.999, CG, sparse",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_CG,
+       mjJAC_SPARSE},
+      {"solref 0.001 1, solimp 0.99 0.999, PGS, dense",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_PGS,
+       mjJAC_DENSE},
+      // refsafe: at dt = 1 ms MuJoCo raises timeconst to 2 dt, so these two rows should be
+      // identical.
+      {"dt 1 ms, solref 0.001 1 (refsafe -> 0.002)",
+       0.001,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE,
+       1e-10,
+       0.001},
+      {"dt 1 ms, solref 0.002 1",
+       0.002,
+       1,
+       {0.99, 0.999, 0.001, 0.5, 2},
+       mjSOL_NEWTON,
+       mjJAC_SPARSE,
+       1e-10,
+       0.001},
   };
   for (const Variant& v : variants) {
     scene::SceneOptions o;
@@ -380,9 +393,11 @@ TEST_CASE("solver study: closure violation and mj_step cost under the 2g motion"
       MotionResult r = Run2gMotion(s);
       if (rep == 0 || r.step_us < best.step_us) best = r;
     }
-    std::printf("[study] %-60s closure max %8.4f mm  FK %8.4f mm %7.4f mrad  mj_step %6.1f us  %4.1f iter  %s\n", v.name,
-                best.max_closure_m * 1e3, best.max_fk_dp_m * 1e3, best.max_fk_dr_rad * 1e3, best.step_us,
-                best.mean_solver_iter, best.ok ? "" : "(FAILED: NaN or IK failure)");
+    std::printf(
+        "[study] %-60s closure max %8.4f mm  FK %8.4f mm %7.4f mrad  mj_step %6.1f us  %4.1f iter  "
+        "%s\n",
+        v.name, best.max_closure_m * 1e3, best.max_fk_dp_m * 1e3, best.max_fk_dr_rad * 1e3,
+        best.step_us, best.mean_solver_iter, best.ok ? "" : "(FAILED: NaN or IK failure)");
   }
   SUCCEED();
 }
@@ -410,7 +425,7 @@ TEST_CASE("ball-mounted and freejoint platforms: same forced dynamics, both asse
   const Pose to = Offset(home, Vector3d(0.03, -0.02, 0.02), Vector3d(1, 0, 1), 10 * M_PI / 180);
   double max_dp = 0, max_dr = 0, max_dq = 0, travel = 0;
   for (double t = 0; t < 0.4; t += a.m->opt.timestep) {
-    REQUIRE(tr.Apply(Interpolate(home, to, t, 0.3), &a));
+    REQUIRE(tr.Apply(scene::QuinticMove(home, to, t, 0.3), &a));
     for (int k = 0; k < 9; ++k) b.d->ctrl[k] = a.d->ctrl[k];
     mj_step(a.m, a.d);
     mj_step(b.m, b.d);
@@ -422,9 +437,10 @@ TEST_CASE("ball-mounted and freejoint platforms: same forced dynamics, both asse
     max_dq = std::max(max_dq, (a.q() - b.q()).cwiseAbs().maxCoeff());
     travel = std::max(travel, (a.platform_pose().p_WP_W - home.p_WP_W).norm());
   }
-  std::printf("[scene] freejoint vs ball mount, same torques open loop over 0.4 s: platform %.4g um "
-              "/ %.4g urad apart, joints %.4g urad (travel %.3g mm)\n",
-              max_dp * 1e6, max_dr * 1e6, max_dq * 1e6, travel * 1e3);
+  std::printf(
+      "[scene] freejoint vs ball mount, same torques open loop over 0.4 s: platform %.4g um "
+      "/ %.4g urad apart, joints %.4g urad (travel %.3g mm)\n",
+      max_dp * 1e6, max_dr * 1e6, max_dq * 1e6, travel * 1e3);
   CHECK(travel > 0.03);  // it moved
   CHECK(max_dp < 20e-6);
   CHECK(max_dr < 200e-6);
@@ -461,7 +477,7 @@ TEST_CASE("the handle's F/T and the platform's cacc computed after the step equa
     double worst_ft = 0, peak_ft = 0, worst_acc = 0, peak_acc = 0;
     std::vector<mjtNum> cacc(6 * s.m->nbody);
     for (double time = 0; time < 0.2; time += s.m->opt.timestep) {
-      REQUIRE(tr.Apply(Interpolate(home, to, time, 0.15), &s));
+      REQUIRE(tr.Apply(scene::QuinticMove(home, to, time, 0.15), &s));
       mjtNum* xfrc = s.d->xfrc_applied + 6 * handle;
       for (int k = 0; k < 6; ++k) xfrc[k] = (k < 3 ? 4.0 : 0.3) * std::sin(40 * time + k);
       std::vector<mjtNum> qvel_step(s.d->qvel, s.d->qvel + s.m->nv);
@@ -493,7 +509,8 @@ TEST_CASE("the handle's F/T and the platform's cacc computed after the step equa
   }
 }
 
-TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses and COMs agree)", "[scene]") {
+TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses and COMs agree)",
+          "[scene]") {
   const auto& D = Desc();
   Sim s(scene::GenerateMjcf(D, scene::SceneOptions{}));
   for (int v = 0; v < s.m->nv; ++v) s.m->dof_frictionloss[v] = 0;  // statics without stiction
@@ -509,7 +526,7 @@ TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses
   Vector9d tau;
   control::TorqueDistribution dist;
   REQUIRE(dist.Distribute(st.J, terms.g, Vector9d::Zero(), &tau));
-  CHECK(tau[0] == Approx(0.561418816).epsilon(1e-6));   // scenes/robot/README.md check values
+  CHECK(tau[0] == Approx(0.561418816).epsilon(1e-6));  // scenes/robot/README.md check values
   CHECK(tau[1] == Approx(0.667311237).epsilon(1e-6));
   CHECK(tau[2] == Approx(0.649061171).epsilon(1e-6));
   // The closures are soft (impedance 0.99 at zero violation), so MuJoCo's instantaneous qacc is not
@@ -535,8 +552,10 @@ TEST_CASE("the model's holding torques hold MuJoCo's robot still at home (masses
   Vector9d tau_platform_only;
   REQUIRE(dist.Distribute(st.J, terms.g, Vector9d::Zero(), &tau_platform_only));
   auto [dp0, dr0] = hold(tau_platform_only, nullptr);
-  std::printf("[scene] held 0.3 s by the model's tau (no friction): drift %.4g mm %.4g mrad; without "
-              "the links in g: %.4g mm\n", dp * 1e3, dr * 1e3, dp0 * 1e3);
+  std::printf(
+      "[scene] held 0.3 s by the model's tau (no friction): drift %.4g mm %.4g mrad; without "
+      "the links in g: %.4g mm\n",
+      dp * 1e3, dr * 1e3, dp0 * 1e3);
   CHECK(dp < 0.1e-3);
   CHECK(dr < 1e-3);
   CHECK(dp0 > 10 * dp);
@@ -578,7 +597,7 @@ TEST_CASE("the generator rejects an unreachable home pose and bad options", "[sc
   d.home.p_WP_W.z() = 2.0;
   CHECK_THROWS_AS(scene::GenerateMjcf(d, scene::SceneOptions{}), scene::SceneError);
   scene::SceneOptions o;
-  o.timestep_s = 0.0003;   // 300 us x 1 is fine
+  o.timestep_s = 0.0003;  // 300 us x 1 is fine
   CHECK_NOTHROW(scene::GenerateMjcf(Desc(), o));
   o.timestep_s = 0.00033333;
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
@@ -607,8 +626,9 @@ TEST_CASE("the generator rejects an unreachable home pose and bad options", "[sc
   CHECK_THROWS_AS(scene::GenerateMjcf(Desc(), o), scene::SceneError);
 }
 
-TEST_CASE("an as-built robot file gives per-joint friction and a payload body, nominal bytes unchanged",
-          "[scene]") {
+TEST_CASE(
+    "an as-built robot file gives per-joint friction and a payload body, nominal bytes unchanged",
+    "[scene]") {
   const auto D = robot::LoadRobotDescription(kSource + "/scenes/robot/asbuilt/rapr9_asbuilt.yaml");
   REQUIRE(D.payload.present);
   REQUIRE(robot::HasPerJointFriction(D));
