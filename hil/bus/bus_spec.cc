@@ -45,8 +45,26 @@ BusSpec ParseBusSpec(const std::string& text) {
         } else if (k == "partition") {
           if (v.empty()) throw BusError("bus '" + text + "': empty partition");
           s.dds.partition = v;
+        } else if (k == "framespersample") {
+          char* end = nullptr;
+          const long n = std::strtol(v.c_str(), &end, 10);
+          if (v.empty() || *end != '\0' || n < 1 || n > 64)
+            throw BusError("bus '" + text + "': framespersample '" + v +
+                           "' is not an integer in 1..64");
+          s.dds.frames_per_sample = static_cast<uint32_t>(n);
+        } else if (k == "recvprio") {
+          char* end = nullptr;
+          const long n = std::strtol(v.c_str(), &end, 10);
+          if (v.empty() || *end != '\0' || n < 0 || n > 99)
+            throw BusError("bus '" + text + "': recvprio '" + v + "' is not an integer in 0..99");
+          s.dds.recv_priority = static_cast<int>(n);
+        } else if (k == "writebatch") {
+          if (v != "0" && v != "1")
+            throw BusError("bus '" + text + "': writebatch '" + v + "' is not 0 or 1");
+          s.dds.write_batch = v == "1";
         } else {
-          throw BusError("bus '" + text + "': unknown parameter '" + k + "' (domain, partition)");
+          throw BusError("bus '" + text + "': unknown parameter '" + k +
+                         "' (domain, partition, framespersample, writebatch, recvprio)");
         }
         if (amp == std::string::npos) break;
         pos = amp + 1;
@@ -68,7 +86,12 @@ std::string ToString(const BusSpec& s) {
       return "socketcan:" + s.bus;
     case BusSpec::Kind::kDds:
       return "dds:" + s.bus + "?domain=" + std::to_string(s.dds.domain_id) +
-             "&partition=" + s.dds.partition;
+             "&partition=" + s.dds.partition +
+             (s.dds.frames_per_sample == 64
+                  ? ""
+                  : "&framespersample=" + std::to_string(s.dds.frames_per_sample)) +
+             (s.dds.write_batch ? "" : "&writebatch=0") +
+             (s.dds.recv_priority ? "&recvprio=" + std::to_string(s.dds.recv_priority) : "");
   }
   return "?";
 }

@@ -1,7 +1,8 @@
 // Cyclone DDS topics and QoS of the rapr-bench bus, and why.
 //
 // Topics (names the ROS 2 way: "rt/" prefix = a ROS 2 topic; types rapr_msgs::msg::dds_::<T>_):
-//   rt/rapr/<bus>/can_frames      CanFrame_      every frame of bus <bus>, mirroring SocketCAN
+//   rt/rapr/<bus>/can_frames      CanFrames_     every frame of bus <bus>, mirroring SocketCAN; one
+//                                                sample = one sender's burst (one Transport::Send)
 //   rt/rapr/<bus>/drive_command   DriveCommand_  observers only: what the master commanded (6040h
 //   ...) rt/rapr/<bus>/drive_state     DriveState_    observers only: what each drive reported
 //   (6041h ...)
@@ -39,7 +40,21 @@ inline constexpr int32_t kFrameHistoryDepth = 1024;
 struct DdsOptions {
   uint32_t domain_id = 0;          ///< DDS domain; also CYCLONEDDS_URI selects the network config
   std::string partition = "rapr";  ///< publisher/subscriber partition
-  size_t batch = 64;               ///< samples per dds_take call (buffers preallocated at Open)
+  size_t batch = 16;               ///< samples per dds_take call (buffers preallocated at Open)
+  /// Frames per sample, 1..64 (kDdsFramesPerSample): a Send's span goes out as samples of up to
+  /// this many frames. 64 (default): one sample per burst. 1: one sample per frame, as before
+  /// (kept to measure the difference). Spec parameter `framespersample=N`.
+  uint32_t frames_per_sample = 64;
+  /// Cyclone write batching (Internal/WriteBatch): the samples of one Send go out as one RTPS
+  /// message (one UDP datagram). Process-wide in Cyclone 0.10 (dds_write_set_batch, which also
+  /// switches existing writers): the last endpoint opened decides, and every writer of ours flushes
+  /// after its writes (Send, DdsObserver::Publish). Spec parameter `writebatch=0|1`.
+  bool write_batch = true;
+  /// > 0: Open puts this process's Cyclone receive threads in SCHED_FIFO at this priority
+  /// (SetDdsReceiveThreadPriority; Open throws BusError when not permitted). 0: left as created
+  /// (they inherit the policy of the thread that created the process's first participant). Spec
+  /// parameter `recvprio=N`.
+  int recv_priority = 0;
 };
 
 /// "rt/rapr/<bus>/can_frames" etc.

@@ -12,10 +12,14 @@
 
 namespace rapr::bus {
 
-/// One endpoint (one DDS participant) on one bus. See Transport for the contract. Send uses
-/// dds_write (reliable, non-blocking); Receive uses dds_take into preallocated samples and applies
-/// the ReceiveConfig filters in software (after the take, so filtered frames cost a take but are
-/// not returned). Our code allocates nothing per cycle; Cyclone's C core uses malloc internally for
+/// Frames per DDS sample (the bound of CanFrames_::frames in rapr_bus.idl).
+inline constexpr uint32_t kDdsFramesPerSample = 64;
+
+/// One endpoint (one DDS participant) on one bus. See Transport for the contract. Send writes the
+/// span as one sample (CanFrames_, up to kDdsFramesPerSample frames each; dds_write, reliable,
+/// non-blocking) and flushes once; Receive uses dds_take into preallocated samples and applies the
+/// ReceiveConfig filters in software (after the take, so filtered frames cost a take but are not
+/// returned). Our code allocates nothing per cycle; Cyclone's C core uses malloc internally for
 /// serialised samples.
 class DdsTransport final : public Transport {
  public:
@@ -57,16 +61,31 @@ class DdsTransport final : public Transport {
   std::string topic_name_;
   uint32_t sender_id_ = 0;
   int32_t participant_ = 0, topic_ = 0, writer_ = 0, reader_ = 0, waitset_ = 0, readcond_ = 0;
-  std::vector<unsigned char> samples_;  // batch * sizeof(CanFrame_), opaque here
+  std::vector<unsigned char> samples_;   // batch * sizeof(CanFrames_), opaque here
+  std::vector<unsigned char> rx_elems_;  // their frame sequences' buffers
   std::vector<void*> sample_ptrs_;
-  std::vector<unsigned char> infos_;  // batch * sizeof(dds_sample_info_t)
+  std::vector<unsigned char> infos_;     // batch * sizeof(dds_sample_info_t)
+  std::vector<unsigned char> tx_elems_;  // kDdsFramesPerSample CanFrame_ for Send
+  // Accepted frames of the samples taken last, not yet returned by Receive.
+  std::vector<TimedFrame> pending_;
+  size_t pending_head_ = 0, pending_count_ = 0;
   FrameCallback callback_ = nullptr;
   void* callback_ctx_ = nullptr;
-  std::vector<TimedFrame> callback_frames_;  // batch, preallocated at Open
+  std::vector<TimedFrame> callback_frames_;  // kDdsFramesPerSample, preallocated at Open
   static void OnDataAvailable(int32_t reader, void* self) noexcept;
-  // Takes up to out.size() frames that pass the filters (the body of Receive).
-  size_t TakeFrames(int32_t reader, Span<TimedFrame> out) noexcept;
+  // Takes samples into pending_ until one yields accepted frames; returns pending_count_.
+  size_t TakeSamples() noexcept;
+  // The frames of one sample that pass the filters (not our own) into out; returns how many.
+  size_t Unpack(const void* sample, TimedFrame* out) noexcept;
 };
+
+/// Puts this process's Cyclone receive threads ("recv", "recvUC", "recvMC": they take the
+/// packets off the sockets and deliver them to the readers) in SCHED_FIFO at `priority` (0:
+/// SCHED_OTHER). Cyclone's XML can name only "recv" (Threads/Thread[@name=recv]; "recvUC" is
+/// rejected as an unknown thread), and its threads otherwise inherit the policy of the thread that
+/// created the first participant. Call after Open. Returns the number of threads changed, or -1
+/// with *why (e.g. EPERM).
+int SetDdsReceiveThreadPriority(int priority, std::string* why = nullptr);
 
 /// The decoded observer samples (rapr_msgs::msg::dds_::DriveCommand_ / DriveState_).
 struct DriveCommandSample {

@@ -2,6 +2,8 @@
 // the benchmarks run; read by the benchmarks that use them).
 #pragma once
 
+#include <cstdint>
+
 #include <string>
 
 namespace rapr::cli {
@@ -15,7 +17,9 @@ struct BenchOptions {
 };
 
 /// `rapr bench realtime --dds` (hil/cli/cmd_bench_realtime_dds.cc): 0 ok, 1 a run failed.
-int BenchRealtimeDds(int scale);
+/// `inproc_sync_to_feedback_p50_ns`: the in-process split pair's SYNC -> last feedback median of
+/// the same run (the baseline of the DDS figures; <= 0: none).
+int BenchRealtimeDds(int scale, int64_t inproc_sync_to_feedback_p50_ns = 0);
 
 inline BenchOptions& GetBenchOptions() {
   static BenchOptions o;

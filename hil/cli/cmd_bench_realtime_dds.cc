@@ -58,7 +58,7 @@ pid_t Burner() {
 
 }  // namespace
 
-int BenchRealtimeDds(int scale) {
+int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   if (!std::getenv("CYCLONEDDS_URI")) {
     const std::string xml = SourceDir() + "/hil/bus/cyclonedds-loopback.xml";
     if (std::filesystem::exists(xml)) setenv("CYCLONEDDS_URI", ("file://" + xml).c_str(), 1);
@@ -68,52 +68,85 @@ int BenchRealtimeDds(int scale) {
             << (std::getenv("CYCLONEDDS_URI") ? std::getenv("CYCLONEDDS_URI") : "(unset)")
             << " ==\n";
   const std::string scenario = SourceDir() + "/scenes/scenarios/canopen_accel_2g.yaml";
+  // The transport's levers, same run: "before" is one DDS sample (and one UDP datagram) per CAN
+  // frame, as up to this change; "now" is the default, one sample per burst (a Send: a cycle's
+  // frames on one bus) and write batching.
+  struct Variant {
+    const char* name;
+    const char* spec_params;
+  };
+  const Variant variants[] = {
+      {"before: one sample per frame, no write batching", "&framespersample=1&writebatch=0"},
+      {"now: one sample per burst (default)", ""}};
+  struct Row {
+    std::string what;
+    double miss_pct, p50_us, p99_us;
+    bool ok;
+  };
+  std::vector<Row> rows;
   int worst = 0;
   for (int loaded = 0; loaded < 2; ++loaded)
-    for (int rep = 0; rep < scale; ++rep) {
-      // A partition of our own: other DDS users on this machine do not see our frames.
-      const std::string part = "rtbench" + std::to_string(getpid()) + "_" + std::to_string(loaded) +
-                               "_" + std::to_string(rep);
-      std::vector<std::string> buses;
-      for (int b = 0; b < 3; ++b)
-        buses.push_back("dds:leg" + std::to_string(b) + "?partition=" + part);
-      const std::string out = "runs/bench-realtime-dds";
-      std::vector<std::string> args = {"rapr", "plant"};
-      for (const auto& b : buses) args.insert(args.end(), {"--bus", b});
-      args.insert(args.end(), {"--realtime", "--quiet", "--out", out, scenario});
-      std::vector<pid_t> burners;
-      if (loaded)
-        for (int k = 0; k < 2; ++k) burners.push_back(Burner());
-      const std::string load_before = LoadAverage();
-      const pid_t plant = Spawn(args);
-      split::SplitOptions o;
-      o.buses = buses;
-      o.scenario_file = scenario;
-      o.source_dir = SourceDir();
-      o.out_dir = out;
-      o.realtime = true;
-      o.quiet = true;
-      split::SplitResult r = split::RunController(o);
-      int status = 0;
-      waitpid(plant, &status, 0);
-      for (pid_t b : burners) {
-        kill(b, SIGKILL);
-        waitpid(b, nullptr, 0);
+    for (int rep = 0; rep < scale; ++rep)
+      for (int v = 0; v < 2; ++v) {
+        // A partition of our own: other DDS users on this machine do not see our frames.
+        const std::string part = "rtbench" + std::to_string(getpid()) + "_" +
+                                 std::to_string(loaded) + "_" + std::to_string(rep) + "_" +
+                                 std::to_string(v);
+        std::vector<std::string> buses;
+        for (int b = 0; b < 3; ++b)
+          buses.push_back("dds:leg" + std::to_string(b) + "?partition=" + part +
+                          variants[v].spec_params);
+        const std::string out = "runs/bench-realtime-dds";
+        std::vector<std::string> args = {"rapr", "plant"};
+        for (const auto& b : buses) args.insert(args.end(), {"--bus", b});
+        args.insert(args.end(), {"--realtime", "--quiet", "--out", out, scenario});
+        std::vector<pid_t> burners;
+        if (loaded)
+          for (int k = 0; k < 2; ++k) burners.push_back(Burner());
+        const std::string load_before = LoadAverage();
+        const pid_t plant = Spawn(args);
+        split::SplitOptions o;
+        o.buses = buses;
+        o.scenario_file = scenario;
+        o.source_dir = SourceDir();
+        o.out_dir = out;
+        o.realtime = true;
+        o.quiet = true;
+        split::SplitResult r = split::RunController(o);
+        int status = 0;
+        waitpid(plant, &status, 0);
+        for (pid_t b : burners) {
+          kill(b, SIGKILL);
+          waitpid(b, nullptr, 0);
+        }
+        const std::string what =
+            std::string(loaded ? "loaded (two busy loops added)" : "as the machine is") + ", " +
+            variants[v].name;
+        std::cout << "\n-- " << what << ", load average before " << load_before << ", "
+                  << scenario.substr(SourceDir().size() + 1) << " --\n"
+                  << r.rt.Format() << "controller: " << r.message << "\nplant exit "
+                  << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << "\n";
+        const double miss =
+            r.rt.cycles ? 100.0 * static_cast<double>(r.rt.deadline_misses) / r.rt.cycles : 100.0;
+        std::printf(
+            "deadline misses over DDS (%s): %.3f %% (target <= 0.1 %% when nothing else "
+            "loads the machine)\n",
+            what.c_str(), miss);
+        rows.push_back({what, miss, r.rt.sync_to_feedback_ns.Percentile(0.5) * 1e-3,
+                        r.rt.sync_to_feedback_ns.Percentile(0.99) * 1e-3, r.exit_code == 0});
+        if (r.exit_code != 0) worst = 1;
       }
-      std::cout << "\n-- "
-                << (loaded ? "loaded: two busy-looping processes added" : "as the machine is")
-                << ", load average before " << load_before << ", "
-                << scenario.substr(SourceDir().size() + 1) << " --\n"
-                << r.rt.Format() << "controller: " << r.message << "\nplant exit "
-                << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << "\n";
-      const double miss =
-          r.rt.cycles ? 100.0 * static_cast<double>(r.rt.deadline_misses) / r.rt.cycles : 100.0;
-      std::printf(
-          "deadline misses over DDS (%s): %.3f %% (target <= 0.1 %% when nothing else "
-          "loads the machine)\n",
-          loaded ? "loaded" : "as the machine is", miss);
-      if (r.exit_code != 0) worst = 1;
-    }
+  std::printf(
+      "\n== summary: SYNC -> last feedback over DDS vs the in-process split pair (p50 %.1f us, "
+      "same run) ==\n",
+      inproc_p50_ns * 1e-3);
+  for (const Row& w : rows) {
+    char ratio[32] = "n/a";
+    if (inproc_p50_ns > 0)
+      std::snprintf(ratio, sizeof ratio, "%.2fx", w.p50_us / (inproc_p50_ns * 1e-3));
+    std::printf("  %-72s p50 %7.1f us (%s in-process)  p99 %7.1f us  misses %7.3f %%%s\n",
+                w.what.c_str(), w.p50_us, ratio, w.p99_us, w.miss_pct, w.ok ? "" : "  (FAILED)");
+  }
   return worst;
 }
 

@@ -477,10 +477,15 @@ PingPong DdsListenerPingPong(const DdsOptions& o, int rounds) {
 }
 
 // ddsperf ping-pong (cyclonedds-tools) on the same config, domain `domain`: median of the
-// per-second medians its ping side prints. Returns <0 when it cannot be run. mode: "listener"
-// (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes an application
-// thread, as our transports' WaitReadable does).
-double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, std::string* why) {
+// per-second medians its ping side prints, as a ROUND TRIP. Returns <0 when it cannot be run.
+// mode: "listener" (ddsperf's default: replies from Cyclone's receive thread) or "waitset" (wakes
+// an application thread, as our transports' WaitReadable does).
+// ddsperf prints half the round trip: its pong handler records (now - ping source timestamp) / 2
+// (src/tools/ddsperf/ddsperf.c of Cyclone 0.10.2, process_pong -> update_roundtrip), i.e. the
+// one-way latency. Our ping-pong figures are full round trips, so the printed figure is doubled
+// here to compare like with like (the printed one-way figure is kept in *one_way_us).
+double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, std::string* why,
+                       double* one_way_us) {
   if (std::system("command -v ddsperf >/dev/null 2>&1") != 0) {
     *why = "ddsperf not found (apt-get install cyclonedds-tools)";
     return -1;
@@ -506,7 +511,8 @@ double DdsperfMedianUs(uint32_t domain, int seconds, const std::string& mode, st
     return -1;
   }
   std::sort(medians.begin(), medians.end());
-  return medians[medians.size() / 2];
+  *one_way_us = medians[medians.size() / 2];
+  return 2.0 * *one_way_us;  // round trip (see above)
 }
 #endif
 
@@ -624,9 +630,10 @@ int BenchTransports(int scale) {
     PrintRow("dds (two processes, loopback)", r, base.us_per_cycle);
     PrintRow("dds, drives side in the listener", rl, base.us_per_cycle);
     std::string why, why_ws;
-    const double ddsperf = DdsperfMedianUs(7, 3, "listener", &why);
+    double ow = 0, ow_ws = 0;
+    const double ddsperf = DdsperfMedianUs(7, 3, "listener", &why, &ow);
     ::usleep(300000);  // let the first pong exit
-    const double ddsperf_ws = DdsperfMedianUs(8, 3, "waitset", &why_ws);
+    const double ddsperf_ws = DdsperfMedianUs(8, 3, "waitset", &why_ws, &ow_ws);
     auto print_pp = [](const char* label, const PingPong& p) {
       if (p.ok)
         std::printf("  %-34s median %8.1f us  p90 %8.1f us (one 64-byte frame there and back)\n",
@@ -637,14 +644,17 @@ int BenchTransports(int scale) {
     print_pp("dds frame ping-pong (waitset)", pp);
     print_pp("dds ping-pong, echo in listener", ppl);
     print_pp("dds ping-pong, both in listeners", ppb);
-    auto print_ddsperf = [&](const char* label, double v, const std::string& w) {
+    auto print_ddsperf = [&](const char* label, double v, double one_way, const std::string& w) {
       if (v > 0)
-        std::printf("  %-34s median %8.1f us  (ddsperf ping size 88 / pong, same run)\n", label, v);
+        std::printf(
+            "  %-34s median %8.1f us  round trip (ddsperf ping size 88 / pong, same run; it "
+            "prints half: %.1f us)\n",
+            label, v, one_way);
       else
         std::printf("  %-34s not measured: %s\n", label, w.c_str());
       for (const auto* p : {&pp, &ppl, &ppb})
         if (p->ok && v > 0)
-          std::printf("  %-34s %.2fx (target <= 2x)\n",
+          std::printf("  %-34s %.2fx round trip / round trip (target <= 2x)\n",
                       (std::string(p == &pp    ? "waitset"
                                    : p == &ppl ? "echo in listener"
                                                : "both in listeners") +
@@ -652,8 +662,8 @@ int BenchTransports(int scale) {
                           .c_str(),
                       p->median_us / v);
     };
-    print_ddsperf("ddsperf listener", ddsperf, why);
-    print_ddsperf("ddsperf waitset", ddsperf_ws, why_ws);
+    print_ddsperf("ddsperf listener", ddsperf, ow, why);
+    print_ddsperf("ddsperf waitset", ddsperf_ws, ow_ws, why_ws);
   }
 #else
   std::printf("  %-34s not measured: built without DDS (RAPR_WITH_DDS=OFF)\n", "dds");

@@ -278,7 +278,8 @@ BenchRegistrar bench(
                   base.cycles ? 100.0 * base.deadline_misses / base.cycles : 0.0,
                   r.rt.cycles ? 100.0 * r.rt.deadline_misses / r.rt.cycles : 0.0);
       int rc = r.exit_code == 0 ? 0 : 1;
-      if (GetBenchOptions().dds) rc = std::max(rc, BenchRealtimeDds(scale));  // two processes, DDS
+      if (GetBenchOptions().dds)  // two processes, DDS
+        rc = std::max(rc, BenchRealtimeDds(scale, r.rt.sync_to_feedback_ns.Percentile(0.5)));
       return rc;
     });
 

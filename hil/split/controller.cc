@@ -74,7 +74,6 @@ class ControllerDriver final : public sim::TickDriver {
   }
 
   void StartRealtime(uint64_t total_ticks) {
-    time::EnterRealtime(&res_->rt);
     res_->rt.wake_late_ns.Reserve(total_ticks + 16);
     res_->rt.period_ns.Reserve(total_ticks + 16);
     res_->rt.sync_to_feedback_ns.Reserve(total_ticks + 16);
@@ -222,6 +221,9 @@ SplitResult RunController(const SplitOptions& opt) {
   const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(robot, sc.period_us);
   std::unique_ptr<drives::MasterSide> master;
   std::unique_ptr<LockstepBus> bus;
+  // Real time before the buses open: the transports' threads (Cyclone's receive threads) inherit
+  // SCHED_FIFO, and mlockall's cost is paid before the boot, not before the first paced SYNC.
+  if (opt.realtime) time::EnterRealtime(&res.rt);
   try {
     master = std::make_unique<drives::MasterSide>(dc.master, dc.belt_ratio);
     bus = std::make_unique<LockstepBus>(opt.buses, Role::kController, opt.hub);

@@ -144,6 +144,10 @@ bool LockstepBus::Handshake(int timeout_ms) {
     }
     bool any = false;
     for (size_t b = 0; b < ports_.size(); ++b) {
+      // An answered bus is not read any more: the peer may already be in cycle 1 there (it saw
+      // every answer while this side still drains its other buses), and those frames belong to
+      // the boot's WaitCycle (which skips cycle-0 duplicates), not to this loop.
+      if (answered[b]) continue;
       Frame f;
       while (ports_[b]->Receive(&f)) {
         uint32_t c;
@@ -154,13 +158,16 @@ bool LockstepBus::Handshake(int timeout_ms) {
           ports_[b]->Send(MarkerFrame(kMarkerFromPlant, 0, 0));
           ports_[b]->Flush();
         }
-        if (!answered[b]) {
-          answered[b] = true;
-          --left;
-        }
+        answered[b] = true;
+        --left;
+        break;
       }
     }
-    if (!any && left > 0) ports_[0]->transport().WaitReadable(5'000'000);
+    if (!any && left > 0) {
+      size_t w = 0;
+      while (answered[w]) ++w;  // left > 0: there is an unanswered bus
+      ports_[w]->transport().WaitReadable(5'000'000);
+    }
   }
   return true;
 }

@@ -81,7 +81,10 @@ class PlantDriver final : public sim::TickDriver {
       uint8_t flags = 0;
       sync_seen_ = false;
       ++cycle_;
-      const WaitResult w = bus_->WaitCycle(cycle_, timeout_ns_, &flags, OnFrame());
+      // The first tick's SYNC follows the controller's start of pacing: the lockstep timeout.
+      const int64_t timeout =
+          row->tick == 1 ? int64_t{opt_.peer_timeout_ms} * 1'000'000 : timeout_ns_;
+      const WaitResult w = bus_->WaitCycle(cycle_, timeout, &flags, OnFrame());
       if (w == WaitResult::kOk && (flags & kMarkerEnd)) {
         ended_ = true;
         return sim::TickStatus::kEnd;
@@ -178,6 +181,13 @@ SplitResult RunPlant(const SplitOptions& opt) {
   const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(plant->robot(), sc.period_us);
   std::unique_ptr<drives::DriveBank> bank;
   std::unique_ptr<LockstepBus> bus;
+  // Real time (SCHED_FIFO, mlockall) before the buses open: the transports' threads (Cyclone's
+  // receive threads) inherit SCHED_FIFO.
+  time::RtReport rt;
+  if (opt.realtime) {
+    time::EnterRealtime(&rt);
+    if (!rt.notes.empty() && !opt.quiet) std::fprintf(stderr, "plant: %s\n", rt.notes.c_str());
+  }
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
     bus = std::make_unique<LockstepBus>(opt.buses, Role::kPlant, opt.hub);

@@ -39,6 +39,47 @@ TEST_CASE("dds: two participants exchange 20000 frames, counted and exact", "[dd
   CHECK(a.Receive(Span<TimedFrame>(in, 4)) == 0);  // no echo of own frames
 }
 
+TEST_CASE("dds: a burst is one sample, taken a frame at a time, in order, any sample size",
+          "[dds]") {
+  // 150 frames in one Send: three samples of 64, 64 and 22 frames; the reader takes them into
+  // one-frame spans (the rest of a sample waits in the endpoint). A sender writing one sample per
+  // frame (framespersample=1, no write batching) interoperates: the wire type is the same.
+  for (uint32_t fps : {64u, 1u}) {
+    DdsOptions o = Opts(fps == 64 ? "burst64" : "burst1");
+    o.frames_per_sample = fps;
+    o.write_batch = fps == 64;
+    DdsTransport a("leg2", "master", {}, o),
+        b("leg2", "drives", {}, Opts(fps == 64 ? "burst64" : "burst1"));
+    a.Open();
+    b.Open();
+    REQUIRE(a.WaitForPeers(1, 10000));
+    REQUIRE(b.WaitForPeers(1, 10000));
+    std::vector<TimedFrame> out(150);
+    for (uint32_t i = 0; i < 150; ++i) out[i] = MakeFrame(0x180 + i % 64, 12, true, i);
+    REQUIRE(a.Send(Span<const TimedFrame>(out.data(), out.size())) == 150);
+    CHECK(a.stats().tx_frames == 150);
+    uint32_t got = 0;
+    std::string why;
+    for (int tries = 0; got < 150 && tries < 5000; ++tries) {
+      TimedFrame f;
+      if (b.Receive(Span<TimedFrame>(&f, 1)) == 1) {
+        if (!rapr::test::FrameIs(f, 0x180 + got % 64, 12, true, got, &why)) break;
+        ++got;
+      } else {
+        b.WaitReadable(1'000'000);
+      }
+    }
+    INFO(why);
+    CHECK(got == 150);
+    CHECK(b.stats().rx_frames == 150);
+    TimedFrame f;
+    CHECK(b.Receive(Span<TimedFrame>(&f, 1)) == 0);
+  }
+  DdsOptions bad;
+  bad.frames_per_sample = 65;
+  REQUIRE_THROWS_WITH(DdsTransport("leg2", "x", {}, bad), Catch::Contains("frames per sample 65"));
+}
+
 TEST_CASE("dds: ping-pong between two threads, 2000 nine-drive cycles", "[dds]") {
   DdsTransport m("leg1", "master", ReceiveConfig{MasterFilters(), kCanErrMask}, Opts("cycle"));
   DdsTransport d("leg1", "drives", {}, Opts("cycle"));
