@@ -90,7 +90,7 @@ std::string ToString(const BusSpec& s) {
              (s.dds.frames_per_sample == 64
                   ? ""
                   : "&framespersample=" + std::to_string(s.dds.frames_per_sample)) +
-             (s.dds.write_batch ? "" : "&writebatch=0") +
+             (s.dds.write_batch ? "&writebatch=1" : "") +
              (s.dds.recv_priority ? "&recvprio=" + std::to_string(s.dds.recv_priority) : "");
   }
   return "?";

@@ -48,8 +48,10 @@ struct DdsOptions {
   /// Cyclone write batching (Internal/WriteBatch): the samples of one Send go out as one RTPS
   /// message (one UDP datagram). Process-wide in Cyclone 0.10 (dds_write_set_batch, which also
   /// switches existing writers): the last endpoint opened decides, and every writer of ours flushes
-  /// after its writes (Send, DdsObserver::Publish). Spec parameter `writebatch=0|1`.
-  bool write_batch = true;
+  /// after its writes (Send, DdsObserver::Publish). Spec parameter `writebatch=0|1`. Off by
+  /// default: with one sample per burst it saves nothing (one sample per flush), and it measured a
+  /// little slower on the frame ping-pong (hil/bus/README.md).
+  bool write_batch = false;
   /// > 0: Open puts this process's Cyclone receive threads in SCHED_FIFO at this priority
   /// (SetDdsReceiveThreadPriority; Open throws BusError when not permitted). 0: left as created
   /// (they inherit the policy of the thread that created the process's first participant). Spec

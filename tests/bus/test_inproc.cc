@@ -136,15 +136,16 @@ TEST_CASE("bus specs parse, name the problem, and make transports", "[spec]") {
                       Catch::Contains("vcan0") && Catch::Contains("<kind>:<name>"));
   REQUIRE_THROWS_WITH(ParseBusSpec("usb:x"), Catch::Contains("unknown transport 'usb'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?domain=x"), Catch::Contains("domain 'x'"));
-  s = ParseBusSpec("dds:leg1?partition=p&framespersample=1&writebatch=0&recvprio=70");
+  s = ParseBusSpec("dds:leg1?partition=p&framespersample=1&writebatch=1&recvprio=70");
   CHECK(s.dds.frames_per_sample == 1);
-  CHECK_FALSE(s.dds.write_batch);
+  CHECK(s.dds.write_batch);
   CHECK(s.dds.recv_priority == 70);
-  CHECK(ToString(s) == "dds:leg1?domain=0&partition=p&framespersample=1&writebatch=0&recvprio=70");
+  CHECK(ToString(s) == "dds:leg1?domain=0&partition=p&framespersample=1&writebatch=1&recvprio=70");
   CHECK(ParseBusSpec(ToString(s)).dds.frames_per_sample == 1);
   s = ParseBusSpec("dds:leg1");
   CHECK(s.dds.frames_per_sample == 64);
-  CHECK(s.dds.write_batch);
+  CHECK_FALSE(s.dds.write_batch);
+  CHECK_FALSE(ParseBusSpec("dds:leg1?writebatch=0").dds.write_batch);
   CHECK(s.dds.recv_priority == 0);
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?framespersample=65"),
                       Catch::Contains("framespersample '65'") && Catch::Contains("1..64"));
