@@ -58,13 +58,19 @@ BusSpec ParseBusSpec(const std::string& text) {
           if (v.empty() || *end != '\0' || n < 0 || n > 99)
             throw BusError("bus '" + text + "': recvprio '" + v + "' is not an integer in 0..99");
           s.dds.recv_priority = static_cast<int>(n);
+        } else if (k == "spinus") {
+          char* end = nullptr;
+          const long n = std::strtol(v.c_str(), &end, 10);
+          if (v.empty() || *end != '\0' || n < 0 || n > 2000)
+            throw BusError("bus '" + text + "': spinus '" + v + "' is not an integer in 0..2000");
+          s.dds.spin_us = static_cast<uint32_t>(n);
         } else if (k == "writebatch") {
           if (v != "0" && v != "1")
             throw BusError("bus '" + text + "': writebatch '" + v + "' is not 0 or 1");
           s.dds.write_batch = v == "1";
         } else {
           throw BusError("bus '" + text + "': unknown parameter '" + k +
-                         "' (domain, partition, framespersample, writebatch, recvprio)");
+                         "' (domain, partition, framespersample, writebatch, recvprio, spinus)");
         }
         if (amp == std::string::npos) break;
         pos = amp + 1;
@@ -91,7 +97,8 @@ std::string ToString(const BusSpec& s) {
                   ? ""
                   : "&framespersample=" + std::to_string(s.dds.frames_per_sample)) +
              (s.dds.write_batch ? "&writebatch=1" : "") +
-             (s.dds.recv_priority ? "&recvprio=" + std::to_string(s.dds.recv_priority) : "");
+             (s.dds.recv_priority ? "&recvprio=" + std::to_string(s.dds.recv_priority) : "") +
+             (s.dds.spin_us ? "&spinus=" + std::to_string(s.dds.spin_us) : "");
   }
   return "?";
 }

@@ -57,6 +57,12 @@ struct DdsOptions {
   /// (they inherit the policy of the thread that created the process's first participant). Spec
   /// parameter `recvprio=N`.
   int recv_priority = 0;
+  /// > 0: WaitReadable polls (sched_yield between polls) for up to this long before it blocks on
+  /// the waitset: no wake-up on the path when the frames come within the window, at the price of
+  /// a CPU busy meanwhile. For real-time runs (the split pair: SYNC -> last feedback p50 ~205 ->
+  /// ~125 us here, hil/bus/README.md). 0 (default): block at once. Spec parameter `spinus=N`
+  /// (0..2000).
+  uint32_t spin_us = 0;
 };
 
 /// "rt/rapr/<bus>/can_frames" etc.

@@ -212,6 +212,19 @@ bool DdsTransport::WaitReadable(int64_t timeout_ns) noexcept {
     return false;
   }
   if (pending_count_ > 0) return true;  // frames of a sample already taken
+  // Polling first (options_.spin_us): a blocked reader needs a cross-CPU wake-up, which costs
+  // ~15-65 us on this VM; sched_yield lets Cyclone's receive threads (same SCHED_FIFO priority
+  // when inherited) run on this CPU meanwhile.
+  const int64_t spin_ns = int64_t{options_.spin_us} * 1000;
+  if (spin_ns > 0 && timeout_ns > 0) {
+    const int64_t end = MonotonicNs() + std::min(spin_ns, timeout_ns);
+    do {
+      if (dds_waitset_wait(waitset_, nullptr, 0, 0) > 0) return true;
+      sched_yield();
+    } while (MonotonicNs() < end);
+    timeout_ns -= spin_ns;
+    if (timeout_ns <= 0) return false;
+  }
   return dds_waitset_wait(waitset_, nullptr, 0, timeout_ns) > 0;
 }
 

@@ -70,14 +70,15 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   const std::string scenario = SourceDir() + "/scenes/scenarios/canopen_accel_2g.yaml";
   // The transport's levers, same run: "before" is one DDS sample (and one UDP datagram) per CAN
   // frame, as up to this change; "now" is the default, one sample per burst (a Send: a cycle's
-  // frames on one bus) and write batching.
+  // frames on one bus); the third polls before it blocks (no wake-up on the path, a CPU busy).
   struct Variant {
     const char* name;
     const char* spec_params;
   };
   const Variant variants[] = {
       {"before: one sample per frame, no write batching", "&framespersample=1&writebatch=0"},
-      {"now: one sample per burst (default)", ""}};
+      {"now: one sample per burst (default)", ""},
+      {"now + polling 300 us before blocking (spinus=300)", "&spinus=300"}};
   struct Row {
     std::string what;
     double miss_pct, p50_us, p99_us;
@@ -87,7 +88,7 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   int worst = 0;
   for (int loaded = 0; loaded < 2; ++loaded)
     for (int rep = 0; rep < scale; ++rep)
-      for (int v = 0; v < 2; ++v) {
+      for (int v = 0; v < 3; ++v) {
         // A partition of our own: other DDS users on this machine do not see our frames.
         const std::string part = "rtbench" + std::to_string(getpid()) + "_" +
                                  std::to_string(loaded) + "_" + std::to_string(rep) + "_" +

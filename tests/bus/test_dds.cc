@@ -43,13 +43,15 @@ TEST_CASE("dds: a burst is one sample, taken a frame at a time, in order, any sa
           "[dds]") {
   // 150 frames in one Send: three samples of 64, 64 and 22 frames; the reader takes them into
   // one-frame spans (the rest of a sample waits in the endpoint). A sender writing one sample per
-  // frame (framespersample=1, no write batching) interoperates: the wire type is the same.
+  // frame (framespersample=1, no write batching) interoperates: the wire type is the same; that
+  // receiver polls 200 us before it blocks (spinus).
   for (uint32_t fps : {64u, 1u}) {
     DdsOptions o = Opts(fps == 64 ? "burst64" : "burst1");
     o.frames_per_sample = fps;
     o.write_batch = fps == 64;
-    DdsTransport a("leg2", "master", {}, o),
-        b("leg2", "drives", {}, Opts(fps == 64 ? "burst64" : "burst1"));
+    DdsOptions ob = Opts(fps == 64 ? "burst64" : "burst1");
+    ob.spin_us = fps == 64 ? 0 : 200;  // the receiver polls before it blocks
+    DdsTransport a("leg2", "master", {}, o), b("leg2", "drives", {}, ob);
     a.Open();
     b.Open();
     REQUIRE(a.WaitForPeers(1, 10000));

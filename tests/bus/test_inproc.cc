@@ -151,6 +151,10 @@ TEST_CASE("bus specs parse, name the problem, and make transports", "[spec]") {
                       Catch::Contains("framespersample '65'") && Catch::Contains("1..64"));
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?writebatch=yes"), Catch::Contains("writebatch 'yes'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?recvprio=100"), Catch::Contains("recvprio '100'"));
+  CHECK(ParseBusSpec("dds:leg0?spinus=300").dds.spin_us == 300);
+  CHECK(ToString(ParseBusSpec("dds:leg0?spinus=300")) ==
+        "dds:leg0?domain=0&partition=rapr&spinus=300");
+  REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?spinus=-1"), Catch::Contains("spinus '-1'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("dds:leg0?speed=1"),
                       Catch::Contains("unknown parameter 'speed'"));
   REQUIRE_THROWS_WITH(ParseBusSpec("inproc:"), Catch::Contains("empty"));
