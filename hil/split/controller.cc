@@ -78,7 +78,6 @@ class ControllerDriver final : public sim::TickDriver {
   }
 
   void StartRealtime(uint64_t total_ticks) {
-    time::EnterRealtime(&res_->rt);
     res_->rt.wake_late_ns.Reserve(total_ticks + 16);
     res_->rt.period_ns.Reserve(total_ticks + 16);
     res_->rt.sync_to_feedback_ns.Reserve(total_ticks + 16);
@@ -249,6 +248,9 @@ SplitResult RunController(const SplitOptions& opt) {
   std::unique_ptr<LockstepBus> bus;
   std::unique_ptr<sim::FaultInjection> faults;
   std::unique_ptr<ControllerFaultRecorder> rec;
+  // Real time before the buses open: the transports' threads (Cyclone's receive threads) inherit
+  // SCHED_FIFO, and mlockall's cost is paid before the boot, not before the first paced SYNC.
+  if (opt.realtime) time::EnterRealtime(&res.rt);
   try {
     master = std::make_unique<drives::MasterSide>(dc.master, dc.belt_ratio);
     if (!sc.faults.empty()) {

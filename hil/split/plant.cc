@@ -95,7 +95,10 @@ class PlantDriver final : public sim::TickDriver {
       uint8_t flags = 0;
       sync_seen_ = false;
       ++cycle_;
-      const WaitResult w = bus_->WaitCycle(cycle_, timeout_ns_, &flags, OnFrame());
+      // The first tick's SYNC follows the controller's start of pacing: the lockstep timeout.
+      const int64_t timeout =
+          row->tick == 1 ? int64_t{opt_.peer_timeout_ms} * 1'000'000 : timeout_ns_;
+      const WaitResult w = bus_->WaitCycle(cycle_, timeout, &flags, OnFrame());
       if (w == WaitResult::kOk && (flags & kMarkerEnd)) {
         ended_ = true;
         return sim::TickStatus::kEnd;
@@ -213,6 +216,13 @@ SplitResult RunPlant(const SplitOptions& opt) {
   std::unique_ptr<LockstepBus> bus;
   std::unique_ptr<sim::FaultInjection> faults;
   std::unique_ptr<PlantFaultRecorder> rec;
+  // Real time (SCHED_FIFO, mlockall) before the buses open: the transports' threads (Cyclone's
+  // receive threads) inherit SCHED_FIFO.
+  time::RtReport rt;
+  if (opt.realtime) {
+    time::EnterRealtime(&rt);
+    if (!rt.notes.empty() && !opt.quiet) std::fprintf(stderr, "plant: %s\n", rt.notes.c_str());
+  }
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
     if (!sc.faults.empty()) {
