@@ -12,6 +12,9 @@ endif()
 
 option(RAPR_BUILD_TESTS "Build the Catch2 test binaries" ON)
 option(RAPR_WITH_DDS "Build the Cyclone DDS transport" ON)
+# The libFuzzer targets (hil/fuzz) in this build; needs clang and -fsanitize=fuzzer-no-link in the
+# compile flags (scripts/sanitize.sh configures build-asan that way).
+option(RAPR_BUILD_FUZZERS "Build the libFuzzer targets of hil/fuzz (clang only)" OFF)
 
 # ---- Dependencies: Debian 12 packages only (scripts/setup.sh installs them) ----
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -51,4 +54,7 @@ add_subdirectory(hil)
 add_subdirectory(scenes)
 if(RAPR_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(RAPR_BUILD_FUZZERS)
+  add_subdirectory(hil/fuzz)
 endif()

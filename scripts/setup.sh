@@ -8,15 +8,15 @@ PKGS=(
   libeigen3-dev libmujoco-dev libqhull-dev libceres-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
-  can-utils iproute2 clang libfuzzer-14-dev libclang-rt-14-dev
-  libasan8 libubsan1 libtsan2
+  can-utils iproute2 clang libfuzzer-14-dev libclang-rt-14-dev llvm-14
   libzstd-dev zstd
   libpng-dev chromium ffmpeg
   python3 python3-distributed python3-numpy python3-scipy python3-pandas python3-matplotlib python3-yaml
 )
 # python3-*: `rapr sweep` (scripts/rapr-sweep, hil/sweep): Dask distributed, the analysis and its plots.
-# libclang-rt-14-dev: clang's ASan/UBSan runtimes for the fuzzers (scripts/fuzz.sh); libasan8,
-# libubsan1, libtsan2: gcc-12's sanitizer runtimes (scripts/sanitize.sh).
+# libclang-rt-14-dev: clang-14's ASan/UBSan/TSan runtimes (scripts/sanitize.sh, scripts/fuzz.sh: both
+# use clang-14; gcc-12's ASan aborts at start-up in binaries linking Cyclone DDS);
+# llvm-14: llvm-symbolizer-14, the source lines in sanitizer reports.
 # libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
 # ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).
 # The QEMU guest that runs the real SocketCAN tests (hil/vcan-guest/run). python3-can: the

@@ -29,6 +29,22 @@
 #include "plugin/robot/dynamics.h"
 #include "plugin/robot/kinematics.h"
 
+// Under ASan or TSan the sanitizer owns the heap (its free() reports a block it did not allocate,
+// and aborts when that happens during its own start-up): forward to its allocator instead of
+// glibc's. Without a sanitizer, glibc's.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_SANITIZED 1
+#endif
+#endif
+#ifdef RAPR_ALLOC_SANITIZED
+#define __libc_malloc __interceptor_malloc
+#define __libc_calloc __interceptor_calloc
+#define __libc_realloc __interceptor_realloc
+#define __libc_memalign __interceptor_memalign
+#endif
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);

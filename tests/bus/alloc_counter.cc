@@ -4,6 +4,34 @@
 #include <cstdlib>
 #include <new>
 
+// TSan's runtime defines the global operator new/delete itself (linked whole, so a replacement
+// here is a duplicate definition): under TSan nothing is replaced and the counts stay 0. The
+// allocation checks are made by the normal and the ASan builds; scripts/sanitize.sh leaves the
+// [alloc] test cases out of its TSan run.
+#if defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_TSAN 1
+#endif
+#endif
+
+// Under ASan or TSan the sanitizer owns the heap (its free() reports a block it did not allocate,
+// and aborts when that happens during its own start-up): forward to its allocator instead of
+// glibc's. Without a sanitizer, glibc's.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_SANITIZED 1
+#endif
+#endif
+#ifdef RAPR_ALLOC_SANITIZED
+#define __libc_malloc __interceptor_malloc
+#define __libc_calloc __interceptor_calloc
+#define __libc_realloc __interceptor_realloc
+#define __libc_memalign __interceptor_memalign
+#endif
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);
@@ -33,6 +61,7 @@ extern "C" void* realloc(void* p, size_t n) {
   return __libc_realloc(p, n);
 }
 
+#ifndef RAPR_ALLOC_TSAN
 static void* CountedNew(size_t n) {
   ++t_news;
   ++t_in_new;
@@ -62,3 +91,4 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { std::free(p); }
 void operator delete[](void* p, size_t) noexcept { std::free(p); }
+#endif  // RAPR_ALLOC_TSAN

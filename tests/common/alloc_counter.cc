@@ -5,6 +5,18 @@
 #include <cstdlib>
 #include <new>
 
+// TSan's runtime defines the global operator new/delete itself (linked whole, so a replacement
+// here is a duplicate definition): under TSan nothing is replaced and the counts stay 0. The
+// allocation checks are made by the normal and the ASan builds; scripts/sanitize.sh leaves the
+// [alloc] test cases out of its TSan run.
+#if defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_TSAN 1
+#endif
+#endif
+
 namespace {
 
 thread_local uint64_t t_allocations = 0;  // trivially initialised: safe during static init
@@ -47,6 +59,7 @@ namespace rapr::test {
 uint64_t ThreadAllocationCount() noexcept { return t_allocations; }
 }  // namespace rapr::test
 
+#ifndef RAPR_ALLOC_TSAN
 // ---- plain ----
 void* operator new(std::size_t n) { return NewOrThrow(n); }
 void* operator new[](std::size_t n) { return NewOrThrow(n); }
@@ -78,3 +91,4 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::fre
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#endif  // RAPR_ALLOC_TSAN
