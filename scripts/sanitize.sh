@@ -40,7 +40,6 @@ ASAN_TARGETS=(rapr rapr_plugin test_robot test_control test_scene drives_tests t
   fuzz_drive fuzz_robot_yaml fuzz_scenario_yaml fuzz_bus_config fuzz_log_reader fuzz_model_json)
 ASAN_TESTS=(-L 'unit|scenario' -LE 'image|dds|vcan' -E '^render\.')
 TSAN_TARGETS=(rapr rapr_plugin test_split test_bus)
-TSAN_TESTS=(-R '^(split\.|bus\.dds\.|bus\.inproc|scenario\.realtime_run_reports_timing)' -LE vcan)
 
 build_asan() {
   configure_asan "$ASAN_DIR"
@@ -54,15 +53,53 @@ run_asan() {
     "${ASAN_TESTS[@]}")
 }
 
+# The TSan run: the test binaries directly (Catch tags, not ctest names), the allocation-counting
+# cases ([alloc]) left out (under TSan the counters are off: tests/common/alloc_counter.cc).
+tsan_tests() {  # WHICH: full | ci
+  export_tsan_options
+  export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/hil/bus/cyclonedds-loopback.xml}
+  local rc=0
+  timed "tsan test_bus" "$TSAN_DIR/tests/bus/test_bus" '[inproc]~[alloc],[dds]~[alloc],[fault]~[alloc]' \
+    --reporter compact || rc=1
+  if [[ $1 == full ]]; then
+    timed "tsan test_split" "$TSAN_DIR/tests/split/test_split" '~[vcan]~[alloc]' --reporter compact || rc=1
+    (cd "$TSAN_DIR" && timed "tsan realtime run" ctest --output-on-failure \
+      -R '^scenario\.realtime_run_reports_timing$') || rc=1
+  fi
+  return $rc
+}
+
 run_tsan() {
   configure_tsan "$TSAN_DIR"
   timed "tsan build" cmake --build "$TSAN_DIR" -j"$JOBS" --target "${TSAN_TARGETS[@]}"
-  export_tsan_options
-  (cd "$TSAN_DIR" && timed "tsan tests" ctest --output-on-failure -j1 --timeout 900 "${TSAN_TESTS[@]}")
+  tsan_tests full
 }
 
+# The CI subset (what .ci/run calls; chosen by measurement, README "Sanitizers and fuzzing"):
+#  - ASan+UBSan: the libraries and the test binaries that do not need the `rapr` command (whose
+#    ASan build alone is ~40 % of the full one): the controller over the robot model
+#    (test_control), the CANopen drives and master (drives_tests), the transports incl. two Cyclone
+#    DDS participants in one process (test_bus), the session, log and fault injection (test_sim);
+#    the six fuzz targets are linked from the same build and scripts/fuzz.sh runs them after this.
+#  - TSan: test_bus's threaded cases (in-process bus, Cyclone DDS receive threads, fault
+#    transport); the split pair and the real-time run need `rapr` and run in `tsan` by hand.
+CI_ASAN_TARGETS=(test_control drives_tests test_bus test_sim
+  fuzz_drive fuzz_robot_yaml fuzz_scenario_yaml fuzz_bus_config fuzz_log_reader fuzz_model_json)
 run_ci() {
-  run_asan
+  local rc=0
+  configure_asan "$ASAN_DIR"
+  timed "asan build (ci)" cmake --build "$ASAN_DIR" -j"$JOBS" --target "${CI_ASAN_TARGETS[@]}"
+  export_asan_options
+  export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$PWD/hil/bus/cyclonedds-loopback.xml}
+  local b
+  for b in control/test_control drives/drives_tests bus/test_bus sim/test_sim; do
+    timed "asan $b" "$ASAN_DIR/tests/$b" '~[vcan]~[guest]~[.]' --reporter compact | tail -n 4 ||
+      rc=1
+  done
+  configure_tsan "$TSAN_DIR"
+  timed "tsan build (ci)" cmake --build "$TSAN_DIR" -j"$JOBS" --target test_bus
+  tsan_tests ci || rc=1
+  return $rc
 }
 
 case "$WHAT" in

@@ -29,17 +29,22 @@
 #include "plugin/robot/dynamics.h"
 #include "plugin/robot/kinematics.h"
 
-// Under ASan or TSan the sanitizer owns the heap (its free() reports a block it did not allocate,
-// and aborts when that happens during its own start-up): forward to its allocator instead of
-// glibc's. Without a sanitizer, glibc's.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define RAPR_ALLOC_SANITIZED 1
+// Under ASan the sanitizer owns the heap (its free() reports a block it did not allocate, and
+// aborts when that happens during its own start-up): forward to its allocator instead of glibc's.
+// Under TSan nothing is interposed (an instrumented malloc() called during TSan's start-up
+// crashes it): the counts stay 0 there. Without a sanitizer, glibc's.
+#if defined(__SANITIZE_ADDRESS__)
+#define RAPR_ALLOC_ASAN 1
+#elif defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_NO_INTERPOSE 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define RAPR_ALLOC_SANITIZED 1
+#if __has_feature(address_sanitizer)
+#define RAPR_ALLOC_ASAN 1
+#elif __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_NO_INTERPOSE 1
 #endif
 #endif
-#ifdef RAPR_ALLOC_SANITIZED
+#ifdef RAPR_ALLOC_ASAN
 #define __libc_malloc __interceptor_malloc
 #define __libc_calloc __interceptor_calloc
 #define __libc_realloc __interceptor_realloc
@@ -56,6 +61,7 @@ namespace {
 __thread uint64_t t_bench_model_allocs = 0;  // plain TLS: no constructor, safe inside malloc
 }  // namespace
 
+#ifndef RAPR_ALLOC_NO_INTERPOSE
 extern "C" {
 __attribute__((weak)) void* malloc(size_t n) {
   ++t_bench_model_allocs;
@@ -86,6 +92,7 @@ __attribute__((weak)) int posix_memalign(void** out, size_t align, size_t n) {
   return 0;
 }
 }
+#endif  // RAPR_ALLOC_NO_INTERPOSE
 
 namespace rapr::cli {
 namespace {

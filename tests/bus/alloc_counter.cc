@@ -16,17 +16,22 @@
 #endif
 #endif
 
-// Under ASan or TSan the sanitizer owns the heap (its free() reports a block it did not allocate,
-// and aborts when that happens during its own start-up): forward to its allocator instead of
-// glibc's. Without a sanitizer, glibc's.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define RAPR_ALLOC_SANITIZED 1
+// Under ASan the sanitizer owns the heap (its free() reports a block it did not allocate, and
+// aborts when that happens during its own start-up): forward to its allocator instead of glibc's.
+// Under TSan nothing is interposed (an instrumented malloc() called during TSan's start-up
+// crashes it): the counts stay 0 there. Without a sanitizer, glibc's.
+#if defined(__SANITIZE_ADDRESS__)
+#define RAPR_ALLOC_ASAN 1
+#elif defined(__SANITIZE_THREAD__)
+#define RAPR_ALLOC_NO_INTERPOSE 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define RAPR_ALLOC_SANITIZED 1
+#if __has_feature(address_sanitizer)
+#define RAPR_ALLOC_ASAN 1
+#elif __has_feature(thread_sanitizer)
+#define RAPR_ALLOC_NO_INTERPOSE 1
 #endif
 #endif
-#ifdef RAPR_ALLOC_SANITIZED
+#ifdef RAPR_ALLOC_ASAN
 #define __libc_malloc __interceptor_malloc
 #define __libc_calloc __interceptor_calloc
 #define __libc_realloc __interceptor_realloc
@@ -48,6 +53,7 @@ namespace rapr::test {
 AllocCounts ThreadAllocCounts() noexcept { return {t_news, t_mallocs}; }
 }  // namespace rapr::test
 
+#ifndef RAPR_ALLOC_NO_INTERPOSE
 extern "C" void* malloc(size_t n) {
   if (!t_in_new) ++t_mallocs;
   return __libc_malloc(n);
@@ -60,6 +66,7 @@ extern "C" void* realloc(void* p, size_t n) {
   if (!t_in_new) ++t_mallocs;
   return __libc_realloc(p, n);
 }
+#endif  // RAPR_ALLOC_NO_INTERPOSE
 
 #ifndef RAPR_ALLOC_TSAN
 static void* CountedNew(size_t n) {
