@@ -13,6 +13,13 @@
 #         real-time pacing run.
 #   ci:   what .ci/run calls: the subset chosen by measurement to fit CI's budget (see run_ci).
 #
+# Measured (CCACHE_DISABLE=1, this 2-core machine under load 11-16, so CPU seconds are the figure
+# that transfers; CPU/2 = the idle 2-core estimate; README "Sanitizers and fuzzing" has the table):
+# the ASan build of the libraries, the four ci test binaries and the six fuzzers ~690 CPU s
+# (~6 min), their tests ~47 CPU s, the TSan build of test_bus ~250 CPU s, its tests <1 CPU s
+# (30 s of DDS waits); the rest of `asan` (`rapr` and the binaries needing it) ~500 CPU s more plus
+# the 27 scenario runs at ~3x: too much for CI's 30 min next to the 11-min test stage, so by hand.
+#
 # Usage: scripts/sanitize.sh [ci|asan|tsan|all] (default all). Env: ASAN_BUILD_DIR, TSAN_BUILD_DIR,
 # SANITIZE_JOBS (default nproc). Exit status: non-zero when a build fails or a test (or a sanitizer
 # report, which fails its test) fails.
