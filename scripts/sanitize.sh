@@ -16,13 +16,13 @@
 # Measured (CCACHE_DISABLE=1, this 2-core machine under load 11-16, so CPU seconds are the figure
 # that transfers; CPU/2 = the idle 2-core estimate; README "Sanitizers and fuzzing" has the table):
 # the ASan build of the libraries, the four ci test binaries and the six fuzzers ~690 CPU s
-# (~6 min), their tests ~47 CPU s, the TSan build of test_bus ~250 CPU s, its tests <1 CPU s
+# (~6 min), their tests ~47 CPU s, the TSan build ~480 CPU s (test_bus alone ~250), its tests ~5 CPU s
 # (30 s of DDS waits); the rest of `asan` (`rapr` and the binaries needing it) ~500 CPU s more plus
 # the 27 scenario runs at ~3x: too much for CI's 30 min next to the 11-min test stage, so by hand.
 #
 # Usage: scripts/sanitize.sh [ci|asan|tsan|all] (default all). Env: ASAN_BUILD_DIR, TSAN_BUILD_DIR,
-# SANITIZE_JOBS (default nproc). Exit status: non-zero when a build fails or a test (or a sanitizer
-# report, which fails its test) fails.
+# SANITIZE_JOBS (default nproc), SANITIZE_CI_TSAN (full|bus, see run_ci). Exit status: non-zero
+# when a build fails or a test (or a sanitizer report, which fails its test) fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=sanitizers/config.sh
@@ -84,12 +84,14 @@ run_tsan() {
 
 # The CI subset (what .ci/run calls; chosen by measurement, README "Sanitizers and fuzzing"):
 #  - ASan+UBSan: the libraries and the test binaries that do not need the `rapr` command (whose
-#    ASan build alone is ~40 % of the full one): the controller over the robot model
-#    (test_control), the CANopen drives and master (drives_tests), the transports incl. two Cyclone
-#    DDS participants in one process (test_bus), the session, log and fault injection (test_sim);
-#    the six fuzz targets are linked from the same build and scripts/fuzz.sh runs them after this.
-#  - TSan: test_bus's threaded cases (in-process bus, Cyclone DDS receive threads, fault
-#    transport); the split pair and the real-time run need `rapr` and run in `tsan` by hand.
+#    ASan build, with the binaries needing it, is ~40 % of the full one, and the 27 scenario runs
+#    under ASan would add ~10 min): the controller over the robot model (test_control), the
+#    CANopen drives and master (drives_tests), the transports incl. two Cyclone DDS participants in
+#    one process (test_bus), the session, log and fault injection (test_sim); the six fuzz targets
+#    are linked from the same build and scripts/fuzz.sh runs them after this.
+#  - TSan: everything `tsan` runs (test_bus's threaded cases, the split pair in threads and as two
+#    processes over DDS, the real-time run): its build (rapr included) is ~480 CPU s, about half
+#    of the ASan one. SANITIZE_CI_TSAN=bus keeps only test_bus (~230 CPU s less).
 CI_ASAN_TARGETS=(test_control drives_tests test_bus test_sim
   fuzz_drive fuzz_robot_yaml fuzz_scenario_yaml fuzz_bus_config fuzz_log_reader fuzz_model_json)
 run_ci() {
@@ -104,8 +106,13 @@ run_ci() {
       rc=1
   done
   configure_tsan "$TSAN_DIR"
-  timed "tsan build (ci)" cmake --build "$TSAN_DIR" -j"$JOBS" --target test_bus
-  tsan_tests ci || rc=1
+  if [[ ${SANITIZE_CI_TSAN:-full} == bus ]]; then
+    timed "tsan build (ci)" cmake --build "$TSAN_DIR" -j"$JOBS" --target test_bus
+    tsan_tests ci || rc=1
+  else
+    timed "tsan build (ci)" cmake --build "$TSAN_DIR" -j"$JOBS" --target "${TSAN_TARGETS[@]}"
+    tsan_tests full || rc=1
+  fi
   return $rc
 }
 
