@@ -9,13 +9,14 @@ PKGS=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
   cyclonedds-dev cyclonedds-tools libosmesa6-dev
   can-utils iproute2 clang libfuzzer-14-dev libclang-rt-14-dev llvm-14
-  libzstd-dev zstd
+  libzstd-dev zstd valgrind
   libpng-dev chromium ffmpeg
   python3 python3-distributed python3-numpy python3-scipy python3-pandas python3-matplotlib python3-yaml
 )
+# valgrind: tests/drives/callgrind_cycle.sh (instructions per CANopen cycle, issue 13).
 # python3-*: `rapr sweep` (scripts/rapr-sweep, hil/sweep): Dask distributed, the analysis and its plots.
 # libclang-rt-14-dev: clang-14's ASan/UBSan/TSan runtimes (scripts/sanitize.sh, scripts/fuzz.sh: both
-# use clang-14; gcc-12's ASan aborts at start-up in binaries linking Cyclone DDS);
+# use clang-14, so that one ASan build serves the tests and libFuzzer);
 # llvm-14: llvm-symbolizer-14, the source lines in sanitizer reports.
 # libpng-dev: PNG files of hil/render. chromium: the image test opens the HTML report headless.
 # ffmpeg: `rapr report --video` / `rapr run --video` (optional at run time; a message names it).

@@ -5,6 +5,28 @@
 namespace rapr::canopen {
 namespace {
 
+// The mapped objects are integers of 1, 2, 4 or 8 bytes (CheckPdoMapping): a copy of a size known
+// at compile time per case instead of a memcpy call of a run-time size (issue 13).
+inline void CopyMapped(uint8_t* dst, const uint8_t* src, uint8_t size) noexcept {
+  switch (size) {
+    case 1:
+      *dst = *src;
+      break;
+    case 2:
+      std::memcpy(dst, src, 2);
+      break;
+    case 4:
+      std::memcpy(dst, src, 4);
+      break;
+    case 8:
+      std::memcpy(dst, src, 8);
+      break;
+    default:
+      std::memcpy(dst, src, size);
+      break;
+  }
+}
+
 bool InOperational(const Pdo* p) { return p->nmt && *p->nmt == NmtState::kOperational; }
 
 uint32_t CommHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) {
@@ -64,7 +86,7 @@ uint32_t CheckPdoMapping(const ObjectDictionary& od, uint32_t value, bool rpdo) 
 
 bool Pdo::Rebuild() noexcept {
   nrefs_ = 0;
-  length_ = 0;
+  length_ = wire_len_ = wire_flags_ = 0;
   mapping_ok_ = false;
   if (od == nullptr || map_count > kPdoMaxMapped) return false;
   unsigned len = 0;
@@ -78,6 +100,8 @@ bool Pdo::Rebuild() noexcept {
   if (len > kFdMaxLen) return false;
   nrefs_ = map_count;
   length_ = static_cast<uint8_t>(len);
+  wire_len_ = length_ > kClassicMaxLen ? FdPaddedLength(length_) : length_;
+  wire_flags_ = length_ > kClassicMaxLen ? static_cast<uint8_t>(kFlagFd | kFlagBrs) : 0;
   mapping_ok_ = true;
   return true;
 }
@@ -159,7 +183,9 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
   since_us_ = 0;
   timed_out_ = false;
   if (synchronous()) {
-    std::memcpy(buffer_.data(), f.data, length_);
+    // The whole payload area (a fixed-size copy, not a memcpy call of length_): Apply reads the
+    // first length_ bytes only.
+    std::memcpy(buffer_.data(), f.data, kFdMaxLen);
     pending_ = true;
     return r;
   }
@@ -168,19 +194,13 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
 }
 
 void Rpdo::Apply(const uint8_t* data) noexcept {
-  size_t off = 0;
-  for (uint8_t i = 0; i < nrefs_; ++i) {
-    std::memcpy(refs_[i].data, data + off, refs_[i].size);
-    off += refs_[i].size;
+  // Locals: the stores into the OD may alias this object, which would reload nrefs_ every entry.
+  const Ref* r = refs_.data();
+  const Ref* const end = r + nrefs_;
+  for (; r != end; ++r) {
+    CopyMapped(r->data, data, r->size);
+    data += r->size;
   }
-}
-
-bool Rpdo::ProcessDeadline(uint32_t elapsed_us) noexcept {
-  if (event_timer_ms == 0 || received_ == 0 || timed_out_ || !valid()) return false;
-  since_us_ += elapsed_us;
-  if (since_us_ <= static_cast<uint64_t>(event_timer_ms) * 1000) return false;
-  timed_out_ = true;
-  return true;
 }
 
 bool Rpdo::ApplySync() noexcept {
@@ -193,22 +213,19 @@ bool Rpdo::ApplySync() noexcept {
 Frame Tpdo::Encode() const noexcept {
   Frame f;
   f.can_id = cob();
-  uint8_t off = 0;
-  for (uint8_t i = 0; i < nrefs_; ++i) {
-    std::memcpy(f.data + off, refs_[i].data, refs_[i].size);
-    off = static_cast<uint8_t>(off + refs_[i].size);
+  uint8_t* out = f.data;
+  const Ref* r = refs_.data();
+  const Ref* const end = r + nrefs_;
+  for (; r != end; ++r) {
+    CopyMapped(out, r->data, r->size);
+    out += r->size;
   }
-  if (length_ > kClassicMaxLen) {
-    f.flags = kFlagFd | kFlagBrs;
-    f.len = FdPaddedLength(length_);
-  } else {
-    f.len = length_;
-  }
+  f.flags = wire_flags_;  // FD (padded) when longer than 8 bytes, computed by Rebuild
+  f.len = wire_len_;
   return f;
 }
 
-bool Tpdo::ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
-  if (!valid() || synchronous() || event_timer_ms == 0) return false;
+bool Tpdo::AdvanceTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
   timer_us_ += elapsed_us;
   if (timer_us_ < static_cast<uint64_t>(event_timer_ms) * 1000) return false;
   timer_us_ = 0;

@@ -22,10 +22,26 @@ class SyncConsumer {
 
   bool Matches(const Frame& f) const noexcept { return f.cob_id() == (cob_id & 0x7FF); }
   /// A SYNC frame: kSync (counter() updated) or kBadLength (EMCY 0x8240, frame ignored).
-  SyncEvent OnFrame(const Frame& f) noexcept;
+  SyncEvent OnFrame(const Frame& f) noexcept {
+    const uint8_t want = counter_overflow >= 2 ? 1 : 0;
+    if (f.len != want) return SyncEvent::kBadLength;
+    counter_ = want ? f.data[0] : 0;
+    since_us_ = 0;
+    seen_ = true;
+    timed_out_ = false;
+    return SyncEvent::kSync;
+  }
   /// Advances the timeout monitor; kTimeout once when no SYNC came for 1.5 (+ missing_tolerated)
   /// periods after the first.
-  SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept;
+  SyncEvent Process(uint32_t elapsed_us, bool monitor) noexcept {
+    since_us_ += elapsed_us;
+    if (!monitor || period_us == 0 || !seen_ || timed_out_) return SyncEvent::kNone;
+    if (since_us_ * 2 > static_cast<uint64_t>(period_us) * (3 + 2 * uint64_t{missing_tolerated})) {
+      timed_out_ = true;
+      return SyncEvent::kTimeout;
+    }
+    return SyncEvent::kNone;
+  }
   void Reset() noexcept {
     since_us_ = 0;
     seen_ = false;

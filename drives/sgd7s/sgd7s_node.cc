@@ -1,5 +1,7 @@
 #include "drives/sgd7s/sgd7s_node.h"
 
+#include "drives/fast_math.h"
+
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -230,7 +232,7 @@ void Sgd7sNode::BuildOd() {
 
 void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
   auto* self = static_cast<Sgd7sNode*>(ctx);
-  ++self->accept_epoch_;  // COB-IDs (0x1005, 0x14xx, ...) may have changed: WantsFrame
+  ++*self->epoch_;  // COB-IDs (0x1005, 0x14xx, ...) may have changed: WantsFrame
   if (index >= 0x1400 && index <= 0x1403) self->rpdo_[index - 0x1400].Rebuild();
   if (index >= 0x1600 && index <= 0x1603) self->rpdo_[index - 0x1600].Rebuild();
   if (index >= 0x1800 && index <= 0x1803) self->tpdo_[index - 0x1800].Rebuild();
@@ -241,7 +243,7 @@ void Sgd7sNode::Written(void* ctx, uint16_t index, uint8_t) {
 }
 
 void Sgd7sNode::ResetCommunication() noexcept {
-  ++accept_epoch_;
+  ++*epoch_;
   od_.RestoreDefaults(0x1000, 0x1FFF);
   sdo_.Reset();
   sync_.Reset();
@@ -261,7 +263,7 @@ void Sgd7sNode::ResetCommunication() noexcept {
 }
 
 void Sgd7sNode::ResetApplication() noexcept {
-  ++accept_epoch_;
+  ++*epoch_;
   od_.RestoreDefaults(0x2000, 0xFFFF);
   sm_.PowerOn();
   pending_fault_ = 0;
@@ -285,6 +287,21 @@ void Sgd7sNode::PowerOn() noexcept {
   UpdateStatusword();
 }
 
+void Sgd7sNode::RebuildPlan() noexcept {
+  plan_ = PdoPlan{};
+  for (int i = 0; i < 4; ++i) {
+    const uint8_t bit = static_cast<uint8_t>(1u << i);
+    const Rpdo& r = rpdo_[static_cast<size_t>(i)];
+    const Tpdo& t = tpdo_[static_cast<size_t>(i)];
+    if (r.valid()) plan_.rpdo_valid |= bit;
+    if (r.valid() && r.event_timer_ms != 0) plan_.rpdo_deadline |= bit;
+    if (t.valid() && t.synchronous()) plan_.tpdo_sync |= bit;
+    if (t.valid() && !t.synchronous() && t.event_timer_ms != 0) plan_.tpdo_timer |= bit;
+  }
+  plan_epoch_ = *epoch_;
+  plan_known_ = true;
+}
+
 uint32_t Sgd7sNode::ignored_frames() const noexcept {
   return nmt_.ignored_frames() + sdo_.ignored_frames() + malformed_;
 }
@@ -293,7 +310,9 @@ bool Sgd7sNode::WantsFrame(const Frame& f) const noexcept {
   if ((f.can_id & 0xE0000000u) || !IsValidLength(f.len, f.is_fd())) return true;  // counted
   const uint16_t id = f.cob_id();
   if (id == 0x000 || id == sdo_.rx_cob_id() || sync_.Matches(f)) return true;
-  if (id > 0x700 && id <= 0x77F) return true;  // heartbeats (consumer)
+  // Heartbeats of the nodes the consumer monitors (0x1016); the others change nothing in OnFrame
+  // (HeartbeatConsumer::OnHeartbeat matches no entry; no RPDO can sit at 0x7xx).
+  if (id > 0x700 && id <= 0x77F) return hb_consumer_.Monitors(static_cast<uint8_t>(id - 0x700));
   for (const auto& p : rpdo_)
     if (p.valid() && p.cob() == id) return true;
   return false;
@@ -335,7 +354,8 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     ClearComm(kCommSyncLength | kCommSyncLost);
     sync_seen_ = true;
     if (st == NmtState::kOperational) {
-      for (auto& p : rpdo_) p.ApplySync();
+      for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1))
+        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySync();
       tpdo_due_ = true;
     }
     return;
@@ -344,15 +364,10 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     if (st != NmtState::kStopped) sdo_.OnFrame(f, tx);
     return;
   }
-  uint8_t hb_node;
-  NmtState hb_state;
-  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
-    hb_consumer_.OnHeartbeat(hb_node, hb_state);
-    return;
-  }
   if (st == NmtState::kOperational) {
-    for (auto& p : rpdo_) {
-      if (!p.valid() || p.cob() != id) continue;
+    for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1)) {
+      Rpdo& p = rpdo_[static_cast<size_t>(__builtin_ctz(m))];
+      if (p.cob() != id) continue;
       switch (p.OnFrame(f)) {
         case Rpdo::Result::kTooShort:
           RaiseComm(kCommPdoShort, kEmcyPdoLength);
@@ -371,6 +386,14 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
       return;
     }
   }
+  // Heartbeats after the RPDOs (the cyclic traffic): no RPDO can sit at 0x701..0x77F (COB-IDs
+  // 0x181..0x57F only, CommHook), so the order changes nothing.
+  uint8_t hb_node;
+  NmtState hb_state;
+  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
+    hb_consumer_.OnHeartbeat(hb_node, hb_state);
+    return;
+  }
   // Not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
 }
 
@@ -379,8 +402,7 @@ void Sgd7sNode::RaiseComm(uint8_t bit, uint16_t code) noexcept {
   emcy_.Raise(code, kErrRegCommunication);
 }
 
-void Sgd7sNode::ClearComm(uint8_t bits) noexcept {
-  if ((comm_conditions_ & bits) == 0) return;
+void Sgd7sNode::ClearPresentComm(uint8_t bits) noexcept {
   comm_conditions_ &= static_cast<uint8_t>(~bits);
   if (comm_conditions_ != 0) return;
   // A latched fault of the communication class (SYNC or heartbeat loss with power on) keeps the
@@ -404,7 +426,7 @@ double Sgd7sNode::Demand(double dt) noexcept {
     double err = v_ref - motor_velocity_;
     vel_integral_ += err * dt;
     double imax = m.peak_torque_Nm / std::max(m.velocity_ki_Nm_per_rad, 1e-9);
-    vel_integral_ = std::fmax(-imax, std::fmin(imax, vel_integral_));
+    vel_integral_ = FMax(-imax, FMin(imax, vel_integral_));
     return m.velocity_kp_Nm_per_rad_s * err + m.velocity_ki_Nm_per_rad * vel_integral_;
   };
   following_error_ = false;
@@ -459,9 +481,12 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     ClearComm(kCommHeartbeat);
   }
   if (nmt_.state() == NmtState::kOperational) {
-    for (auto& p : rpdo_)
-      if (p.ProcessDeadline(elapsed_us)) RaiseComm(kCommRpdoTimeout, kEmcyRpdoTimeout);
-    for (auto& p : tpdo_) p.ProcessTimer(elapsed_us, tx);
+    const PdoPlan& plan = Plan();
+    for (uint8_t m = plan.rpdo_deadline; m; m &= static_cast<uint8_t>(m - 1))
+      if (rpdo_[static_cast<size_t>(__builtin_ctz(m))].ProcessDeadline(elapsed_us))
+        RaiseComm(kCommRpdoTimeout, kEmcyRpdoTimeout);
+    for (uint8_t m = plan.tpdo_timer; m; m &= static_cast<uint8_t>(m - 1))
+      tpdo_[static_cast<size_t>(__builtin_ctz(m))].ProcessTimer(elapsed_us, tx);
   }
   if (sync_.Process(elapsed_us, nmt_.state() == NmtState::kOperational) == SyncEvent::kTimeout) {
     if (power)
@@ -526,7 +551,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
 
   double demand = Demand(dt);
   const double rated = cfg_.motor.rated_torque_Nm;
-  double limit = std::fmin(max_torque_ * rated / 1000.0, cfg_.motor.peak_torque_Nm);
+  double limit = FMin(max_torque_ * rated / 1000.0, cfg_.motor.peak_torque_Nm);
   if (sm_.state() == State::kQuickStopActive &&
       (quick_stop_option_ == cia402::kQsSlowDown || quick_stop_option_ == cia402::kQsSlowDownStay))
     limit *= 0.5;
@@ -537,8 +562,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
   auto per_mille = [&](double t) {
-    double v = std::round(t / rated * 1000.0);
-    return static_cast<int16_t>(std::fmax(-32768.0, std::fmin(32767.0, v)));
+    return static_cast<int16_t>(RoundClamped(t / rated * 1000.0, -32768.0, 32767.0));
   };
   torque_actual_ = per_mille(s.torque_end_Nm);
   torque_demand_ = per_mille(power_on ? demand : 0.0);
@@ -575,16 +599,18 @@ void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
   motor_velocity_ = velocity;
   counts_ = motor_.Counts(angle);
   position_actual_ = static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
-  double v = std::round(velocity * motor_.counts_per_rad());
-  velocity_actual_ = static_cast<int32_t>(std::fmax(-2147483648.0, std::fmin(2147483647.0, v)));
-  if (!std::isfinite(v)) velocity_actual_ = 0;
+  // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
+  const double v = velocity * motor_.counts_per_rad();
+  velocity_actual_ =
+      std::isfinite(v) ? static_cast<int32_t>(RoundClamped(v, -2147483648.0, 2147483647.0)) : 0;
 }
 
 void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {
   if (!tpdo_due_) return;
   tpdo_due_ = false;
   if (nmt_.state() != NmtState::kOperational) return;
-  for (auto& p : tpdo_) p.OnSync(tx);
+  for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
+    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSync(tx);
 }
 
 }  // namespace rapr::drives

@@ -40,6 +40,9 @@ class PlantHalf {
     bool install_plugin = false;  ///< in-process: the plugin runs the tick inside mj_step
     /// Where a generated plant scene is written (plant_scene.xml); "" = a temporary folder.
     std::string scene_out_dir;
+    /// Without the plugin: the caller injects the scenario's faults (the split `rapr plant`,
+    /// hil/sim/faults.h's AttachDrives); else a scenario with faults is refused.
+    bool caller_injects_faults = false;
   };
 
   /// @return null with the reason in *error (a scene that does not load or lacks the robot's
@@ -77,8 +80,8 @@ class PlantHalf {
   void JointState(drives::PlantJointState* state) const noexcept;
   /// One HIL step: ctrl = *applied (null: the installed plugin sets ctrl inside the step), then
   /// `substeps` mj_step; fills the row's plant columns and time_after_s. @return false when the
-  /// simulation diverged: a non-finite qpos[0] or qvel[0] (MuJoCo 2.2 itself resets a state with a
-  /// bad qpos/qvel/qacc and warns; such a reset is not detected here).
+  /// simulation diverged: any non-finite qpos or qvel, or MuJoCo 2.2 found a bad qpos/qvel/qacc
+  /// during these steps (it warns, mjWARN_BADQPOS/BADQVEL/BADQACC, and resets the state to qpos0).
   bool Step(const drives::PlantJointTorque* applied, TickRow* row) noexcept;
 
  private:
@@ -93,6 +96,11 @@ class PlantHalf {
   std::array<int, 9> qpos_adr_{}, dof_adr_{}, actuator_{};
   int platform_body_ = -1, handle_body_ = -1, platform_dof_ = -1;
   int force_adr_ = -1, torque_adr_ = -1, ft_site_ = -1;
+  /// Scenes without MuJoCo's F/T sensors (the default since issue 13): the handle's [f; τ] in the
+  /// site frame as the sensors would read it, computed after the previous step along the handle's
+  /// chain (scene::LeafSiteForceTorque).
+  mjtNum ft_prev_[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<mjtNum> qvel_step_;  ///< qvel before the last mj_step (sized nv at creation)
   const OperatorSpec* op_ = nullptr;
   Vector3d handle_start_ = Vector3d::Zero();
   Eigen::Matrix3d R_grip_ = Eigen::Matrix3d::Identity();

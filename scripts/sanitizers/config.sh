@@ -2,9 +2,9 @@
 # and the runtime options of their binaries. Both scripts configure build-asan the same way, so the
 # one ASan+UBSan build serves the test suite and the fuzzers.
 #
-# Compiler: clang-14 (libclang-rt-14-dev). gcc-12's ASan aborts at start-up in every binary that
-# links Cyclone DDS (CHECK "tsd_key_inited" in asan_posix.cpp:124: glibc frees a dlerror buffer
-# while ASan installs its interceptors); clang-14's runtime starts them.
+# Compiler: clang-14 (libclang-rt-14-dev): libFuzzer needs clang, and one ASan build then serves
+# the tests and the fuzzers. (The start-up abort once blamed on gcc-12's ASan, CHECK
+# "tsd_key_inited", came from our malloc interposers: tests/bus/alloc_counter.cc.)
 #
 # ASan+UBSan: -fsanitize=address,undefined, every UBSan report fatal (-fno-sanitize-recover).
 #   -fno-sanitize=vptr,function: the fuzz build's choice, kept so that one build serves both
