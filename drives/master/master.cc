@@ -82,6 +82,8 @@ const char* MasterEventName(MasterEventKind k) noexcept {
       return "shutdown";
     case MasterEventKind::kNmtStop:
       return "NMT stop";
+    case MasterEventKind::kNodeIsolated:
+      return "node isolated (degraded)";
   }
   return "?";
 }
@@ -188,6 +190,7 @@ void Master::Start(FrameSink& tx) noexcept {
     n.target_torque = 0;
     n.emcy_pending = false;
     n.fault_reported = false;
+    n.isolated = false;
     n.fb = MasterNodeFeedback{};
     n.cfg = c;
     n.sdo.timeout_us = to;
@@ -197,6 +200,7 @@ void Master::Start(FrameSink& tx) noexcept {
   sync_counter_ = 0;
   enable_ = true;
   saw_disable_in_safe_ = false;
+  isolated_mask_ = 0;
   cycle_ = 0;  // a restart is a fresh boot: cycle count and heartbeat timer from zero
   hb_us_ = 0;
   state_ = MasterState::kBooting;
@@ -221,7 +225,8 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
         n.phase = NodePhase::kIdentity;
         n.step = 0;
         n.sdo.Reset();
-      } else if (state_ == MasterState::kOperational) {
+      } else if (state_ == MasterState::kOperational && !n.isolated) {
+        // (An isolated node that boots again stays out of service.)
         EnterSafeStop("unexpected boot-up (node reset)", hb_node, 0);
       }
     }
@@ -392,7 +397,28 @@ void Master::EnterSafeStop(const char* why, uint8_t node, uint32_t value) noexce
   }
 }
 
+void Master::IsolateOrStop(int i, const char* why, uint32_t value) noexcept {
+  Node& n = nodes_[i];
+  if (!cfg_.degraded_on_drive_fault) return EnterSafeStop(why, n.cfg.node_id, value);
+  if (n.isolated) return;
+  int count = 1;
+  for (int j = 0; j < num_nodes_; ++j) count += nodes_[j].isolated ? 1 : 0;
+  if (count > cfg_.max_isolated_nodes) return EnterSafeStop(why, n.cfg.node_id, value);
+  n.isolated = true;
+  isolated_mask_ |= 1u << i;
+  n.controlword = cia402::kCmdDisableVoltage;
+  n.target_torque = 0;
+  n.fb.fault = true;
+  Log(n.cfg.node_id, MasterEventKind::kNodeIsolated, value);
+  std::snprintf(error_, sizeof(error_), "node %u: %s (0x%X): degraded, node isolated",
+                n.cfg.node_id, why, value);
+}
+
 void Master::SetCommand(const double* torque, bool enable) noexcept {
+  if (state_ == MasterState::kOperational && isolated_mask_ != 0 && !enable) {
+    EnterSafeStop("degraded: the controller cannot hold with the remaining drives", 0,
+                  isolated_mask_);
+  }
   if (state_ == MasterState::kSafeStop) {
     if (!enable) saw_disable_in_safe_ = true;
     if (enable && saw_disable_in_safe_) {  // the controller acknowledged: try to recover
@@ -406,7 +432,9 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
         n.emcy_pending = false;
         n.fault_reported = false;
         n.missed = 0;
+        n.isolated = false;
       }
+      isolated_mask_ = 0;
     }
     enable_ = enable;
     return;
@@ -417,7 +445,7 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
     double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
     if (!std::isfinite(pm)) pm = 0;
     pm = std::fmax(-32767.0, std::fmin(32767.0, std::round(pm)));
-    n.target_torque = static_cast<int16_t>(pm);
+    n.target_torque = n.isolated ? 0 : static_cast<int16_t>(pm);
   }
 }
 
@@ -468,7 +496,8 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
         n.hb_lost = true;
         n.fb.fault = true;
         Log(n.cfg.node_id, MasterEventKind::kHeartbeatLost, 0);
-        if (state_ == MasterState::kOperational || state_ == MasterState::kBooting)
+        if ((state_ == MasterState::kOperational || state_ == MasterState::kBooting) &&
+            !n.isolated)  // an isolated node's silence is already handled
           EnterSafeStop("heartbeat lost", n.cfg.node_id, 0);
       }
     }
@@ -503,7 +532,9 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     state_ = MasterState::kOperational;
   if (state_ == MasterState::kOperational) {
     for (int i = 0; i < num_nodes_; ++i)
-      nodes_[i].controlword = enable_ ? cia402::kCmdEnableOperation : cia402::kCmdDisableOperation;
+      nodes_[i].controlword = nodes_[i].isolated ? cia402::kCmdDisableVoltage
+                              : enable_          ? cia402::kCmdEnableOperation
+                                                 : cia402::kCmdDisableOperation;
   }
   if (state_ == MasterState::kShuttingDown) {
     bool all_off = true;
@@ -541,21 +572,21 @@ void Master::EndCycle() noexcept {
     const bool drive_fault = (n.fb.statusword & cia402::kSwFault) != 0 && n.have_pos;
     if (state_ == MasterState::kBooting && n.phase == NodePhase::kEnabling && n.tpdo_this_cycle)
       Walk402(n);
-    n.fb.fault = drive_fault || n.hb_lost || n.missed > cfg_.max_missed_tpdo_cycles;
-    if (state_ != MasterState::kOperational) {
+    n.fb.fault = drive_fault || n.hb_lost || n.missed > cfg_.max_missed_tpdo_cycles || n.isolated;
+    if (state_ != MasterState::kOperational || n.isolated) {
       n.emcy_pending = false;
       continue;
     }
     if (n.missed > cfg_.max_missed_tpdo_cycles) {
       Log(id, MasterEventKind::kTpdoMissing, static_cast<uint32_t>(n.missed));
-      EnterSafeStop("TPDO missing", id, static_cast<uint32_t>(n.missed));
+      IsolateOrStop(i, "TPDO missing", static_cast<uint32_t>(n.missed));
     } else if (drive_fault && !n.fault_reported) {
       n.fault_reported = true;
       Log(id, MasterEventKind::kDriveFault, n.fb.statusword);
-      EnterSafeStop("drive fault", id, n.fb.statusword);
+      IsolateOrStop(i, "drive fault", n.fb.statusword);
     } else if (n.emcy_pending) {
       n.emcy_pending = false;
-      EnterSafeStop("EMCY", id, n.emcy_code);
+      IsolateOrStop(i, "EMCY", n.emcy_code);
     }
   }
 }

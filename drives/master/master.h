@@ -44,6 +44,16 @@ struct MasterConfig {
   /// false (CiA 301 order, the real robot's): SYNC, then the RPDOs, which the drives actuate at the
   /// next SYNC -> one cycle of command latency. true: RPDOs before SYNC -> actuated at this SYNC.
   bool rpdo_before_sync = false;
+  /// Fault reaction to ONE drive's own fault (statusword Fault, its EMCY) or its silence (TPDOs
+  /// missing): false (default here) = quick stop of every drive, as before. true = degraded: the
+  /// master isolates that node (controlword 0 = disable voltage, torque 0, feedback `fault`), keeps
+  /// the others in Operation enabled and stays kOperational; the controller drops the actuator
+  /// (plugin/tick ControllerSide). Still a quick stop of every drive: more than
+  /// `max_isolated_nodes` isolated, a lost heartbeat of a node not isolated, the master's own
+  /// faults, an unexpected boot-up, and the controller's `enable = false` while a node is isolated
+  /// (the controller cannot hold with the remaining drives).
+  bool degraded_on_drive_fault = false;
+  int max_isolated_nodes = 3;  ///< with degraded_on_drive_fault
 };
 
 /// Configuration used by the 9-drive robot: nodes 1..9.
@@ -77,6 +87,7 @@ enum class MasterEventKind : uint8_t {
   kRecovery,
   kShutdown,
   kNmtStop,
+  kNodeIsolated,  ///< degraded: this node's drive is out of service, the others stay enabled
 };
 const char* MasterEventName(MasterEventKind k) noexcept;
 
@@ -137,6 +148,8 @@ class Master {
   const MasterEvent& event(int i) const noexcept;
   bool HasEvent(MasterEventKind k, uint8_t node_id = 0) const noexcept;
   uint32_t frames_ignored() const noexcept { return ignored_; }
+  /// Degraded mode (MasterConfig::degraded_on_drive_fault): bit i = node i (config order) isolated.
+  uint32_t isolated_mask() const noexcept { return isolated_mask_; }
 
  private:
   enum class NodePhase : uint8_t {
@@ -176,6 +189,7 @@ class Master {
     uint16_t emcy_code = 0;
     bool fault_reported = false;
     bool reset_phase = false;
+    bool isolated = false;  ///< degraded: out of service, not commanded, faults ignored
     MasterNodeFeedback fb;
   };
   void Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept;
@@ -183,6 +197,9 @@ class Master {
   void RunBootStep(Node& n, FrameSink& tx) noexcept;
   void Walk402(Node& n) noexcept;
   void EnterSafeStop(const char* why, uint8_t node, uint32_t value) noexcept;
+  // Degraded reaction to node i's fault; a safe stop instead when that is not enabled or too many
+  // nodes are out.
+  void IsolateOrStop(int i, const char* why, uint32_t value) noexcept;
   void SendRpdo(Node& n, FrameSink& tx) noexcept;
   int Find(uint8_t node_id) const noexcept;
 
@@ -202,6 +219,7 @@ class Master {
   int log_head_ = 0, log_count_ = 0;
   char error_[256] = {};
   uint32_t ignored_ = 0;
+  uint32_t isolated_mask_ = 0;
 };
 
 }  // namespace rapr::drives

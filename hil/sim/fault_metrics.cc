@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "drives/canopen_drive_system.h"
+#include "hil/sim/controller_half.h"
 #include "hil/sim/faults.h"
 #include "plugin/tick/controller_side.h"
 
@@ -13,7 +14,7 @@ namespace rapr::sim {
 FaultMetrics::FaultMetrics(const FaultInjection& faults)
     : inj_(faults), ticks_100ms_(std::llround(0.1 / (faults.scenario().period_us * 1e-6))) {}
 
-void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
+void FaultMetrics::OnTick(Session& session, const TickRow& row) noexcept {
   const uint64_t t0 = inj_.first_fault_tick();
   if (t0 == 0 || row.tick < t0) return;
   const int64_t dt = static_cast<int64_t>(row.tick - t0);
@@ -27,14 +28,26 @@ void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
   bool reacted = side;
   int drive_out = -1;
   bool all_safe = true, zero = true;
+  const auto& limit = inj_.scenario().controller.torque_limit_Nm;
   for (int k = 0; k < drives::kNumJoints; ++k) {
     const double tau = std::abs(row.tau_applied_Nm[k]);
     peak_tau_ = std::max(peak_tau_, tau);
+    peak_tau_ratio_ = std::max(peak_tau_ratio_, tau / limit[static_cast<size_t>(k)]);
     zero &= tau < 1e-3;
   }
+  // The specified degraded mode: the controller side holds the pose with what it has left.
+  ControllerHalf* ch = session.driver().controller();
+  const tick::ControllerSide* cs = ch ? &ch->side() : nullptr;
+  const uint32_t dropped = cs ? cs->dropped_actuators() : 0;
+  bool degraded = (row.controller_flags & tick::kFlagDegradedHold) != 0 && !side &&
+                  (row.controller_flags & control::kFlagFault) == 0;
+  reacted |= (row.controller_flags & tick::kFlagDegradedHold) != 0;
+  for (int k = 0; k < drives::kNumJoints; ++k)
+    if (dropped & (1u << k)) degraded &= std::abs(row.tau_applied_Nm[k]) < 1e-3;
   if (c) {
     const drives::MasterState ms = c->master().state();
-    reacted |= row.master_state != operational;
+    reacted |= row.master_state != operational || c->master().isolated_mask() != 0;
+    degraded &= ms == drives::MasterState::kOperational;
     safe_stop_ |= ms == drives::MasterState::kSafeStop;
     for (int k = 0; k < drives::kNumJoints; ++k) {
       const bool powered = c->drive_bank().powered(k);
@@ -45,13 +58,25 @@ void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
       if (!enabled && drive_out < 0) drive_out = k;
       reacted |= !enabled;
       all_safe &= !enabled;
+      if (dropped & (1u << k)) degraded &= !enabled;
     }
   } else {
     all_safe = zero;
   }
   if (reacted && detect_ < 0) {
     detect_ = dt;
-    if (c && c->master().state() != drives::MasterState::kOperational) {
+    if (c && c->master().state() == drives::MasterState::kOperational &&
+        c->master().isolated_mask() != 0) {
+      std::snprintf(reaction_, sizeof reaction_, "master degraded: %s", c->master().error());
+    } else if (cs && cs->degraded() && !side) {
+      if (cs->inconsistent_joint() >= 0)
+        std::snprintf(reaction_, sizeof reaction_,
+                      "degraded: encoder monitor names joint %d, dropped; pose held",
+                      cs->inconsistent_joint());
+      else
+        std::snprintf(reaction_, sizeof reaction_, "degraded: actuators 0x%03X dropped",
+                      cs->dropped_actuators());
+    } else if (c && c->master().state() != drives::MasterState::kOperational) {
       std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
                     drives::MasterStateName(c->master().state()), c->master().error());
     } else if (side) {
@@ -68,7 +93,15 @@ void FaultMetrics::OnTick(Session&, const TickRow& row) noexcept {
                       cia402::StateName(n.state()), n.error_code());
     }
   }
-  if (all_safe && safe_ < 0) safe_ = dt;
+  if (degraded && degraded_ < 0) degraded_ = dt;
+  degraded_end_ = degraded;
+  if (cs) {
+    dropped_act_ = cs->dropped_actuators();
+    dropped_sen_ = cs->dropped_sensors();
+    named_joint_ = cs->inconsistent_joint();
+    parity_peak_ = cs->parity_peak_ratio();
+  }
+  if ((all_safe || degraded) && safe_ < 0) safe_ = dt;
   if (zero && zero_ < 0) zero_ = dt;
   const double travel = (row.pose_true.p_WP_W - p0_).norm();
   travel_ = std::max(travel_, travel);
@@ -87,7 +120,14 @@ std::map<std::string, double> FaultMetrics::Finish() const {
           {"fault_peak_speed_mps", speed_},
           {"fault_master_safe_stop", safe_stop_ ? 1.0 : 0.0},
           {"fault_drives_faulted", static_cast<double>(std::bitset<32>(faulted_mask_).count())},
-          {"fault_peak_torque_after_Nm", peak_tau_}};
+          {"fault_peak_torque_after_Nm", peak_tau_},
+          {"fault_peak_torque_ratio", peak_tau_ratio_},
+          {"fault_degraded", degraded_end_ ? 1.0 : 0.0},
+          {"fault_degraded_cycles", static_cast<double>(degraded_)},
+          {"fault_dropped_actuators", static_cast<double>(std::bitset<32>(dropped_act_).count())},
+          {"fault_dropped_sensors", static_cast<double>(std::bitset<32>(dropped_sen_).count())},
+          {"fault_encoder_named_joint", static_cast<double>(named_joint_)},
+          {"fault_parity_peak_ratio", parity_peak_}};
 }
 
 }  // namespace rapr::sim

@@ -8,7 +8,19 @@
 //   fault_safe / fault_safe_cycles         the safe state: every drive out of Operation enabled
 //                                          (quick stop active, switch-on disabled, fault, ...) or
 //                                          without supply; with the ideal drive, every applied
-//                                          torque zero; -1 when never reached
+//                                          torque zero; OR the specified degraded mode: the
+//                                          controller side holds the pose (kFlagDegradedHold,
+//                                          not stopped), every drive it dropped is out of
+//                                          Operation enabled or without supply and applies no
+//                                          torque, the master stays Operational; -1 when never
+//   fault_degraded                         1 when the run ended in that degraded hold
+//   fault_degraded_cycles                  cycles to the degraded hold (-1 when never)
+//   fault_dropped_actuators / _sensors     how many actuators / encoders the controller dropped
+//   fault_encoder_named_joint              the joint the encoder monitor named (-1: none)
+//   fault_parity_peak_ratio                the monitor's largest residual / threshold (< 1: it
+//                                          never tripped; its margin on a clean run)
+//   fault_peak_torque_ratio                max_k |applied tau_k| / controller limit_k after the
+//                                          fault (<= 1: the remaining motors within the limits)
 //   fault_zero_torque_cycles               every drive's applied torque below 1 mN·m (joint side)
 //   fault_travel_m, fault_peak_speed_mps   platform (MuJoCo) after the fault: the largest distance
 //                                          from where it was at the fault, the largest speed
@@ -46,7 +58,11 @@ class FaultMetrics final : public SessionObserver {
   robot::Vector3d p0_ = robot::Vector3d::Zero();
   int64_t detect_ = -1, safe_ = -1, zero_ = -1;
   double travel_ = 0, travel_100ms_ = 0, speed_ = 0, peak_tau_ = 0;
-  bool safe_stop_ = false;
+  bool safe_stop_ = false, degraded_end_ = false;
+  int64_t degraded_ = -1;
+  double peak_tau_ratio_ = 0, parity_peak_ = 0;
+  uint32_t dropped_act_ = 0, dropped_sen_ = 0;
+  int named_joint_ = -1;
   uint32_t faulted_mask_ = 0;
   char reaction_[320] = "";
 };

@@ -136,6 +136,10 @@ std::unique_ptr<PlantHalf> PlantHalf::Create(const Scenario& sc, const Options& 
         // max_missed_tpdo_cycles = 2. The split `rapr plant` keeps the 1.5-period window (its
         // vanished-peer test expects the fault at the first cycle without SYNC).
         dc.drive.sync_missing_tolerated = 1;
+        // The scenario's fault policy (controller: on_drive_fault): degraded = the master isolates
+        // one lost drive and keeps the others enabled (drives/master/master.h).
+        dc.master.degraded_on_drive_fault =
+            sc.controller.degraded.on_drive_fault == control::DriveFaultPolicy::kDegraded;
         auto ds = std::make_unique<drives::CanopenDriveSystem>(dc);
         if (!ds->booted()) {
           *error = "the CANopen master did not bring the nine drives to Operation enabled: " +

@@ -34,7 +34,10 @@ const std::vector<std::string>& KnownMetrics() {
       // fault_metrics.h
       "fault_detected", "fault_detect_cycles", "fault_safe", "fault_safe_cycles",
       "fault_zero_torque_cycles", "fault_travel_m", "fault_travel_100ms_m", "fault_peak_speed_mps",
-      "fault_master_safe_stop", "fault_drives_faulted", "fault_peak_torque_after_Nm"};
+      "fault_master_safe_stop", "fault_drives_faulted", "fault_peak_torque_after_Nm",
+      "fault_peak_torque_ratio", "fault_degraded", "fault_degraded_cycles",
+      "fault_dropped_actuators", "fault_dropped_sensors", "fault_encoder_named_joint",
+      "fault_parity_peak_ratio"};
   return names;
 }
 
@@ -562,7 +565,49 @@ Scenario LoadScenario(const std::string& path, const std::string& source_dir) {
     Node c = top["controller"];
     c.Only({"robot_file", "include_link_gravity", "include_link_inertia", "saturation",
             "velocity_filter_hz", "collaborative_damping", "gains", "wall", "tau0_Nm",
-            "friction_compensation", "friction_smoothing_rad_per_s", "friction_velocity"});
+            "friction_compensation", "friction_smoothing_rad_per_s", "friction_velocity",
+            "on_drive_fault", "on_encoder_fault", "degraded_min_conditioning_ratio",
+            "encoder_monitor"});
+    control::DegradedConfig& dg = s.controller.degraded;
+    if (c.Has("on_drive_fault")) {
+      const std::string v = c["on_drive_fault"].Str();
+      if (v == "degraded")
+        dg.on_drive_fault = control::DriveFaultPolicy::kDegraded;
+      else if (v == "quick_stop")
+        dg.on_drive_fault = control::DriveFaultPolicy::kQuickStop;
+      else
+        c["on_drive_fault"].Fail("expected degraded or quick_stop");
+    }
+    if (c.Has("on_encoder_fault")) {
+      const std::string v = c["on_encoder_fault"].Str();
+      if (v == "degraded")
+        dg.on_encoder_fault = control::EncoderFaultPolicy::kDegraded;
+      else if (v == "stop")
+        dg.on_encoder_fault = control::EncoderFaultPolicy::kStop;
+      else
+        c["on_encoder_fault"].Fail("expected degraded or stop");
+    }
+    if (c.Has("degraded_min_conditioning_ratio")) {
+      dg.min_conditioning_ratio = c["degraded_min_conditioning_ratio"].Positive();
+      if (!(dg.min_conditioning_ratio < 1))
+        c["degraded_min_conditioning_ratio"].Fail("must be in (0, 1)");
+    }
+    if (c.Has("encoder_monitor")) {
+      Node m = c["encoder_monitor"];
+      m.Only({"enabled", "window_ticks", "threshold_rad", "relative", "confirm_ticks"});
+      auto count = [&](const char* key, int lo, int hi) {
+        const double v = m[key].Num();
+        if (!(v >= lo && v <= hi) || v != std::floor(v))
+          m[key].Fail("expected a whole number in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "]");
+        return static_cast<int>(v);
+      };
+      if (m.Has("enabled")) dg.encoder_monitor = m["enabled"].Bool();
+      if (m.Has("window_ticks")) dg.monitor_window_ticks = count("window_ticks", 1, 100);
+      if (m.Has("threshold_rad")) dg.monitor_threshold_rad = m["threshold_rad"].Positive();
+      if (m.Has("relative")) dg.monitor_relative = m["relative"].NonNeg();
+      if (m.Has("confirm_ticks")) dg.monitor_confirm_ticks = count("confirm_ticks", 1, 1000);
+    }
     if (c.Has("friction_compensation"))
       s.controller.friction.enabled = c["friction_compensation"].Bool();
     if (c.Has("friction_smoothing_rad_per_s"))

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
 namespace rapr::control {
 
 const char* ToString(ControlMode m) noexcept {
@@ -17,6 +20,22 @@ const char* ToString(ControlMode m) noexcept {
   }
   return "?";
 }
+
+const char* ToString(DriveFaultPolicy p) noexcept {
+  return p == DriveFaultPolicy::kDegraded ? "degraded" : "quick_stop";
+}
+const char* ToString(EncoderFaultPolicy p) noexcept {
+  return p == EncoderFaultPolicy::kDegraded ? "degraded" : "stop";
+}
+
+namespace {
+constexpr uint32_t kAllJoints = 0x1FFu;
+Vector9d MaskVector(uint32_t mask) noexcept {
+  Vector9d s;
+  for (int k = 0; k < 9; ++k) s[k] = (mask >> k) & 1u ? 1.0 : 0.0;
+  return s;
+}
+}  // namespace
 
 Vector9d FrictionTorque(const FrictionCompensation& f, const Vector9d& qd) noexcept {
   Vector9d tau;
@@ -66,6 +85,16 @@ void Controller::SetConfig(const ControllerConfig& config) {
   if (!(config.friction.smoothing_rad_per_s > 0) ||
       !std::isfinite(config.friction.smoothing_rad_per_s))
     throw std::invalid_argument("controller: friction smoothing_rad_per_s must be > 0");
+  const DegradedConfig& dg = config.degraded;
+  if (!(dg.min_conditioning_ratio > 0) || !(dg.min_conditioning_ratio < 1) ||
+      dg.silent_cycles < 1 || dg.monitor_window_ticks < 1 || dg.monitor_window_ticks > 100 ||
+      !(dg.monitor_threshold_rad > 0) || !std::isfinite(dg.monitor_threshold_rad) ||
+      !(dg.monitor_relative >= 0) || !std::isfinite(dg.monitor_relative) ||
+      dg.monitor_confirm_ticks < 1)
+    throw std::invalid_argument(
+        "controller: degraded: min_conditioning_ratio in (0, 1), silent_cycles >= 1, "
+        "monitor_window_ticks in [1, 100], monitor_threshold_rad > 0, monitor_relative >= 0, "
+        "monitor_confirm_ticks >= 1");
   if (!(config.wall.radius_m > 0))
     throw std::invalid_argument("controller: virtual wall radius_m must be > 0");
   config_ = config;
@@ -82,19 +111,100 @@ void Controller::Fault(uint32_t cause, ControllerOutput* out) noexcept {
   out->flags |= kFlagFault | cause;
 }
 
+void Controller::SetMasks(uint32_t actuated, uint32_t sensed) noexcept {
+  actuated_ = actuated & kAllJoints;
+  sensed_ = sensed & kAllJoints;
+}
+
+void Controller::ResetDegraded() noexcept {
+  actuated_ = sensed_ = kAllJoints;
+  have_last_pose_ = false;
+}
+
+double Controller::ConditioningRatio(uint32_t mask) const noexcept {
+  if ((mask & kAllJoints) == kAllJoints) return 1.0;
+  const Vector9d s = MaskVector(mask);
+  Matrix96d Js = s.asDiagonal() * state_.J;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> full(state_.JtJ, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> part(robot::TransposeTimes(Js, Js),
+                                                     Eigen::EigenvaluesOnly);
+  if (full.info() != Eigen::Success || part.info() != Eigen::Success) return 0.0;
+  const double lf = full.eigenvalues()[0];
+  if (!(lf > 0)) return 0.0;
+  const double r = part.eigenvalues()[0] / lf;
+  return std::isfinite(r) ? std::max(r, 0.0) : 0.0;
+}
+
+bool Controller::FitFromSensed(const Vector9d& q, const Vector9d& qdot, Vector6d* twist) noexcept {
+  if (!have_last_pose_) return false;
+  const Vector9d s = MaskVector(sensed_);
+  robot::Pose x = last_pose_;
+  x.R_WB = Eigen::Quaterniond(x.R_WB).normalized().toRotationMatrix();
+  Vector9d q_ik;
+  Matrix96d Js;
+  Eigen::LLT<Matrix6d> llt;
+  constexpr int kMaxIterations = 3;
+  bool converged = false;
+  for (int it = 0;; ++it) {
+    const robot::IkStatus st = kin_.InverseKinematics(x, &q_ik);
+    if (st == robot::IkStatus::kUnreachable || st == robot::IkStatus::kNotFinite) return false;
+    kin_.Evaluate(x, q_ik, &state_);  // state_ at x, with the joint angles that realise x
+    if (!state_.valid) return false;
+    Js = s.asDiagonal() * state_.J;
+    llt.compute(robot::TransposeTimes(Js, Js));
+    if (llt.info() != Eigen::Success) return false;
+    if (converged || it == kMaxIterations) break;
+    Vector9d r;
+    for (int k = 0; k < 9; ++k) r[k] = s[k] * std::remainder(q[k] - q_ik[k], 2 * M_PI);
+    Vector6d rhs;
+    rhs.noalias() = Js.transpose() * r;
+    const Vector6d dx = llt.solve(rhs);
+    if (!dx.allFinite()) return false;
+    // x <- x (+) dx: dx = [dp; dphi] in the base frame, as the twist t = [v; w] of q_dot = J t.
+    x.p_WP_W += dx.head<3>();
+    const double th = dx.tail<3>().norm();
+    if (th > 0) x.R_WB = Eigen::AngleAxisd(th, dx.tail<3>() / th).toRotationMatrix() * x.R_WB;
+    converged = dx.norm() < 1e-12;
+  }
+  Vector6d rhs;
+  rhs.noalias() = Js.transpose() * qdot.cwiseProduct(s);
+  *twist = llt.solve(rhs);
+  JtJ_llt_.compute(state_.JtJ);  // the full J^T J: (18) with every actuator reuses it (W = I)
+  return JtJ_llt_.info() == Eigen::Success && twist->allFinite();
+}
+
 void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const Target& target,
                                 ControllerOutput* out) noexcept {
   out->flags = kFlagNone;
-  if (!q.allFinite() || !qdot.allFinite()) return Fault(kFlagNotFinite, out);
-  // FK and the Jacobians in one pass (crank tips shared), then the twist by least squares through
-  // the Cholesky factor of J^T J, which the distribution reuses when W = I.
-  if (!kin_.EvaluateFromJoints(q, &state_)) return Fault(kFlagFkFailed, out);
-  if (!state_.valid) return Fault(kFlagSolveFailed, out);
-  JtJ_llt_.compute(state_.JtJ);
-  if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
-  Vector6d rhs;
-  rhs.noalias() = state_.J.transpose() * qdot;
-  const Vector6d twist = JtJ_llt_.solve(rhs);
+  bool finite = true;
+  for (int k = 0; k < 9; ++k)
+    if ((sensed_ >> k) & 1u) finite &= std::isfinite(q[k]) && std::isfinite(qdot[k]);
+  if (!finite) return Fault(kFlagNotFinite, out);
+  Vector6d twist;
+  if (sensed_ == kAllJoints) {
+    // FK and the Jacobians in one pass (crank tips shared), then the twist by least squares
+    // through the Cholesky factor of J^T J, which the distribution reuses when W = I.
+    if (!kin_.EvaluateFromJoints(q, &state_)) return Fault(kFlagFkFailed, out);
+    if (!state_.valid) return Fault(kFlagSolveFailed, out);
+    JtJ_llt_.compute(state_.JtJ);
+    if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
+    Vector6d rhs;
+    rhs.noalias() = state_.J.transpose() * qdot;
+    twist = JtJ_llt_.solve(rhs);
+  } else {
+    // Degraded: too few sensed rows, or rank-deficient ones, do not determine the pose.
+    if (ConditioningRatio(sensed_) < config_.degraded.min_conditioning_ratio)
+      return Fault(kFlagDegraded | kFlagDegradedSingular, out);
+    if (!FitFromSensed(q, qdot, &twist)) return Fault(kFlagDegraded | kFlagFkFailed, out);
+  }
+  last_pose_ = state_.pose;
+  have_last_pose_ = true;
+  if (actuated_ != kAllJoints || sensed_ != kAllJoints) {
+    out->flags |= kFlagDegraded;
+    if (ConditioningRatio(actuated_) < config_.degraded.min_conditioning_ratio ||
+        ConditioningRatio(sensed_) < config_.degraded.min_conditioning_ratio)
+      return Fault(kFlagDegradedSingular, out);
+  }
   StepEvaluated(state_.pose, twist, target, out);
 }
 
@@ -155,8 +265,13 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
   out->u = imp_.u;
   out->zeta = imp_.zeta;
   out->eta = imp_.eta;
-  if (!dist_.Distribute(state_.J, JtJ_llt_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
+  if (actuated_ == kAllJoints) {
+    if (!dist_.Distribute(state_.J, JtJ_llt_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
+      return Fault(kFlagSolveFailed, out);
+  } else if (!dist_.DistributeMasked(state_.J, actuated_, imp_.u, config_.tau0_Nm,
+                                     &out->tau_unsaturated_Nm)) {
     return Fault(kFlagSolveFailed, out);
+  }
   if (config_.friction.enabled) {
     // Not the paper: joint friction compensation (controller.h). In task mode the target's joint
     // velocity J t* (feedforward), else (collaborative, virtual wall) the measured J t.
@@ -165,6 +280,7 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
     Vector9d qd;
     qd.noalias() = state_.J * (target_v ? tp->twist : twist);
     out->tau_friction_Nm = FrictionTorque(config_.friction, qd);
+    if (actuated_ != kAllJoints) out->tau_friction_Nm.array() *= MaskVector(actuated_).array();
     out->tau_unsaturated_Nm += out->tau_friction_Nm;
   } else {
     out->tau_friction_Nm.setZero();

@@ -49,7 +49,60 @@ enum ControllerFlag : uint32_t {
   kFlagFkFailed = 1u << 3,     ///< forward kinematics had no solution
   kFlagSolveFailed = 1u << 4,  ///< J^T W^-1 J could not be factorised, or K_l is singular
   kFlagOutsideWall = 1u << 5,  ///< virtual wall mode: the platform is outside the cylinder
+  /// Degraded: some actuators or joint sensors are out of service (SetMasks) this tick.
+  kFlagDegraded = 1u << 6,
+  /// Degraded, and the remaining actuators or sensors do not determine the platform at this pose
+  /// (too few, or singular: see DegradedConfig::min_conditioning_ratio): zero torque output.
+  kFlagDegradedSingular = 1u << 7,
 };
+
+/// What the bench does when ONE drive is lost (its fault, overcurrent/overtemperature/I2t, or its
+/// silence, power loss).
+enum class DriveFaultPolicy : uint8_t {
+  /// The master isolates that drive and keeps the others enabled; the controller drops the
+  /// actuator from (18) (and its encoder from the kinematics when it no longer reports) and holds
+  /// the pose at the fault. Default: the robot has 9 actuators for 6 DoF.
+  kDegraded = 0,
+  kQuickStop = 1,  ///< the master quick-stops every drive (the platform, without brakes, sinks)
+};
+/// What the controller side does when the encoder consistency monitor names a joint.
+enum class EncoderFaultPolicy : uint8_t {
+  kDegraded = 0,  ///< drop that joint from the kinematics (8 encoders), hold the pose. Default.
+  kStop = 1,      ///< the controller side stops (zero torque, drives disabled)
+};
+
+/// The degraded mode and the encoder consistency monitor (plugin/tick ControllerSide applies them;
+/// scenario key `controller:`).
+struct DegradedConfig {
+  DriveFaultPolicy on_drive_fault = DriveFaultPolicy::kDegraded;
+  EncoderFaultPolicy on_encoder_fault = EncoderFaultPolicy::kDegraded;
+  /// The remaining rows J_r of J (actuators, and sensors) must keep
+  /// lambda_min(J_r^T J_r) >= ratio * lambda_min(J^T J): a whole leg lost leaves rank 5 (the
+  /// platform can turn about the line through the other two spherical joints), ratio ~ 1e-16.
+  double min_conditioning_ratio = 0.02;
+  /// A drive whose feedback is flagged (JointFeedback::fault_mask) this many cycles in a row, its
+  /// statusword not showing Fault, no longer reports: its encoder is dropped with its actuator
+  /// (one or two lost frames are ridden through: the master holds the last sample).
+  int silent_cycles = 3;
+  /// Encoder consistency monitor (9 encoders for 6 DoF: a 3-dimensional parity space). Over the
+  /// last `monitor_window_ticks` (<= 100) ticks evaluated with every encoder, dq = q(now) -
+  /// q(now - window) and Jm = (J(now) + J(now - window)) / 2 (trapezoid: dq = integral of J t dt
+  /// up to second order in the window); the parity residual r = (I9 - Jm (Jm^T Jm)^-1 Jm^T) dq
+  /// must stay below monitor_threshold_rad + monitor_relative * |dq| + |(J(now) - J(now -
+  /// window)) dx| (the model's error, e.g. an as-built robot against the nominal file, scales with
+  /// the motion; the last term, dx the least-squares motion, bounds the linearisation's error,
+  /// which dominates near a leg's singular configuration where the joints move fast). Above it for
+  /// `monitor_confirm_ticks` in a row naming the same joint: the joint m whose column of the
+  /// projector best explains r (max |r_m| / sqrt(P_mm)) is named. It watches while the platform
+  /// moves: a frozen joint that the motion does not turn leaves no residual (and no pose error).
+  bool encoder_monitor = true;
+  int monitor_window_ticks = 20;
+  double monitor_threshold_rad = 2e-4;
+  double monitor_relative = 0.1;
+  int monitor_confirm_ticks = 2;
+};
+const char* ToString(DriveFaultPolicy p) noexcept;
+const char* ToString(EncoderFaultPolicy p) noexcept;
 
 /// The joint velocity the friction compensation evaluates its model at.
 enum class FrictionVelocity : uint8_t {
@@ -88,6 +141,7 @@ struct ControllerConfig {
   SaturationPolicy saturation = SaturationPolicy::kScaleUniform;
   robot::DynamicsOptions dynamics;
   FrictionCompensation friction;  ///< off by default (the paper's law)
+  DegradedConfig degraded;        ///< lost drives, inconsistent encoders
 
   /// Defaults from the robot file: eq. (23) gains, W = I, tau0 = 0, its torque limit, its per-joint
   /// friction in `friction` (compensation off).
@@ -131,8 +185,23 @@ class Controller {
   /// Mode switch from the tick thread: noexcept, no allocation.
   void SetMode(ControlMode mode) noexcept { config_.mode = mode; }
 
+  /// Degraded mode (noexcept, no allocation): bit k of `actuated` = joint k takes torque (the
+  /// distribution (18) of TorqueDistribution::DistributeMasked), bit k of `sensed` = joint k's
+  /// angle and velocity are used by StepFromJoints. 0x1FF, 0x1FF (default): the full robot.
+  void SetMasks(uint32_t actuated, uint32_t sensed) noexcept;
+  uint32_t actuated_mask() const noexcept { return actuated_; }
+  uint32_t sensed_mask() const noexcept { return sensed_; }
+  /// lambda_min(J_r^T J_r) / lambda_min(J^T J) of the rows `mask` at the last step's J (1 for the
+  /// full mask): what DegradedConfig::min_conditioning_ratio bounds.
+  double ConditioningRatio(uint32_t mask) const noexcept;
+  /// Forgets the last pose (the start of the 8-encoder FK) and restores the full masks.
+  void ResetDegraded() noexcept;
+
   /// The HIL tick: measured joint angles and velocities -> pose by FK, twist by least squares,
-  /// then StepFromPose.
+  /// then StepFromPose. With a sensor dropped (SetMasks), the FK is a Gauss-Newton fit of the pose
+  /// to the sensed joints, min_x sum_k sensed (q_k - IK_k(x))^2, from the last pose (3 iterations
+  /// at most, warm-started: the pose moves little in a tick), and the twist the least-squares fit
+  /// of the sensed rows; the dropped joints' angles are taken from the IK of that pose.
   void StepFromJoints(const Vector9d& q_rad, const Vector9d& qdot_rad_per_s, const Target& target,
                       ControllerOutput* out) noexcept;
 
@@ -154,8 +223,14 @@ class Controller {
   void StepEvaluated(const robot::Pose& pose, const Vector6d& twist, const Target& target,
                      ControllerOutput* out) noexcept;
 
+  // The 8-encoder FK (sensed_ != 0x1FF): fills state_ and *twist; false on failure.
+  bool FitFromSensed(const Vector9d& q, const Vector9d& qdot, Vector6d* twist) noexcept;
+
   robot::RobotKinematics kin_;
   robot::RobotDynamics dynm_;
+  uint32_t actuated_ = 0x1FF, sensed_ = 0x1FF;
+  robot::Pose last_pose_;
+  bool have_last_pose_ = false;
   ControllerConfig config_;
   TorqueDistribution dist_;
   KinematicState state_;

@@ -87,4 +87,45 @@ bool TorqueDistribution::Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6
   return Finish(J, J, JtJ_llt, u, tau0, tau, nullptr);
 }
 
+bool TorqueDistribution::DistributeMasked(const Matrix96d& J, uint32_t active_mask,
+                                          const Vector6d& u, const Vector9d& tau0,
+                                          Vector9d* tau) const noexcept {
+  active_mask &= 0x1FFu;
+  if (active_mask == 0x1FFu) return Distribute(J, u, tau0, tau);
+  Vector9d s;
+  for (int k = 0; k < 9; ++k) s[k] = (active_mask >> k) & 1u ? 1.0 : 0.0;
+  // W_aa^-1 embedded in 9x9 (zero rows and columns for the inactive joints), and the prestress
+  // the active joints aim at: with a full W the fixed tau_k = 0 of an inactive joint still
+  // couples into the weighted norm, (tau - tau0)^T W (tau - tau0) = (tau_a - tau0'_a)^T W_aa
+  // (tau_a - tau0'_a) + const with tau0'_a = tau0_a + W_aa^-1 W_ak tau0_k (zero coupling for a
+  // diagonal W: tau0'_a = tau0_a).
+  Matrix9d Wi;
+  Vector9d tau0_a = tau0.cwiseProduct(s);
+  if (kind_ != WeightKind::kFull) {
+    Wi = (W_inv_diagonal_.cwiseProduct(s)).asDiagonal();
+  } else {
+    // W restricted to the active set, identity on the inactive ones, inverted, masked again.
+    const Matrix9d W = W_inv_.inverse();
+    Matrix9d Wm = s.asDiagonal() * W * s.asDiagonal();
+    for (int k = 0; k < 9; ++k)
+      if (s[k] == 0.0) Wm(k, k) = 1.0;
+    const Eigen::LLT<Matrix9d> wl(Wm);
+    if (wl.info() != Eigen::Success) {
+      tau->setZero();
+      return false;
+    }
+    Wi = s.asDiagonal() * wl.solve(Matrix9d::Identity()) * s.asDiagonal();
+    const Vector9d tau0_off = tau0 - tau0_a;
+    Vector9d w_off;
+    w_off.noalias() = W * tau0_off;
+    tau0_a.noalias() += Wi * w_off;
+  }
+  Matrix96d WiJ;
+  WiJ.noalias() = Wi * J;
+  const Eigen::LLT<Matrix6d> llt(robot::TransposeTimes(J, WiJ));
+  if (!Finish(J, WiJ, llt, u, tau0_a, tau, nullptr)) return false;
+  tau->array() *= s.array();  // exact zeros (WiJ's rows are zero there already)
+  return true;
+}
+
 }  // namespace rapr::control

@@ -45,6 +45,20 @@ class TorqueDistribution {
   bool Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6d>& JtJ_llt, const Vector6d& u,
                   const Vector9d& tau0, Vector9d* tau) const noexcept;
 
+  /// Eq. (18) with some actuators out of service (the degraded mode of a lost drive): bit k of
+  /// `active_mask` set = joint k takes torque. The form chosen: J's rows (J^T's columns) of the
+  /// inactive joints removed, i.e. with the active set a,
+  ///   tau_a = tau0_a + W_aa^-1 J_a (J_a^T W_aa^-1 J_a)^-1 (u - J_a^T tau0_a),   tau_k = 0 (k not
+  ///   in a)
+  /// which is the minimiser of (tau - tau0)^T W (tau - tau0) subject to J^T tau = u and tau_k = 0
+  /// (the full distribution with those torques forced to zero; tests/control compares the two).
+  /// Implemented with 9x9 masks (W_aa^-1 embedded, zero elsewhere): no allocation. A full mask
+  /// (0x1FF) gives Distribute(J, u, tau0, tau).
+  /// @return false (tau zero) when J_a^T W_aa^-1 J_a cannot be factorised (too few actuators or a
+  ///         singular configuration for the remaining ones) or the result is not finite.
+  bool DistributeMasked(const Matrix96d& J, uint32_t active_mask, const Vector6d& u,
+                        const Vector9d& tau0, Vector9d* tau) const noexcept;
+
   /// True when W = I exactly (then J^T W^-1 J = J^T J).
   bool weight_is_identity() const noexcept { return kind_ == WeightKind::kIdentity; }
 

@@ -1,5 +1,6 @@
 #include "plugin/tick/controller_side.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rapr::tick {
@@ -34,6 +35,110 @@ void ControllerSide::Reset() noexcept {
   hold_target_set_ = false;
   out_ = control::ControllerOutput{};
   have_prev_ = stopped_ = false;
+  controller_->ResetDegraded();
+  silent_.fill(0);
+  dropped_act_ = dropped_sen_ = 0;
+  degraded_ = have_pose_ = false;
+  ring_head_ = ring_count_ = confirm_ = 0;
+  confirm_joint_ = inconsistent_joint_ = -1;
+  parity_rad_ = parity_thr_rad_ = parity_peak_ratio_ = 0;
+}
+
+void ControllerSide::DropDrives(const drives::JointFeedback& fb) noexcept {
+  constexpr uint16_t kSwFault = 0x0008;  // CiA 402 statusword bit 3
+  const control::DegradedConfig& dg = controller_->config().degraded;
+  for (int k = 0; k < 9; ++k) {
+    const uint32_t bit = 1u << k;
+    if (dropped_act_ & bit) continue;
+    const bool faulted = (fb.statusword[k] & kSwFault) != 0;
+    silent_[k] = ((fb.fault_mask & bit) && !faulted) ? silent_[k] + 1 : 0;
+    if (faulted) {
+      dropped_act_ |= bit;  // in Fault, still reporting: its encoder stays in the kinematics
+    } else if (silent_[k] >= dg.silent_cycles) {
+      dropped_act_ |= bit;  // silent: the master holds its last sample, useless for the FK
+      dropped_sen_ |= bit;
+    }
+  }
+}
+
+void ControllerSide::RecordForMonitor() noexcept {
+  // The monitor's history: the joint angles of each tick the controller evaluated with every
+  // encoder, and the J of that evaluation. A gap (a faulted tick) restarts it.
+  if ((out_.flags & control::kFlagFault) != 0 || dropped_sen_ != 0) {
+    ring_count_ = 0;
+    return;
+  }
+  ring_head_ = (ring_head_ + 1) % (kMaxWindow + 1);
+  const size_t h = static_cast<size_t>(ring_head_);
+  ring_q_[h] = q_;
+  ring_J_[h] = controller_->kinematic_state().J;
+  if (ring_count_ < kMaxWindow + 1) ++ring_count_;
+}
+
+int ControllerSide::Monitor() noexcept {
+  const control::DegradedConfig& dg = controller_->config().degraded;
+  const int window = dg.monitor_window_ticks;
+  if (ring_count_ < window + 1) return -1;
+  const size_t now = static_cast<size_t>(ring_head_);
+  const size_t old = static_cast<size_t>((ring_head_ + kMaxWindow + 1 - window) % (kMaxWindow + 1));
+  robot::Vector9d dq;
+  for (int k = 0; k < 9; ++k)
+    dq[k] = ring_q_[now][static_cast<size_t>(k)] - ring_q_[old][static_cast<size_t>(k)];
+  // Watched up to a joint speed of max_step_rad_ / 54 per tick (1.0 rad/s on the robot files here,
+  // 1/54 of twice the drives' overspeed): faster joints mean a fast move or one near a leg's
+  // singular configuration, where the linearised residual below is not a fault's (it tripped on
+  // collab_fig5_fitted at 2.9 rad/s and on the free fall of collab_drift_no_links at 1.5 rad/s,
+  // where the plant's soft closure constraints give way). A frozen encoder in such a move is not
+  // caught until the joints slow down.
+  if (dq.cwiseAbs().maxCoeff() > window * max_step_rad_ / 54.0) {
+    confirm_ = 0;
+    return -1;
+  }
+  // dq = integral of J(x) t dt over the window ~ (J_old + J_now) / 2 dx (trapezoid: the error is
+  // of second order in the window, which keeps a fast move near a singular configuration from
+  // looking inconsistent). Parity residual r = (I - Jm (Jm^T Jm)^-1 Jm^T) dq.
+  robot::Matrix96d Jm = ring_J_[now];
+  Jm += ring_J_[old];
+  Jm *= 0.5;
+  const Eigen::LLT<robot::Matrix6d> llt(robot::TransposeTimes(Jm, Jm));
+  if (llt.info() != Eigen::Success) return -1;
+  robot::Vector6d rhs;
+  rhs.noalias() = Jm.transpose() * dq;
+  robot::Vector9d r = dq;
+  r.noalias() -= Jm * llt.solve(rhs);
+  parity_rad_ = r.norm();
+  // The linearisation's own error: how differently the two ends' J map the fitted motion dx. Near
+  // a leg's singular configuration (fast joints, slow platform) J changes within the window and
+  // this term, not a fault, dominates the residual.
+  const robot::Vector6d dx = llt.solve(rhs);
+  robot::Matrix96d dJ = ring_J_[now];
+  dJ -= ring_J_[old];
+  robot::Vector9d lin;
+  lin.noalias() = dJ * dx;
+  parity_thr_rad_ = dg.monitor_threshold_rad + dg.monitor_relative * dq.norm() + lin.norm();
+  parity_peak_ratio_ = std::max(parity_peak_ratio_, parity_rad_ / parity_thr_rad_);
+  if (!(parity_rad_ > parity_thr_rad_)) {
+    confirm_ = 0;
+    return -1;
+  }
+  // Isolation: a fault f in joint m gives r = P e_m f (P = I - J (J^T J)^-1 J^T, symmetric,
+  // idempotent); the joint whose P e_m explains most of r has the largest |r_m| / sqrt(P_mm).
+  int best = -1;
+  double best_score = -1;
+  for (int m = 0; m < 9; ++m) {
+    const robot::Vector6d Jr = Jm.row(m).transpose();
+    const double Pmm = 1.0 - Jr.dot(llt.solve(Jr));
+    if (!(Pmm > 1e-9)) continue;  // a joint the others cannot check
+    const double score = std::abs(r[m]) / std::sqrt(Pmm);
+    if (score > best_score) {
+      best_score = score;
+      best = m;
+    }
+  }
+  if (best < 0) return -1;
+  confirm_ = best == confirm_joint_ ? confirm_ + 1 : 1;
+  confirm_joint_ = best;
+  return confirm_ >= dg.monitor_confirm_ticks ? best : -1;
 }
 
 void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target* target,
@@ -58,9 +163,52 @@ void ControllerSide::Tick(const drives::JointFeedback& fb, const control::Target
     for (int k = 0; k < 9; ++k) implausible |= !(std::abs(q_[k] - q_prev_[k]) <= max_step_rad_);
   q_prev_ = q_;
   have_prev_ = true;
+  // Degraded mode: lost drives, the encoder consistency monitor.
+  const control::DegradedConfig& dg = controller_->config().degraded;
+  const uint32_t act_before = dropped_act_, sen_before = dropped_sen_;
+  if (!stopped_ && dg.on_drive_fault == control::DriveFaultPolicy::kDegraded) DropDrives(fb);
+  if (!stopped_ && !implausible && dg.encoder_monitor && dropped_sen_ == 0) {
+    const int m = Monitor();
+    if (m >= 0) {
+      inconsistent_joint_ = m;
+      if (dg.on_encoder_fault == control::EncoderFaultPolicy::kDegraded)
+        dropped_sen_ |= 1u << m;
+      else
+        stopped_ = true;
+    }
+  }
+  const bool sensor_dropped = dropped_sen_ != sen_before;
+  bool rehold = false;
+  if (dropped_act_ != act_before || sensor_dropped) {
+    if (!degraded_) {  // hold where the robot was (the last tick's estimate)
+      hold_pose_ = have_pose_ ? last_pose_ : target_.pose;
+      degraded_ = true;
+      // That estimate used the encoder now dropped: hold the pose of this tick's fit instead.
+      rehold = sensor_dropped;
+    }
+    controller_->SetMasks(0x1FFu & ~dropped_act_, 0x1FFu & ~dropped_sen_);
+  }
+  if (degraded_) {
+    target_ = control::Target{};
+    target_.pose = hold_pose_;
+    controller_->SetMode(control::ControlMode::kTask);
+  }
   controller_->StepFromJoints(qv, qdv, target_, &out_);
+  if ((out_.flags & control::kFlagFault) == 0) {
+    last_pose_ = out_.pose;
+    have_pose_ = true;
+    if (rehold) hold_pose_ = out_.pose;
+  }
   if (implausible) out_.flags |= kFlagEncoderImplausible;
   if (implausible || (out_.flags & control::kFlagNotFinite)) stopped_ = true;
+  // The remaining drives or encoders cannot hold the platform: stop (a degraded master then
+  // quick-stops every drive).
+  if (degraded_ && (out_.flags & (control::kFlagDegradedSingular | control::kFlagFkFailed)))
+    stopped_ = true;
+  if (dropped_act_) out_.flags |= kFlagDriveDropped;
+  if (inconsistent_joint_ >= 0) out_.flags |= kFlagEncoderInconsistent;
+  if (degraded_) out_.flags |= kFlagDegradedHold;
+  RecordForMonitor();
   if (stopped_) {
     out_.flags |= kFlagSideStopped;
     out_.tau_Nm.setZero();

@@ -1,7 +1,7 @@
 # Catch2 tests of drives/ (one binary).
 add_executable(drives_tests
   main.cc test_canopen.cc test_cia402.cc test_ideal_imperfections.cc test_node.cc test_system.cc
-  test_tools.cc)
+  test_tools.cc test_degraded.cc)
 target_link_libraries(drives_tests PRIVATE rapr::drives_tools rapr::tick Catch2::Catch2 rapr::warnings)
 target_compile_definitions(drives_tests PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(main.cc PROPERTIES COMPILE_OPTIONS "-Wno-mismatched-new-delete")

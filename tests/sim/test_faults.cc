@@ -9,9 +9,11 @@
 #include <fstream>
 #include <set>
 
+#include "hil/sim/controller_half.h"
 #include "hil/sim/runner.h"
 #include "hil/sim/scenario.h"
 #include "hil/sim/session.h"
+#include "plugin/tick/controller_side.h"
 #include "tests/common/alloc_counter.h"
 
 namespace {
@@ -147,19 +149,37 @@ TEST_CASE("faults: every fault scenario's tick allocates nothing", "[faults][all
   CHECK(kinds_seen == 17);  // every FaultSpec::Kind
 }
 
-TEST_CASE("faults: a drive fault quick-stops every drive, one lost TPDO cycle does not",
-          "[faults]") {
+TEST_CASE(
+    "faults: a drive fault degrades (8 drives hold), quick_stop stops all, one lost TPDO does not",
+    "[faults][degraded]") {
   RunOptions o;
   o.progress = false;
   o.write_log = false;
-  const RunResult stop =
-      RunScenario(LoadScenario(kSrc + "/scenes/faults/drive_overcurrent.yaml", kSrc), o);
+  const Scenario deg_sc = LoadScenario(kSrc + "/scenes/faults/drive_overcurrent.yaml", kSrc);
+  REQUIRE(deg_sc.controller.degraded.on_drive_fault == rapr::control::DriveFaultPolicy::kDegraded);
+  const RunResult deg = RunScenario(deg_sc, o);
+  REQUIRE(deg.completed);
+  CHECK(deg.metrics.at("fault_detected") == 1);
+  CHECK(deg.metrics.at("fault_master_safe_stop") == 0);
+  CHECK(deg.metrics.at("fault_degraded") == 1);
+  CHECK(deg.metrics.at("fault_safe_cycles") >= 0);
+  CHECK(deg.metrics.at("fault_safe_cycles") <= 3);
+  CHECK(deg.metrics.at("fault_dropped_actuators") == 1);
+  CHECK(deg.metrics.at("fault_peak_torque_ratio") <= 1);
+  CHECK(deg.fault_reaction.find("0x2300") != std::string::npos);
+  // The same fault with on_drive_fault: quick_stop, today's reaction: every drive stops and the
+  // platform, without brakes, sinks.
+  Scenario qs_sc = deg_sc;
+  qs_sc.controller.degraded.on_drive_fault = rapr::control::DriveFaultPolicy::kQuickStop;
+  const RunResult stop = RunScenario(qs_sc, o);
   REQUIRE(stop.completed);
-  CHECK(stop.metrics.at("fault_detected") == 1);
   CHECK(stop.metrics.at("fault_master_safe_stop") == 1);
-  CHECK(stop.metrics.at("fault_safe_cycles") >= 0);
+  CHECK(stop.metrics.at("fault_degraded") == 0);
   CHECK(stop.metrics.at("fault_safe_cycles") <= 3);
-  CHECK(stop.fault_reaction.find("0x2300") != std::string::npos);
+  INFO("travel degraded " << deg.metrics.at("fault_travel_m") << " m, quick stop "
+                          << stop.metrics.at("fault_travel_m") << " m");
+  CHECK(deg.metrics.at("fault_travel_m") * 10 < stop.metrics.at("fault_travel_m"));
+  CHECK(deg.metrics.at("fault_peak_speed_mps") * 3 < stop.metrics.at("fault_peak_speed_mps"));
   const RunResult ride =
       RunScenario(LoadScenario(kSrc + "/scenes/faults/frame_lost_one.yaml", kSrc), o);
   REQUIRE(ride.completed);
@@ -173,6 +193,90 @@ TEST_CASE("faults: a drive fault quick-stops every drive, one lost TPDO cycle do
   CHECK(none.metrics.count("fault_detected") == 0);
   CHECK(none.metrics.at("tracking_error_max_m") ==
         Approx(ride.metrics.at("tracking_error_max_m")).margin(1e-4));
+}
+
+TEST_CASE("faults: the encoder monitor names a frozen joint and the 8 others hold the pose",
+          "[faults][degraded]") {
+  RunOptions o;
+  o.progress = false;
+  o.write_log = false;
+  const Scenario sc = LoadScenario(kSrc + "/scenes/faults/encoder_freeze.yaml", kSrc);
+  const RunResult on = RunScenario(sc, o);
+  REQUIRE(on.completed);
+  CHECK(on.metrics.at("fault_encoder_named_joint") == 4);
+  CHECK(on.metrics.at("fault_degraded") == 1);
+  CHECK(on.metrics.at("fk_error_max_m") < 0.001);
+  CHECK(on.fault_reaction.find("joint 4") != std::string::npos);
+  // Unmonitored, the controller chases the pose the frozen reading gives.
+  Scenario off_sc = sc;
+  off_sc.controller.degraded.encoder_monitor = false;
+  const RunResult off = RunScenario(off_sc, o);
+  REQUIRE(off.completed);
+  CHECK(off.metrics.at("fault_detected") == 0);
+  INFO("travel monitored " << on.metrics.at("fault_travel_m") << " m, unmonitored "
+                           << off.metrics.at("fault_travel_m") << " m");
+  CHECK(off.metrics.at("fk_error_max_m") > 0.01);
+  CHECK(on.metrics.at("fault_travel_m") * 5 < off.metrics.at("fault_travel_m"));
+  // The stop policy: the controller side stops instead.
+  Scenario stop_sc = sc;
+  stop_sc.controller.degraded.on_encoder_fault = rapr::control::EncoderFaultPolicy::kStop;
+  const RunResult stop = RunScenario(stop_sc, o);
+  REQUIRE(stop.completed);
+  CHECK(stop.metrics.at("fault_encoder_named_joint") == 4);
+  CHECK(stop.metrics.at("fault_degraded") == 0);
+  CHECK(stop.metrics.at("fault_safe") == 1);
+}
+
+namespace {
+// The encoder monitor's largest residual / threshold over a run (< 1: it never tripped).
+struct MonitorProbe final : SessionObserver {
+  double peak = 0;
+  uint32_t flags = 0;
+  void OnTick(Session& s, const TickRow& row) noexcept override {
+    flags |= row.controller_flags;
+    if (ControllerHalf* c = s.driver().controller()) peak = c->side().parity_peak_ratio();
+  }
+};
+double MonitorPeak(const std::string& file, uint32_t* flags) {
+  const Scenario sc = LoadScenario(file, kSrc);
+  MonitorProbe probe;
+  RunOptions o;
+  o.progress = false;
+  o.write_log = false;
+  o.observers = {{&probe, 1}};
+  const RunResult r = RunScenario(sc, o);
+  REQUIRE(r.completed);
+  *flags = probe.flags;
+  return probe.peak;
+}
+}  // namespace
+
+TEST_CASE("faults: the encoder monitor does not trip on the as-built and fast scenarios",
+          "[faults][degraded][monitor]") {
+  for (const char* name : {"asbuilt_accel_2g", "collab_fig5_fitted", "collab_drift_no_links"}) {
+    uint32_t flags = 0;
+    const double peak = MonitorPeak(kSrc + "/scenes/scenarios/" + name + ".yaml", &flags);
+    INFO(name << ": peak residual / threshold " << peak);
+    CHECK(peak > 0);  // the monitor ran
+    CHECK(peak < 1);
+    CHECK((flags & rapr::tick::kFlagEncoderInconsistent) == 0);
+  }
+}
+
+// Hidden (run by hand: test_sim "[allscenarios]"): the margin on every scenario of
+// scenes/scenarios.
+TEST_CASE("faults: the encoder monitor's margin on every scenario", "[.][allscenarios]") {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(kSrc + "/scenes/scenarios"))
+    if (e.path().extension() == ".yaml") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    uint32_t flags = 0;
+    const double peak = MonitorPeak(f.string(), &flags);
+    WARN(f.stem().string() << ": peak residual / threshold " << peak);
+    CHECK(peak < 1);
+    CHECK((flags & rapr::tick::kFlagEncoderInconsistent) == 0);
+  }
 }
 
 TEST_CASE("faults: with the ideal drive, an encoder spike stops the controller side at zero torque",
