@@ -94,7 +94,10 @@ struct DegradedConfig {
   /// which dominates near a leg's singular configuration where the joints move fast). Above it for
   /// `monitor_confirm_ticks` in a row naming the same joint: the joint m whose column of the
   /// projector best explains r (max |r_m| / sqrt(P_mm)) is named. It watches while the platform
-  /// moves: a frozen joint that the motion does not turn leaves no residual (and no pose error).
+  /// moves, with every joint slower than 1/54 of twice the drives' overspeed (1 rad/s here;
+  /// ControllerSide): faster moves (near a leg's singular configuration, a free fall) leave
+  /// residuals that are not a fault's. A frozen joint the motion does not turn leaves no residual
+  /// (and no pose error).
   bool encoder_monitor = true;
   int monitor_window_ticks = 20;
   double monitor_threshold_rad = 2e-4;
