@@ -174,7 +174,7 @@ class ControllerDriver final : public sim::TickDriver {
     // The master's state after its cycle (its SYNC-time checks, e.g. a heartbeat timeout, run in
     // WriteCommand), as the in-process row has it.
     row->master_state = static_cast<int>(ms_->master().state());
-    if (rec_) rec_->Record(*row, ms_->master());
+    if (rec_) rec_->Record(*row, ms_->master(), &ctrl_->side());
     ++cycle_;
     if (pacer_ && !loss_.lost) {
       pending_send_ = true;
@@ -241,7 +241,11 @@ SplitResult RunController(const SplitOptions& opt) {
   } catch (const std::exception& e) {
     return fail(kExitBadInput, e.what());
   }
-  const drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(robot, sc.period_us);
+  drives::CanopenDriveSystemConfig dc = tick::CanopenConfigFor(robot, sc.period_us);
+  // The scenario's fault policy, as in-process (hil/sim/plant_half.cc): degraded = the master
+  // isolates one lost drive and keeps the others enabled.
+  dc.master.degraded_on_drive_fault =
+      sc.controller.degraded.on_drive_fault == control::DriveFaultPolicy::kDegraded;
   const std::string fe = detail::CheckFaultScenario(sc, opt);
   if (!fe.empty()) return fail(kExitBadInput, fe);
   std::unique_ptr<drives::MasterSide> master;

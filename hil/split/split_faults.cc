@@ -79,16 +79,28 @@ std::string PlantFaultRecorder::Write(const std::string& path) const {
 ControllerFaultRecorder::ControllerFaultRecorder(uint64_t first_fault_tick)
     : t0_(first_fault_tick) {}
 
-void ControllerFaultRecorder::Record(const sim::TickRow& row,
-                                     const drives::Master& master) noexcept {
+void ControllerFaultRecorder::Record(const sim::TickRow& row, const drives::Master& master,
+                                     const tick::ControllerSide* cs) noexcept {
   if (t0_ == 0 || row.tick < t0_) return;
   const int64_t dt = static_cast<int64_t>(row.tick - t0_);
   const bool side = (row.controller_flags & tick::kFlagSideStopped) != 0;
+  const bool hold = (row.controller_flags & tick::kFlagDegradedHold) != 0;
+  const bool operational = master.state() == drives::MasterState::kOperational;
   const bool master_out = row.master_state != static_cast<int>(drives::MasterState::kOperational);
   safe_stop_ |= master.state() == drives::MasterState::kSafeStop;
-  if ((side || master_out) && detect_ < 0) {
+  // As FaultMetrics: the degraded hold is a reaction, and the specified degraded mode a safe state.
+  if ((side || master_out || hold || master.isolated_mask() != 0) && detect_ < 0) {
     detect_ = dt;
-    if (master.state() != drives::MasterState::kOperational)
+    if (operational && master.isolated_mask() != 0)
+      std::snprintf(reaction_, sizeof reaction_, "master degraded: %s", master.error());
+    else if (cs && cs->degraded() && !side && cs->inconsistent_joint() >= 0)
+      std::snprintf(reaction_, sizeof reaction_,
+                    "degraded: encoder monitor names joint %d, dropped; pose held",
+                    cs->inconsistent_joint());
+    else if (cs && cs->degraded() && !side)
+      std::snprintf(reaction_, sizeof reaction_, "degraded: actuators 0x%03X dropped",
+                    cs->dropped_actuators());
+    else if (!operational)
       std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
                     drives::MasterStateName(master.state()), master.error());
     else
@@ -97,12 +109,28 @@ void ControllerFaultRecorder::Record(const sim::TickRow& row,
                         ? "implausible encoder step"
                         : "non-finite input");
   }
+  const bool degraded =
+      hold && !side && (row.controller_flags & control::kFlagFault) == 0 && operational;
+  if (degraded && degraded_ < 0) degraded_ = dt;
+  degraded_end_ = degraded;
+  if (cs) {
+    dropped_act_ = cs->dropped_actuators();
+    dropped_sen_ = cs->dropped_sensors();
+    named_joint_ = cs->inconsistent_joint();
+    parity_peak_ = cs->parity_peak_ratio();
+  }
 }
 
 std::string ControllerFaultRecorder::Write(const std::string& path) const {
-  return WriteJson(
-      path,
-      json{{"detect_cycles", detect_}, {"master_safe_stop", safe_stop_}, {"reaction", reaction_}});
+  return WriteJson(path, json{{"detect_cycles", detect_},
+                              {"master_safe_stop", safe_stop_},
+                              {"degraded", degraded_end_},
+                              {"degraded_cycles", degraded_},
+                              {"dropped_actuators", std::bitset<32>(dropped_act_).count()},
+                              {"dropped_sensors", std::bitset<32>(dropped_sen_).count()},
+                              {"encoder_named_joint", named_joint_},
+                              {"parity_peak_ratio", parity_peak_},
+                              {"reaction", reaction_}});
 }
 
 std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string, double>* M,
@@ -132,7 +160,10 @@ std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string,
       d = pd;
       *reaction = p.at("reaction").get<std::string>();
     }
-    const int64_t safe = p.at("safe_cycles").get<int64_t>();
+    const int64_t plant_safe = p.at("safe_cycles").get<int64_t>();
+    const int64_t degraded = c.at("degraded_cycles").get<int64_t>();
+    const int64_t safe =
+        (plant_safe >= 0 && (degraded < 0 || plant_safe <= degraded)) ? plant_safe : degraded;
     *M = {{"fault_detected", d >= 0 ? 1.0 : 0.0},
           {"fault_detect_cycles", static_cast<double>(d)},
           {"fault_safe", safe >= 0 ? 1.0 : 0.0},
@@ -143,7 +174,13 @@ std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string,
           {"fault_peak_speed_mps", p.at("peak_speed_mps").get<double>()},
           {"fault_master_safe_stop", c.at("master_safe_stop").get<bool>() ? 1.0 : 0.0},
           {"fault_drives_faulted", p.at("drives_faulted").get<double>()},
-          {"fault_peak_torque_after_Nm", p.at("peak_torque_after_Nm").get<double>()}};
+          {"fault_peak_torque_after_Nm", p.at("peak_torque_after_Nm").get<double>()},
+          {"fault_degraded", c.at("degraded").get<bool>() ? 1.0 : 0.0},
+          {"fault_degraded_cycles", static_cast<double>(degraded)},
+          {"fault_dropped_actuators", c.at("dropped_actuators").get<double>()},
+          {"fault_dropped_sensors", c.at("dropped_sensors").get<double>()},
+          {"fault_encoder_named_joint", c.at("encoder_named_joint").get<double>()},
+          {"fault_parity_peak_ratio", c.at("parity_peak_ratio").get<double>()}};
   } catch (const std::exception& e) {
     return dir + ": fault metrics files malformed: " + e.what();
   }

@@ -10,6 +10,13 @@
 //   fault_safe_cycles, fault_zero_torque_cycles, fault_travel_m, fault_travel_100ms_m,
 //   fault_peak_speed_mps, fault_drives_faulted, fault_peak_torque_after_Nm: the plant's
 //   fault_master_safe_stop:  the controller's
+//   the specified degraded mode (the controller holds the pose with a drive isolated or an
+//   encoder dropped; FaultMetrics): the controller's (fault_degraded, fault_degraded_cycles,
+//   fault_dropped_actuators / _sensors, fault_encoder_named_joint, fault_parity_peak_ratio), and
+//   fault_safe_cycles is the earlier of the plant's all-drives-safe and the controller's degraded
+//   hold. In-process the degraded hold also requires the dropped drives' applied torque ~0 and
+//   their drives out of Operation enabled (plant quantities): the split controller sees the
+//   master's command of an isolated node, which is 0, and the tests compare the two.
 //
 // Both sides record a tick's state after the tick (as FaultMetrics does after the in-process
 // tick): the plant before the next tick's fault events run (faults.h's Advance). Record():
@@ -23,6 +30,7 @@
 #include "drives/drive_bank.h"
 #include "drives/master/master.h"
 #include "hil/sim/log_schema.h"
+#include "plugin/tick/controller_side.h"
 
 namespace rapr::split {
 
@@ -51,14 +59,19 @@ class PlantFaultRecorder {
 class ControllerFaultRecorder {
  public:
   explicit ControllerFaultRecorder(uint64_t first_fault_tick);
-  /// Tick row->tick is done (controller_flags, master_state filled); `master` as after it.
-  void Record(const sim::TickRow& row, const drives::Master& master) noexcept;
+  /// Tick row->tick is done (controller_flags, master_state filled); `master` and the controller
+  /// side `cs` (null: not known) as after it.
+  void Record(const sim::TickRow& row, const drives::Master& master,
+              const tick::ControllerSide* cs = nullptr) noexcept;
   std::string Write(const std::string& path) const;
 
  private:
   uint64_t t0_;
-  int64_t detect_ = -1;
-  bool safe_stop_ = false;
+  int64_t detect_ = -1, degraded_ = -1;
+  bool safe_stop_ = false, degraded_end_ = false;
+  uint32_t dropped_act_ = 0, dropped_sen_ = 0;
+  int named_joint_ = -1;
+  double parity_peak_ = 0;
   char reaction_[320] = "";
 };
 

@@ -62,11 +62,23 @@ InProcess RunInProcess(const std::string& name) {
   return r;
 }
 
-const char* const kFaultMetrics[] = {
-    "fault_detected",       "fault_detect_cycles",       "fault_safe",
-    "fault_safe_cycles",    "fault_zero_torque_cycles",  "fault_travel_m",
-    "fault_travel_100ms_m", "fault_peak_speed_mps",      "fault_master_safe_stop",
-    "fault_drives_faulted", "fault_peak_torque_after_Nm"};
+const char* const kFaultMetrics[] = {"fault_detected",
+                                     "fault_detect_cycles",
+                                     "fault_safe",
+                                     "fault_safe_cycles",
+                                     "fault_zero_torque_cycles",
+                                     "fault_travel_m",
+                                     "fault_travel_100ms_m",
+                                     "fault_peak_speed_mps",
+                                     "fault_master_safe_stop",
+                                     "fault_drives_faulted",
+                                     "fault_peak_torque_after_Nm",
+                                     "fault_degraded",
+                                     "fault_degraded_cycles",
+                                     "fault_dropped_actuators",
+                                     "fault_dropped_sensors",
+                                     "fault_encoder_named_joint",
+                                     "fault_parity_peak_ratio"};
 
 // The split run in `dir` equals the in-process run: every fault metric, the reaction, every
 // shared log column.
@@ -174,9 +186,10 @@ void MatrixOverProcesses(const std::string& kind, const std::vector<std::string>
 TEST_CASE("split faults: the pair (in-process buses) injects each side's faults as in-process",
           "[split]") {
   // A wire fault (both sides' send paths), an encoder fault (plant) with the controller's
-  // reaction, an overrun (controller) and a payload (plant physics).
-  for (const std::string name :
-       {"frame_loss_burst", "encoder_spike", "overrun_long", "payload_change"}) {
+  // reaction, an overrun (controller), a payload (plant physics), and the two degraded modes: a
+  // drive fault (the master isolates the drive) and a frozen encoder (the monitor drops it).
+  for (const std::string name : {"frame_loss_burst", "encoder_spike", "overrun_long",
+                                 "payload_change", "drive_overcurrent", "encoder_freeze"}) {
     const InProcess ref = RunInProcess(name);
     RequireFaultSeen(name, ref);
     rapr::split::SplitOptions o;
