@@ -23,45 +23,18 @@
 
 #include "hil/cli/command_registry.h"
 #include "hil/cli/robot_analysis.h"
+#include "hil/heap_interpose.h"
 #include "plugin/control/controller.h"
 #include "plugin/control/impedance.h"
 #include "plugin/control/torque_distribution.h"
 #include "plugin/robot/dynamics.h"
 #include "plugin/robot/kinematics.h"
 
-// Under ASan the sanitizer owns the heap (its free() reports a block it did not allocate, and
-// aborts when that happens during its own start-up): forward to its allocator instead of glibc's.
-// Under TSan nothing is interposed (an instrumented malloc() called during TSan's start-up
-// crashes it): the counts stay 0 there. Without a sanitizer, glibc's.
-#if defined(__SANITIZE_ADDRESS__)
-#define RAPR_ALLOC_ASAN 1
-#elif defined(__SANITIZE_THREAD__)
-#define RAPR_ALLOC_NO_INTERPOSE 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define RAPR_ALLOC_ASAN 1
-#elif __has_feature(thread_sanitizer)
-#define RAPR_ALLOC_NO_INTERPOSE 1
-#endif
-#endif
-#ifdef RAPR_ALLOC_ASAN
-#define __libc_malloc __interceptor_malloc
-#define __libc_calloc __interceptor_calloc
-#define __libc_realloc __interceptor_realloc
-#define __libc_memalign __interceptor_memalign
-#endif
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-}
-
 namespace {
 __thread uint64_t t_bench_model_allocs = 0;  // plain TLS: no constructor, safe inside malloc
 }  // namespace
 
-#ifndef RAPR_ALLOC_NO_INTERPOSE
+#ifndef RAPR_HEAP_TSAN
 extern "C" {
 __attribute__((weak)) void* malloc(size_t n) {
   ++t_bench_model_allocs;
@@ -92,7 +65,7 @@ __attribute__((weak)) int posix_memalign(void** out, size_t align, size_t n) {
   return 0;
 }
 }
-#endif  // RAPR_ALLOC_NO_INTERPOSE
+#endif  // RAPR_HEAP_TSAN
 
 namespace rapr::cli {
 namespace {

@@ -5,17 +5,7 @@
 #include <cstdlib>
 #include <new>
 
-// TSan's runtime defines the global operator new/delete itself (linked whole, so a replacement
-// here is a duplicate definition): under TSan nothing is replaced and the counts stay 0. The
-// allocation checks are made by the normal and the ASan builds; scripts/sanitize.sh leaves the
-// [alloc] test cases out of its TSan run.
-#if defined(__SANITIZE_THREAD__)
-#define RAPR_ALLOC_TSAN 1
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-#define RAPR_ALLOC_TSAN 1
-#endif
-#endif
+#include "hil/heap_interpose.h"  // RAPR_HEAP_TSAN: nothing is replaced under TSan
 
 namespace {
 
@@ -59,7 +49,7 @@ namespace rapr::test {
 uint64_t ThreadAllocationCount() noexcept { return t_allocations; }
 }  // namespace rapr::test
 
-#ifndef RAPR_ALLOC_TSAN
+#ifndef RAPR_HEAP_TSAN
 // ---- plain ----
 void* operator new(std::size_t n) { return NewOrThrow(n); }
 void* operator new[](std::size_t n) { return NewOrThrow(n); }
@@ -91,4 +81,4 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::fre
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-#endif  // RAPR_ALLOC_TSAN
+#endif  // RAPR_HEAP_TSAN
