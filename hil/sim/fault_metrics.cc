@@ -11,6 +11,49 @@
 
 namespace rapr::sim {
 
+void DegradedFigures::Update(bool degraded, int64_t dt, const tick::ControllerSide* cs) noexcept {
+  if (degraded && first_cycles < 0) first_cycles = dt;
+  at_end = degraded;
+  if (!cs) return;
+  dropped_actuators = cs->dropped_actuators();
+  dropped_sensors = cs->dropped_sensors();
+  named_joint = cs->inconsistent_joint();
+  parity_peak_ratio = cs->parity_peak_ratio();
+}
+
+bool FormatControllerReaction(char* out, size_t n, const drives::Master* master,
+                              const tick::ControllerSide* cs, bool side_stopped,
+                              uint32_t controller_flags) noexcept {
+  const bool operational = master && master->state() == drives::MasterState::kOperational;
+  if (operational && master->isolated_mask() != 0)
+    std::snprintf(out, n, "master degraded: %s", master->error());
+  else if (cs && cs->degraded() && !side_stopped && cs->inconsistent_joint() >= 0)
+    std::snprintf(out, n, "degraded: encoder monitor names joint %d, dropped; pose held",
+                  cs->inconsistent_joint());
+  else if (cs && cs->degraded() && !side_stopped)
+    std::snprintf(out, n, "degraded: actuators 0x%03X dropped", cs->dropped_actuators());
+  else if (master && !operational)
+    std::snprintf(out, n, "master %s: %s", drives::MasterStateName(master->state()),
+                  master->error());
+  else if (side_stopped)
+    std::snprintf(out, n, "controller stopped: %s",
+                  (controller_flags & tick::kFlagEncoderImplausible) ? "implausible encoder step"
+                                                                     : "non-finite input");
+  else
+    return false;
+  return true;
+}
+
+void FormatDriveReaction(char* out, size_t n, const drives::DriveBank& bank, int k) noexcept {
+  if (!bank.powered(k)) {
+    std::snprintf(out, n, "drive %d: no supply", k);
+    return;
+  }
+  const drives::Sgd7sNode& d = bank.drive(k);
+  std::snprintf(out, n, "drive %d: %s, 0x603F = 0x%04X", k, cia402::StateName(d.state()),
+                d.error_code());
+}
+
 FaultMetrics::FaultMetrics(const FaultInjection& faults)
     : inj_(faults), ticks_100ms_(std::llround(0.1 / (faults.scenario().period_us * 1e-6))) {}
 
@@ -65,42 +108,12 @@ void FaultMetrics::OnTick(Session& session, const TickRow& row) noexcept {
   }
   if (reacted && detect_ < 0) {
     detect_ = dt;
-    if (c && c->master().state() == drives::MasterState::kOperational &&
-        c->master().isolated_mask() != 0) {
-      std::snprintf(reaction_, sizeof reaction_, "master degraded: %s", c->master().error());
-    } else if (cs && cs->degraded() && !side) {
-      if (cs->inconsistent_joint() >= 0)
-        std::snprintf(reaction_, sizeof reaction_,
-                      "degraded: encoder monitor names joint %d, dropped; pose held",
-                      cs->inconsistent_joint());
-      else
-        std::snprintf(reaction_, sizeof reaction_, "degraded: actuators 0x%03X dropped",
-                      cs->dropped_actuators());
-    } else if (c && c->master().state() != drives::MasterState::kOperational) {
-      std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
-                    drives::MasterStateName(c->master().state()), c->master().error());
-    } else if (side) {
-      std::snprintf(reaction_, sizeof reaction_, "controller stopped: %s",
-                    (row.controller_flags & tick::kFlagEncoderImplausible)
-                        ? "implausible encoder step"
-                        : "non-finite input");
-    } else if (c && drive_out >= 0) {
-      const drives::Sgd7sNode& n = c->drive(drive_out);
-      if (!c->drive_bank().powered(drive_out))
-        std::snprintf(reaction_, sizeof reaction_, "drive %d: no supply", drive_out);
-      else
-        std::snprintf(reaction_, sizeof reaction_, "drive %d: %s, 0x603F = 0x%04X", drive_out,
-                      cia402::StateName(n.state()), n.error_code());
-    }
+    if (!FormatControllerReaction(reaction_, sizeof reaction_, c ? &c->master() : nullptr, cs, side,
+                                  row.controller_flags) &&
+        c && drive_out >= 0)
+      FormatDriveReaction(reaction_, sizeof reaction_, c->drive_bank(), drive_out);
   }
-  if (degraded && degraded_ < 0) degraded_ = dt;
-  degraded_end_ = degraded;
-  if (cs) {
-    dropped_act_ = cs->dropped_actuators();
-    dropped_sen_ = cs->dropped_sensors();
-    named_joint_ = cs->inconsistent_joint();
-    parity_peak_ = cs->parity_peak_ratio();
-  }
+  degraded_.Update(degraded, dt, cs);
   if ((all_safe || degraded) && safe_ < 0) safe_ = dt;
   if (zero && zero_ < 0) zero_ = dt;
   const double travel = (row.pose_true.p_WP_W - p0_).norm();
@@ -122,12 +135,14 @@ std::map<std::string, double> FaultMetrics::Finish() const {
           {"fault_drives_faulted", static_cast<double>(std::bitset<32>(faulted_mask_).count())},
           {"fault_peak_torque_after_Nm", peak_tau_},
           {"fault_peak_torque_ratio", peak_tau_ratio_},
-          {"fault_degraded", degraded_end_ ? 1.0 : 0.0},
-          {"fault_degraded_cycles", static_cast<double>(degraded_)},
-          {"fault_dropped_actuators", static_cast<double>(std::bitset<32>(dropped_act_).count())},
-          {"fault_dropped_sensors", static_cast<double>(std::bitset<32>(dropped_sen_).count())},
-          {"fault_encoder_named_joint", static_cast<double>(named_joint_)},
-          {"fault_parity_peak_ratio", parity_peak_}};
+          {"fault_degraded", degraded_.at_end ? 1.0 : 0.0},
+          {"fault_degraded_cycles", static_cast<double>(degraded_.first_cycles)},
+          {"fault_dropped_actuators",
+           static_cast<double>(std::bitset<32>(degraded_.dropped_actuators).count())},
+          {"fault_dropped_sensors",
+           static_cast<double>(std::bitset<32>(degraded_.dropped_sensors).count())},
+          {"fault_encoder_named_joint", static_cast<double>(degraded_.named_joint)},
+          {"fault_parity_peak_ratio", degraded_.parity_peak_ratio}};
 }
 
 }  // namespace rapr::sim

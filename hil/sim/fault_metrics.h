@@ -32,14 +32,51 @@
 // OnTick: noexcept, no allocation.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <string>
 
 #include "hil/sim/session.h"
 
+namespace rapr::drives {
+class DriveBank;
+class Master;
+}  // namespace rapr::drives
+namespace rapr::tick {
+class ControllerSide;
+}  // namespace rapr::tick
+
 namespace rapr::sim {
 
 class FaultInjection;
+
+/// The controller side's degraded-mode figures (fault_degraded, fault_degraded_cycles,
+/// fault_dropped_actuators / _sensors, fault_encoder_named_joint, fault_parity_peak_ratio), kept
+/// by FaultMetrics and by the split controller's recorder (hil/split/split_faults.h).
+struct DegradedFigures {
+  int64_t first_cycles = -1;  ///< cycles from the fault to the first degraded tick, -1: never
+  bool at_end = false;        ///< the last recorded tick was degraded
+  uint32_t dropped_actuators = 0, dropped_sensors = 0;  ///< masks, bit k = joint k
+  int named_joint = -1;
+  double parity_peak_ratio = 0;
+  /// Tick `dt` cycles after the fault; `degraded`: the tick is in the specified degraded mode;
+  /// `cs` the controller side after it (null: not known). noexcept, no allocation.
+  void Update(bool degraded, int64_t dt, const tick::ControllerSide* cs) noexcept;
+};
+
+/// What reacted first on the controller's side, into out[n] (noexcept, no allocation), in this
+/// order: the master isolating a drive while Operational ("master degraded: ..."), the controller
+/// side's degraded hold (the joint the encoder monitor named, or the actuators dropped), the
+/// master out of Operational ("master <state>: <reason>"), the controller side stopped
+/// (`side_stopped`: why, from `controller_flags`). `master` or `cs` may be null (not known).
+/// @return false (out untouched) when none of these reacted.
+bool FormatControllerReaction(char* out, size_t n, const drives::Master* master,
+                              const tick::ControllerSide* cs, bool side_stopped,
+                              uint32_t controller_flags) noexcept;
+
+/// "drive K: no supply" or "drive K: <CiA 402 state>, 0x603F = 0x...." into out[n].
+void FormatDriveReaction(char* out, size_t n, const drives::DriveBank& bank, int k) noexcept;
 
 class FaultMetrics final : public SessionObserver {
  public:
@@ -58,11 +95,9 @@ class FaultMetrics final : public SessionObserver {
   robot::Vector3d p0_ = robot::Vector3d::Zero();
   int64_t detect_ = -1, safe_ = -1, zero_ = -1;
   double travel_ = 0, travel_100ms_ = 0, speed_ = 0, peak_tau_ = 0;
-  bool safe_stop_ = false, degraded_end_ = false;
-  int64_t degraded_ = -1;
-  double peak_tau_ratio_ = 0, parity_peak_ = 0;
-  uint32_t dropped_act_ = 0, dropped_sen_ = 0;
-  int named_joint_ = -1;
+  bool safe_stop_ = false;
+  DegradedFigures degraded_;
+  double peak_tau_ratio_ = 0;
   uint32_t faulted_mask_ = 0;
   char reaction_[320] = "";
 };

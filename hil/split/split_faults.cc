@@ -39,12 +39,7 @@ void PlantFaultRecorder::Record(const sim::TickRow& row, const drives::DriveBank
   }
   if (reacted && detect_ < 0) {
     detect_ = dt;
-    const drives::Sgd7sNode& n = bank.drive(drive_out);
-    if (!bank.powered(drive_out))
-      std::snprintf(reaction_, sizeof reaction_, "drive %d: no supply", drive_out);
-    else
-      std::snprintf(reaction_, sizeof reaction_, "drive %d: %s, 0x603F = 0x%04X", drive_out,
-                    cia402::StateName(n.state()), n.error_code());
+    sim::FormatDriveReaction(reaction_, sizeof reaction_, bank, drive_out);
   }
   if (all_safe && safe_ < 0) safe_ = dt;
   if (zero && zero_ < 0) zero_ = dt;
@@ -91,46 +86,25 @@ void ControllerFaultRecorder::Record(const sim::TickRow& row, const drives::Mast
   // As FaultMetrics: the degraded hold is a reaction, and the specified degraded mode a safe state.
   if ((side || master_out || hold || master.isolated_mask() != 0) && detect_ < 0) {
     detect_ = dt;
-    if (operational && master.isolated_mask() != 0)
-      std::snprintf(reaction_, sizeof reaction_, "master degraded: %s", master.error());
-    else if (cs && cs->degraded() && !side && cs->inconsistent_joint() >= 0)
-      std::snprintf(reaction_, sizeof reaction_,
-                    "degraded: encoder monitor names joint %d, dropped; pose held",
-                    cs->inconsistent_joint());
-    else if (cs && cs->degraded() && !side)
-      std::snprintf(reaction_, sizeof reaction_, "degraded: actuators 0x%03X dropped",
-                    cs->dropped_actuators());
-    else if (!operational)
-      std::snprintf(reaction_, sizeof reaction_, "master %s: %s",
-                    drives::MasterStateName(master.state()), master.error());
-    else
-      std::snprintf(reaction_, sizeof reaction_, "controller stopped: %s",
-                    (row.controller_flags & tick::kFlagEncoderImplausible)
-                        ? "implausible encoder step"
-                        : "non-finite input");
+    sim::FormatControllerReaction(reaction_, sizeof reaction_, &master, cs, side,
+                                  row.controller_flags);
   }
   const bool degraded =
       hold && !side && (row.controller_flags & control::kFlagFault) == 0 && operational;
-  if (degraded && degraded_ < 0) degraded_ = dt;
-  degraded_end_ = degraded;
-  if (cs) {
-    dropped_act_ = cs->dropped_actuators();
-    dropped_sen_ = cs->dropped_sensors();
-    named_joint_ = cs->inconsistent_joint();
-    parity_peak_ = cs->parity_peak_ratio();
-  }
+  degraded_.Update(degraded, dt, cs);
 }
 
 std::string ControllerFaultRecorder::Write(const std::string& path) const {
-  return WriteJson(path, json{{"detect_cycles", detect_},
-                              {"master_safe_stop", safe_stop_},
-                              {"degraded", degraded_end_},
-                              {"degraded_cycles", degraded_},
-                              {"dropped_actuators", std::bitset<32>(dropped_act_).count()},
-                              {"dropped_sensors", std::bitset<32>(dropped_sen_).count()},
-                              {"encoder_named_joint", named_joint_},
-                              {"parity_peak_ratio", parity_peak_},
-                              {"reaction", reaction_}});
+  return WriteJson(path,
+                   json{{"detect_cycles", detect_},
+                        {"master_safe_stop", safe_stop_},
+                        {"degraded", degraded_.at_end},
+                        {"degraded_cycles", degraded_.first_cycles},
+                        {"dropped_actuators", std::bitset<32>(degraded_.dropped_actuators).count()},
+                        {"dropped_sensors", std::bitset<32>(degraded_.dropped_sensors).count()},
+                        {"encoder_named_joint", degraded_.named_joint},
+                        {"parity_peak_ratio", degraded_.parity_peak_ratio},
+                        {"reaction", reaction_}});
 }
 
 std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string, double>* M,

@@ -29,6 +29,7 @@
 
 #include "drives/drive_bank.h"
 #include "drives/master/master.h"
+#include "hil/sim/fault_metrics.h"
 #include "hil/sim/log_schema.h"
 #include "plugin/tick/controller_side.h"
 
@@ -67,11 +68,9 @@ class ControllerFaultRecorder {
 
  private:
   uint64_t t0_;
-  int64_t detect_ = -1, degraded_ = -1;
-  bool safe_stop_ = false, degraded_end_ = false;
-  uint32_t dropped_act_ = 0, dropped_sen_ = 0;
-  int named_joint_ = -1;
-  double parity_peak_ = 0;
+  int64_t detect_ = -1;
+  bool safe_stop_ = false;
+  sim::DegradedFigures degraded_;
   char reaction_[320] = "";
 };
 
