@@ -34,7 +34,8 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 # Warnings for our own targets.
 add_library(rapr_warnings INTERFACE)
-target_compile_options(rapr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-maybe-uninitialized)
+target_compile_options(rapr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter
+                                              $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 add_library(rapr::warnings ALIAS rapr_warnings)
 
 # Where the source tree's data lives (robot file, scenes), for tools and tests.
