@@ -103,7 +103,10 @@ BusConfig LoadBusConfig(const std::string& path) {
     } else {
       e.topology.rates.data_bps = e.topology.rates.nominal_bps;
     }
+    // A missing key of a const node is an invalid node (its IsSequence() / Mark() throw
+    // YAML::InvalidNode): ask IsDefined() first and name the entry's line then.
     const YAML::Node nodes = b["nodes"];
+    if (!nodes.IsDefined()) Fail(path, b, k + ".nodes", "missing (a non-empty list of node ids)");
     if (!nodes.IsSequence() || nodes.size() == 0)
       Fail(path, nodes, k + ".nodes", "expected a non-empty list of node ids");
     for (size_t j = 0; j < nodes.size(); ++j) {
