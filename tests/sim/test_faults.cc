@@ -15,6 +15,7 @@
 #include "hil/sim/session.h"
 #include "plugin/tick/controller_side.h"
 #include "tests/common/alloc_counter.h"
+#include "tests/sim/allocation_probe.h"
 
 namespace {
 
@@ -45,20 +46,7 @@ std::string LoadError(const std::string& faults, const std::string& head = kHead
   return "";
 }
 
-struct AllocationProbe final : SessionObserver {
-  rapr::test::AllocationCounter counter;
-  bool armed = false;
-  uint64_t worst = 0, intervals = 0;
-  void OnPhaseBegin(Session&, size_t) override { armed = false; }
-  void OnTick(Session&, const TickRow&) noexcept override {
-    if (armed) {
-      worst = std::max(worst, counter.count());
-      ++intervals;
-    }
-    counter.reset();
-    armed = true;
-  }
-};
+using rapr::sim::test::AllocationProbe;
 
 }  // namespace
 

@@ -15,6 +15,7 @@
 #include "hil/sim/session.h"
 #include "plugin/robot/robot_description.h"
 #include "tests/common/alloc_counter.h"
+#include "tests/sim/allocation_probe.h"
 
 namespace {
 
@@ -55,22 +56,7 @@ struct Recorder final : SessionObserver {
 // Keeps the compiler from eliding a new/delete pair (allowed since C++14).
 [[gnu::noinline]] void Escape(const void* p) { asm volatile("" : : "r"(p) : "memory"); }
 
-// The heap allocations between two consecutive ticks of a phase (the whole tick: the loop, the
-// plugin's tick inside mj_step, the drives, ControllerHalf, the log writer, the metrics).
-struct AllocationProbe final : SessionObserver {
-  rapr::test::AllocationCounter counter;
-  bool armed = false;
-  uint64_t worst = 0, intervals = 0;
-  void OnPhaseBegin(Session&, size_t) override { armed = false; }
-  void OnTick(Session&, const TickRow&) noexcept override {
-    if (armed) {
-      worst = std::max(worst, counter.count());
-      ++intervals;
-    }
-    counter.reset();
-    armed = true;
-  }
-};
+using rapr::sim::test::AllocationProbe;
 
 }  // namespace
 
