@@ -262,9 +262,8 @@ SplitResult RunController(const SplitOptions& opt) {
       faults->AttachMaster(dc.master);
       rec = std::make_unique<ControllerFaultRecorder>(faults->first_fault_tick());
     }
-    bus = std::make_unique<LockstepBus>(
-        opt.buses, Role::kController, opt.hub,
-        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
+    bus = std::make_unique<LockstepBus>(opt.buses, Role::kController, opt.hub,
+                                        WireFaults(faults.get()));
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }

@@ -559,16 +559,8 @@ ExternalPlantResult RunExternalPlant(const ExternalPlantOptions& o) {
   std::unique_ptr<PlantFaultRecorder> rec;
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
-    if (!sc.faults.empty()) {
-      faults =
-          std::make_unique<sim::FaultInjection>(sc, plant->platform_body(), plant->handle_body());
-      faults->AttachDrives(bank.get(), dc.master.master_node_id,
-                           tick::JointEncoders(plant->robot()));
-      rec = std::make_unique<PlantFaultRecorder>(faults->first_fault_tick(), sc.period_us);
-    }
-    buses = std::make_unique<Buses>(
-        o.split.buses, o.split.hub,
-        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
+    MakePlantFaults(sc, *plant, bank.get(), dc.master.master_node_id, &faults, &rec);
+    buses = std::make_unique<Buses>(o.split.buses, o.split.hub, WireFaults(faults.get()));
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }

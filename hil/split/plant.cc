@@ -225,16 +225,8 @@ SplitResult RunPlant(const SplitOptions& opt) {
   }
   try {
     bank = std::make_unique<drives::DriveBank>(dc.drive_bank());
-    if (!sc.faults.empty()) {
-      faults =
-          std::make_unique<sim::FaultInjection>(sc, plant->platform_body(), plant->handle_body());
-      faults->AttachDrives(bank.get(), dc.master.master_node_id,
-                           tick::JointEncoders(plant->robot()));
-      rec = std::make_unique<PlantFaultRecorder>(faults->first_fault_tick(), sc.period_us);
-    }
-    bus = std::make_unique<LockstepBus>(
-        opt.buses, Role::kPlant, opt.hub,
-        faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr);
+    MakePlantFaults(sc, *plant, bank.get(), dc.master.master_node_id, &faults, &rec);
+    bus = std::make_unique<LockstepBus>(opt.buses, Role::kPlant, opt.hub, WireFaults(faults.get()));
   } catch (const std::exception& ex) {
     return fail(kExitInternal, ex.what());
   }

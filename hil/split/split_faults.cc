@@ -6,7 +6,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "hil/sim/faults.h"
+#include "hil/sim/plant_half.h"
 #include "plugin/tick/controller_side.h"
+#include "plugin/tick/drive_config.h"
 
 namespace rapr::split {
 
@@ -105,6 +108,19 @@ std::string ControllerFaultRecorder::Write(const std::string& path) const {
                         {"encoder_named_joint", degraded_.named_joint},
                         {"parity_peak_ratio", degraded_.parity_peak_ratio},
                         {"reaction", reaction_}});
+}
+
+void MakePlantFaults(const sim::Scenario& sc, const sim::PlantHalf& plant, drives::DriveBank* bank,
+                     uint8_t master_node_id, std::unique_ptr<sim::FaultInjection>* faults,
+                     std::unique_ptr<PlantFaultRecorder>* recorder) {
+  if (sc.faults.empty()) return;
+  *faults = std::make_unique<sim::FaultInjection>(sc, plant.platform_body(), plant.handle_body());
+  (*faults)->AttachDrives(bank, master_node_id, tick::JointEncoders(plant.robot()));
+  *recorder = std::make_unique<PlantFaultRecorder>((*faults)->first_fault_tick(), sc.period_us);
+}
+
+bus::FaultInjector* WireFaults(sim::FaultInjection* faults) noexcept {
+  return faults && faults->Has(sim::FaultInjection::Side::kWire) ? &faults->wire() : nullptr;
 }
 
 std::string MergeSplitFaultMetrics(const std::string& dir, std::map<std::string, double>* M,

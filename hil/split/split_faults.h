@@ -25,6 +25,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "drives/drive_bank.h"
@@ -32,6 +33,15 @@
 #include "hil/sim/fault_metrics.h"
 #include "hil/sim/log_schema.h"
 #include "plugin/tick/controller_side.h"
+
+namespace rapr::bus {
+class FaultInjector;
+}  // namespace rapr::bus
+namespace rapr::sim {
+class FaultInjection;
+class PlantHalf;
+struct Scenario;
+}  // namespace rapr::sim
 
 namespace rapr::split {
 
@@ -73,6 +83,18 @@ class ControllerFaultRecorder {
   sim::DegradedFigures degraded_;
   char reaction_[320] = "";
 };
+
+/// The plant process's fault injection (`rapr plant`, lockstep or for an external master): for a
+/// scenario that lists faults, *faults = the injection attached to `bank` (the plant robot file's
+/// encoders, the master's heartbeat from `master_node_id`) and *recorder = its PlantFaultRecorder;
+/// both stay null when the scenario lists none. @throws what FaultInjection throws.
+void MakePlantFaults(const sim::Scenario& sc, const sim::PlantHalf& plant, drives::DriveBank* bank,
+                     uint8_t master_node_id, std::unique_ptr<sim::FaultInjection>* faults,
+                     std::unique_ptr<PlantFaultRecorder>* recorder);
+
+/// The wire faults for a transport decorator: `faults`' FaultInjector when it has wire faults,
+/// else null (no decorator).
+bus::FaultInjector* WireFaults(sim::FaultInjection* faults) noexcept;
 
 inline constexpr const char* kPlantFaultFile = "fault_metrics_plant.json";
 inline constexpr const char* kControllerFaultFile = "fault_metrics_controller.json";
