@@ -21,6 +21,7 @@
 #include "hil/cli/cmd_bench_options.h"
 #include "hil/cli/command_registry.h"
 #include "hil/split/split_run.h"
+#include "hil/time/realtime.h"
 
 namespace rapr::cli {
 namespace {
@@ -71,14 +72,22 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   // The transport's levers, same run: "before" is one DDS sample (and one UDP datagram) per CAN
   // frame, as up to this change; "now" is the default, one sample per burst (a Send: a cycle's
   // frames on one bus); the third polls before it blocks (no wake-up on the path, a CPU busy).
+  // Each without and with the CPU latency request of 0 us (time::SetCpuLatencyQos: idle vCPUs
+  // poll instead of halting into the hypervisor), which `--realtime` makes by default; it is
+  // system-wide, so "off" keeps every process here from making it (RAPR_CPU_LATENCY_QOS=0).
   struct Variant {
     const char* name;
     const char* spec_params;
+    bool cpu_latency_qos;
   };
   const Variant variants[] = {
-      {"before: one sample per frame, no write batching", "&framespersample=1&writebatch=0"},
-      {"now: one sample per burst (default)", ""},
-      {"now + polling 300 us before blocking (spinus=300)", "&spinus=300"}};
+      {"before: one sample per frame, no write batching", "&framespersample=1&writebatch=0",
+       false},
+      {"one sample per burst, cpu latency request off", "", false},
+      {"one sample per burst + polling (spinus=300), request off", "&spinus=300", false},
+      {"one sample per burst, cpu latency request on (default)", "", true},
+      {"one sample per burst + polling (spinus=300), request on", "&spinus=300", true}};
+  constexpr int kVariants = static_cast<int>(sizeof variants / sizeof variants[0]);
   struct Row {
     std::string what;
     double miss_pct, p50_us, p99_us;
@@ -88,7 +97,13 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   int worst = 0;
   for (int loaded = 0; loaded < 2; ++loaded)
     for (int rep = 0; rep < scale; ++rep)
-      for (int v = 0; v < 3; ++v) {
+      for (int v = 0; v < kVariants; ++v) {
+        if (variants[v].cpu_latency_qos) {
+          unsetenv("RAPR_CPU_LATENCY_QOS");  // the plant child and RunController make it
+        } else {
+          setenv("RAPR_CPU_LATENCY_QOS", "0", 1);
+          time::SetCpuLatencyQos(false);  // this process may hold it from an earlier run
+        }
         // A partition of our own: other DDS users on this machine do not see our frames.
         const std::string part = "rtbench" + std::to_string(getpid()) + "_" +
                                  std::to_string(loaded) + "_" + std::to_string(rep) + "_" +
@@ -148,6 +163,7 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
     std::printf("  %-72s p50 %7.1f us (%s in-process)  p99 %7.1f us  misses %7.3f %%%s\n",
                 w.what.c_str(), w.p50_us, ratio, w.p99_us, w.miss_pct, w.ok ? "" : "  (FAILED)");
   }
+  time::SetCpuLatencyQos(false);
   return worst;
 }
 

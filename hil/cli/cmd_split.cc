@@ -4,6 +4,7 @@
 // Exit codes: 0 ok, 1 failed, 2 bad input, 3 environment (bus, peer never appeared), 4 peer lost
 // (safe stop done and logged).
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -238,48 +239,91 @@ CommandRegistrar reg(60, [](CLI::App& app, int* exit_code) {
 });
 
 // `rapr bench realtime`: the pacing loop alone (baseline), then the split pair in real time over
-// in-process buses (the plant in a second thread, SYNC-driven).
+// in-process buses (the plant in a second thread, SYNC-driven); each without and with the CPU
+// latency request of 0 us that --realtime makes (time::SetCpuLatencyQos), same run.
 BenchRegistrar bench(
     "realtime",
     "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
     [](int scale) {
       const int cycles = 4000 * (scale > 0 ? scale : 1);
-      time::RtReport base;
-      time::EnterRealtime(&base);
-      base.wake_late_ns.Reserve(cycles);
-      base.period_ns.Reserve(cycles);
-      time::Pacer p(500'000);
-      int64_t last = 0;
-      for (int i = 0; i < cycles; ++i) {
-        int64_t late = p.WaitNext();
-        int64_t now = time::MonotonicNs();
-        base.wake_late_ns.Add(late < 0 ? 0 : late);
-        if (last) base.period_ns.Add(now - last);
-        if (late > 500'000) ++base.deadline_misses;
-        last = now;
-        ++base.cycles;
-      }
-      std::cout << "== baseline: empty 2 kHz loop, " << cycles << " cycles ==\n" << base.Format();
-      split::SplitOptions o;
-      o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
-      o.source_dir = SourceDir();
-      o.out_dir = "runs/bench-realtime";
-      o.realtime = true;
-      o.quiet = true;
-      split::SplitResult r = split::RunInProcessPair(o);
-      std::cout << "\n== split pair over in-process buses (plant thread SYNC-driven), "
-                << o.scenario_file << " ==\n"
-                << r.rt.Format() << r.message << "\n";
-      const double b99 = static_cast<double>(base.wake_late_ns.Percentile(0.99));
+      auto pct = [](const time::RtReport& r) {
+        return r.cycles ? 100.0 * static_cast<double>(r.deadline_misses) /
+                              static_cast<double>(r.cycles)
+                        : 0.0;
+      };
+      // RAPR_CPU_LATENCY_QOS=0 keeps EnterRealtime (here and in the split pair) from making the
+      // request; the variable is restored afterwards.
+      const char* env = std::getenv("RAPR_CPU_LATENCY_QOS");
+      const std::string env_before = env ? env : "";
+      auto qos = [](bool on) {
+        if (on) {
+          unsetenv("RAPR_CPU_LATENCY_QOS");
+        } else {
+          setenv("RAPR_CPU_LATENCY_QOS", "0", 1);
+          time::SetCpuLatencyQos(false);
+        }
+      };
+      auto empty_loop = [&](bool on) {
+        qos(on);
+        time::RtReport base;
+        time::EnterRealtime(&base);
+        base.wake_late_ns.Reserve(cycles);
+        base.period_ns.Reserve(cycles);
+        time::Pacer p(500'000);
+        int64_t last = 0;
+        for (int i = 0; i < cycles; ++i) {
+          int64_t late = p.WaitNext();
+          int64_t now = time::MonotonicNs();
+          base.wake_late_ns.Add(late < 0 ? 0 : late);
+          if (last) base.period_ns.Add(now - last);
+          if (late > 500'000) ++base.deadline_misses;
+          last = now;
+          ++base.cycles;
+        }
+        std::cout << "== baseline: empty 2 kHz loop, " << cycles << " cycles, cpu latency request "
+                  << (on ? "on" : "off") << " ==\n"
+                  << base.Format();
+        return base;
+      };
+      auto pair = [&](bool on) {
+        qos(on);
+        split::SplitOptions o;
+        o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
+        o.source_dir = SourceDir();
+        o.out_dir = "runs/bench-realtime";
+        o.realtime = true;
+        o.quiet = true;
+        split::SplitResult r = split::RunInProcessPair(o);
+        std::cout << "\n== split pair over in-process buses (plant thread SYNC-driven), "
+                  << o.scenario_file << ", cpu latency request " << (on ? "on" : "off") << " ==\n"
+                  << r.rt.Format() << r.message << "\n";
+        return r;
+      };
+      const time::RtReport base_off = empty_loop(false), base_on = empty_loop(true);
+      const split::SplitResult r_off = pair(false), r = pair(true);
+      std::printf("\n== summary (deadline miss = wake-up later than one period) ==\n");
+      std::printf("  %-44s %10s %10s %10s\n", "", "misses", "wake p99", "SYNC->fb p50");
+      auto line = [&](const char* what, const time::RtReport& R) {
+        std::printf("  %-44s %8.3f %% %7.1f us %9.1f us\n", what, pct(R),
+                    R.wake_late_ns.Percentile(0.99) * 1e-3,
+                    R.sync_to_feedback_ns.size() ? R.sync_to_feedback_ns.Percentile(0.5) * 1e-3
+                                                 : 0.0);
+      };
+      line("empty loop, cpu latency request off", base_off);
+      line("empty loop, cpu latency request on", base_on);
+      line("in-process split pair, request off", r_off.rt);
+      line("in-process split pair, request on", r.rt);
+      const double b99 = static_cast<double>(base_on.wake_late_ns.Percentile(0.99));
       if (b99 > 0)
-        std::printf("wake-up lateness p99, HIL loop / empty loop: %.2fx\n",
+        std::printf("wake-up lateness p99, HIL loop / empty loop (request on): %.2fx\n",
                     static_cast<double>(r.rt.wake_late_ns.Percentile(0.99)) / b99);
-      std::printf("deadline misses: empty loop %.3f %%, in-process split pair %.3f %%\n",
-                  base.cycles ? 100.0 * base.deadline_misses / base.cycles : 0.0,
-                  r.rt.cycles ? 100.0 * r.rt.deadline_misses / r.rt.cycles : 0.0);
-      int rc = r.exit_code == 0 ? 0 : 1;
+      int rc = r.exit_code == 0 && r_off.exit_code == 0 ? 0 : 1;
       if (GetBenchOptions().dds)  // two processes, DDS
         rc = std::max(rc, BenchRealtimeDds(scale, r.rt.sync_to_feedback_ns.Percentile(0.5)));
+      if (env)
+        setenv("RAPR_CPU_LATENCY_QOS", env_before.c_str(), 1);
+      else
+        unsetenv("RAPR_CPU_LATENCY_QOS");
       return rc;
     });
 

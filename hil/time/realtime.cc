@@ -1,12 +1,16 @@
 #include "hil/time/realtime.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace rapr::time {
@@ -77,6 +81,8 @@ std::string RtReport::Format() const {
                 "TIMER_ABSTIME), SCHED_FIFO %s, mlockall %s\n",
                 sched_fifo ? "on" : "off", mlocked ? "on" : "off");
   s += b;
+  s += std::string("cpu latency request 0 us (/dev/cpu_dma_latency): ") +
+       (cpu_latency_qos ? "on" : "off") + "\n";
   if (!notes.empty()) s += "note: " + notes + "\n";
   s += "note: figures from this shared 2-core machine (other jobs run alongside), not a real-time "
        "kernel\n";
@@ -109,6 +115,45 @@ void EnterRealtime(RtReport* r, int prio) {
   } else {
     r->notes += std::string("mlockall failed (") + std::strerror(errno) + "); ";
   }
+  RequestCpuLatency(r);
+}
+
+void RequestCpuLatency(RtReport* r) {
+  const char* qos = std::getenv("RAPR_CPU_LATENCY_QOS");
+  if (qos && std::strcmp(qos, "0") == 0) {
+    SetCpuLatencyQos(false);
+    r->cpu_latency_qos = false;
+    return;
+  }
+  std::string why;
+  r->cpu_latency_qos = SetCpuLatencyQos(true, &why);
+  if (!r->cpu_latency_qos) r->notes += "cpu latency request not made (" + why + "); ";
+}
+
+namespace {
+int g_cpu_latency_fd = -1;  // /dev/cpu_dma_latency while this process holds the request
+}  // namespace
+
+bool SetCpuLatencyQos(bool on, std::string* why) {
+  if (!on) {
+    if (g_cpu_latency_fd >= 0) ::close(g_cpu_latency_fd);
+    g_cpu_latency_fd = -1;
+    return false;
+  }
+  if (g_cpu_latency_fd >= 0) return true;
+  const int fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) {
+    if (why) *why = std::string("/dev/cpu_dma_latency: ") + std::strerror(errno);
+    return false;
+  }
+  const int32_t zero_us = 0;
+  if (::write(fd, &zero_us, sizeof zero_us) != static_cast<ssize_t>(sizeof zero_us)) {
+    if (why) *why = std::string("/dev/cpu_dma_latency: write: ") + std::strerror(errno);
+    ::close(fd);
+    return false;
+  }
+  g_cpu_latency_fd = fd;
+  return true;
 }
 
 Pacer::Pacer(int64_t period_ns) : period_ns_(period_ns), next_ns_(MonotonicNs() + period_ns) {}

@@ -1,6 +1,7 @@
 // Real-time pacing and figures for `rapr run --realtime`, the split processes and `rapr bench
 // realtime`: absolute 2 kHz deadlines (clock_nanosleep CLOCK_MONOTONIC TIMER_ABSTIME), SCHED_FIFO
-// and mlockall when permitted, and preallocated sample sets (period jitter, SYNC -> last feedback
+// and mlockall when permitted, a CPU wake-up latency request of 0 us (/dev/cpu_dma_latency, as
+// cyclictest makes by default), and preallocated sample sets (period jitter, SYNC -> last feedback
 // latency) with percentiles and a text histogram.
 #pragma once
 
@@ -33,6 +34,9 @@ class SampleSet {
 struct RtReport {
   bool used = false;
   bool sched_fifo = false, mlocked = false;
+  /// This process holds a PM QoS CPU latency request of 0 us (/dev/cpu_dma_latency): idle CPUs
+  /// poll instead of halting (cpuidle's POLL state), so a wake-up does not wait for a halted CPU.
+  bool cpu_latency_qos = false;
   std::string notes;  ///< what was not permitted
   uint64_t cycles = 0, deadline_misses = 0;
   SampleSet wake_late_ns;         ///< actual wake-up - deadline
@@ -42,9 +46,25 @@ struct RtReport {
   std::string Format() const;
 };
 
-/// Tries SCHED_FIFO (priority `prio`) and mlockall(MCL_CURRENT | MCL_FUTURE); records what worked
-/// and a note naming what did not (e.g. "SCHED_FIFO not permitted (EPERM)").
+/// Tries SCHED_FIFO (priority `prio`), mlockall(MCL_CURRENT | MCL_FUTURE) and RequestCpuLatency;
+/// records what worked and a note naming what did not (e.g. "SCHED_FIFO not permitted (EPERM)").
 void EnterRealtime(RtReport* report, int prio = 80);
+
+/// The CPU latency request of EnterRealtime: SetCpuLatencyQos(true), or (false) when the
+/// environment sets RAPR_CPU_LATENCY_QOS=0 (the opt-out); sets report->cpu_latency_qos and, when
+/// the request could not be made, a note with the reason.
+void RequestCpuLatency(RtReport* report);
+
+/// Holds (true) or drops (false) this process's PM QoS CPU latency request of 0 us: the file
+/// /dev/cpu_dma_latency open with the 32-bit value 0 written to it (Linux
+/// Documentation/power/pm_qos_interface.rst). The request is system-wide (every CPU) and lasts
+/// while the file is open: until SetCpuLatencyQos(false) or the process exits. On a virtual
+/// machine whose idle CPUs halt into the hypervisor (cpuidle haltpoll with guest_halt_poll_ns = 0,
+/// as here) a wake-up of a halted vCPU costs ~100 us; with the request the idle loop polls. The
+/// price: idle CPUs stay busy (power, and a host's CPU time), as on any real-time system.
+/// @param why receives the reason when the request cannot be made (e.g. "EACCES").
+/// @return whether the request is held after the call.
+bool SetCpuLatencyQos(bool on, std::string* why = nullptr);
 
 /// Absolute-deadline pacing on CLOCK_MONOTONIC.
 class Pacer {

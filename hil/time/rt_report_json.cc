@@ -13,6 +13,7 @@ nlohmann::json PercentilesUs(const SampleSet& s) {
 nlohmann::json RtReportJson(const RtReport& R, const char* latency_key) {
   nlohmann::json j = {{"sched_fifo", R.sched_fifo},
                       {"mlockall", R.mlocked},
+                      {"cpu_latency_qos", R.cpu_latency_qos},
                       {"notes", R.notes},
                       {"cycles", R.cycles},
                       {"deadline_misses", R.deadline_misses},

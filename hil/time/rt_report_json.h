@@ -8,8 +8,8 @@
 
 namespace rapr::time {
 
-/// {"sched_fifo", "mlockall", "notes", "cycles", "deadline_misses", "wake_late_us": {p50, p99,
-/// max},
+/// {"sched_fifo", "mlockall", "cpu_latency_qos", "notes", "cycles", "deadline_misses",
+///  "wake_late_us": {p50, p99, max},
 ///  "period_us": {...} (only when period samples were taken), LATENCY_KEY: {...}} — every time in
 /// microseconds. `latency_key` names what `R.sync_to_feedback_ns` measured for the caller (e.g.
 /// "tick_us" for the in-process tick, "sync_to_tpdo_us" for an external master's SYNC -> TPDO).
