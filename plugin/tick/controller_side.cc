@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plugin/tick/encoder_parity.h"
+
 namespace rapr::tick {
 
 std::array<drives::JointEncoder, 9> JointEncoders(const robot::RobotDescription& robot) {
@@ -94,47 +96,20 @@ int ControllerSide::Monitor() noexcept {
     confirm_ = 0;
     return -1;
   }
-  // dq = integral of J(x) t dt over the window ~ (J_old + J_now) / 2 dx (trapezoid: the error is
-  // of second order in the window, which keeps a fast move near a singular configuration from
-  // looking inconsistent). Parity residual r = (I - Jm (Jm^T Jm)^-1 Jm^T) dq.
-  robot::Matrix96d Jm = ring_J_[now];
-  Jm += ring_J_[old];
-  Jm *= 0.5;
-  const Eigen::LLT<robot::Matrix6d> llt(robot::TransposeTimes(Jm, Jm));
-  if (llt.info() != Eigen::Success) return -1;
-  robot::Vector6d rhs;
-  rhs.noalias() = Jm.transpose() * dq;
-  robot::Vector9d r = dq;
-  r.noalias() -= Jm * llt.solve(rhs);
-  parity_rad_ = r.norm();
-  // The linearisation's own error: how differently the two ends' J map the fitted motion dx. Near
-  // a leg's singular configuration (fast joints, slow platform) J changes within the window and
-  // this term, not a fault, dominates the residual.
-  const robot::Vector6d dx = llt.solve(rhs);
-  robot::Matrix96d dJ = ring_J_[now];
-  dJ -= ring_J_[old];
-  robot::Vector9d lin;
-  lin.noalias() = dJ * dx;
-  parity_thr_rad_ = dg.monitor_threshold_rad + dg.monitor_relative * dq.norm() + lin.norm();
+  // The parity residual and its threshold (encoder_parity.h: Jm = (J_now + J_old) / 2, r = (I -
+  // Jm (Jm^T Jm)^-1 Jm^T) dq; the trapezoid's error is of second order in the window, which keeps a
+  // fast move near a singular configuration from looking inconsistent).
+  EncoderParity p;
+  if (!p.Evaluate(ring_J_[now], ring_J_[old], dq, dg.monitor_threshold_rad, dg.monitor_relative))
+    return -1;
+  parity_rad_ = p.residual_rad;
+  parity_thr_rad_ = p.threshold_rad;
   parity_peak_ratio_ = std::max(parity_peak_ratio_, parity_rad_ / parity_thr_rad_);
   if (!(parity_rad_ > parity_thr_rad_)) {
     confirm_ = 0;
     return -1;
   }
-  // Isolation: a fault f in joint m gives r = P e_m f (P = I - J (J^T J)^-1 J^T, symmetric,
-  // idempotent); the joint whose P e_m explains most of r has the largest |r_m| / sqrt(P_mm).
-  int best = -1;
-  double best_score = -1;
-  for (int m = 0; m < 9; ++m) {
-    const robot::Vector6d Jr = Jm.row(m).transpose();
-    const double Pmm = 1.0 - Jr.dot(llt.solve(Jr));
-    if (!(Pmm > 1e-9)) continue;  // a joint the others cannot check
-    const double score = std::abs(r[m]) / std::sqrt(Pmm);
-    if (score > best_score) {
-      best_score = score;
-      best = m;
-    }
-  }
+  const int best = p.Isolate();
   if (best < 0) return -1;
   confirm_ = best == confirm_joint_ ? confirm_ + 1 : 1;
   confirm_joint_ = best;
