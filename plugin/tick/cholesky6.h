@@ -3,15 +3,31 @@
 // Eigen::LLT<Matrix6d> runs its generic unblocked code on dynamic-size blocks (a general
 // matrix-vector product per column) and computes the matrix's l1 norm for rcond(), which the
 // monitor never asks for. This is the same algorithm (column by column, the same pivot test, a
-// division by the pivot) with every size known at compile time. Tested against Eigen::LLT in
-// tests/tick/test_tick.cc. Header-only, noexcept, no allocation.
+// division by the pivot) as straight-line code: every loop is unrolled at compile time
+// (Unrolled<>). Tested against Eigen::LLT in tests/tick/test_tick.cc. Header-only, noexcept, no
+// allocation.
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "plugin/robot/types.h"
 
 namespace rapr::tick {
+
+/// Calls f(std::integral_constant<int, i>{}) for i = B, B + 1, ..., E - 1, unrolled at compile
+/// time (the compiler's own unrolling leaves nested loops with varying bounds rolled). Index an
+/// Eigen object with int{i}: Eigen 3.4 reads an integral_constant index as an indexed view.
+template <int B, int E, class F>
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Unrolled(F&& f) noexcept {
+  if constexpr (B < E) {
+    f(std::integral_constant<int, B>{});
+    Unrolled<B + 1, E>(f);
+  }
+}
 
 class Cholesky6 {
  public:
@@ -20,39 +36,47 @@ class Cholesky6 {
   /// definite, up to rounding); the factor is then unusable. As Eigen::LLT, a NaN pivot is not
   /// detected (it propagates into the solves).
   bool Factor(const robot::Matrix6d& A) noexcept {
-    for (int k = 0; k < 6; ++k) {
+    bool ok = true;
+    Unrolled<0, 6>([&](auto kc) {
+      constexpr int k = decltype(kc)::value;
+      if (!ok) return;
       double d = A(k, k);
-      if (k > 0) {
+      if constexpr (k > 0) {
         double s = L_[k][0] * L_[k][0];
-        for (int j = 1; j < k; ++j) s += L_[k][j] * L_[k][j];
+        Unrolled<1, k>([&](auto j) { s += L_[k][j] * L_[k][j]; });
         d -= s;
       }
-      if (d <= 0) return false;
+      if (d <= 0) {
+        ok = false;
+        return;
+      }
       d = std::sqrt(d);
       L_[k][k] = d;
-      for (int i = k + 1; i < 6; ++i) {
-        double a = A(i, k);
-        for (int j = 0; j < k; ++j) a -= L_[i][j] * L_[k][j];
+      Unrolled<k + 1, 6>([&](auto i) {
+        double a = A(int{i}, k);
+        Unrolled<0, k>([&](auto j) { a -= L_[i][j] * L_[k][j]; });
         L_[i][k] = a / d;
-      }
-    }
-    return true;
+      });
+    });
+    return ok;
   }
 
   /// x = A^-1 b = L^-T L^-1 b (forward, then back substitution). After a successful Factor().
   robot::Vector6d Solve(const robot::Vector6d& b) const noexcept {
     double y[6];
-    for (int i = 0; i < 6; ++i) {
+    Unrolled<0, 6>([&](auto ic) {
+      constexpr int i = decltype(ic)::value;
       double a = b[i];
-      for (int j = 0; j < i; ++j) a -= L_[i][j] * y[j];
+      Unrolled<0, i>([&](auto j) { a -= L_[i][j] * y[j]; });
       y[i] = a / L_[i][i];
-    }
+    });
     robot::Vector6d x;
-    for (int i = 5; i >= 0; --i) {
+    Unrolled<0, 6>([&](auto ic) {
+      constexpr int i = 5 - decltype(ic)::value;
       double a = y[i];
-      for (int j = i + 1; j < 6; ++j) a -= L_[j][i] * x[j];
+      Unrolled<i + 1, 6>([&](auto j) { a -= L_[j][i] * x[int{j}]; });
       x[i] = a / L_[i][i];
-    }
+    });
     return x;
   }
 

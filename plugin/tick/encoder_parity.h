@@ -10,6 +10,9 @@
 #pragma once
 
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "plugin/robot/types.h"
 #include "plugin/tick/cholesky6.h"
@@ -27,17 +30,83 @@ struct EncoderParity {
   bool Evaluate(const robot::Matrix96d& J_now, const robot::Matrix96d& J_old,
                 const robot::Vector9d& dq, double threshold0_rad, double relative) noexcept {
     Jm = (J_now + J_old) * 0.5;
-    if (!chol.Factor(robot::Gram(Jm))) return false;
+    // Jm^T Jm (its lower triangle: Cholesky6 reads no more) and Jm^T dq: 27 dot products of
+    // contiguous 9-columns.
+    const double* jm = Jm.data();
+    robot::Matrix6d G;
     robot::Vector6d rhs;
-    rhs.noalias() = Jm.transpose() * dq;
+    Unrolled<0, 6>([&](auto c) {
+      Unrolled<decltype(c)::value, 6>([&](auto r) { G(int{r}, int{c}) = Dot9(jm + 9 * r, jm + 9 * c); });
+      rhs[int{c}] = Dot9(jm + 9 * c, dq.data());
+    });
+    if (!chol.Factor(G)) return false;
     const robot::Vector6d dx = chol.Solve(rhs);
-    r = dq;
-    r.noalias() -= Jm * dx;
-    residual_rad = r.norm();
+    // r = dq - Jm dx and lin = (J_now - J_old) dx in one pass over the rows.
     robot::Vector9d lin;
-    lin.noalias() = (J_now - J_old) * dx;
-    threshold_rad = threshold0_rad + relative * dq.norm() + lin.norm();
+    ResidualAndLinearisation(J_now.data(), J_old.data(), dq.data(), dx.data(), r.data(),
+                             lin.data());
+    residual_rad = std::sqrt(Dot9(r.data(), r.data()));
+    threshold_rad = threshold0_rad + relative * std::sqrt(Dot9(dq.data(), dq.data())) +
+                    std::sqrt(Dot9(lin.data(), lin.data()));
     return true;
+  }
+
+  /// a . b of two 9-vectors, summed as Eigen's fixed-size dot product sums them with 2-wide
+  /// packets: ((a0 b0 + a2 b2) + (a4 b4 + a6 b6)) + ((a1 b1 + a3 b3) + (a5 b5 + a7 b7)) + a8 b8.
+  static double Dot9(const double* a, const double* b) noexcept {
+#if defined(__SSE2__)
+    const __m128d p01 = _mm_mul_pd(_mm_loadu_pd(a), _mm_loadu_pd(b));
+    const __m128d p23 = _mm_mul_pd(_mm_loadu_pd(a + 2), _mm_loadu_pd(b + 2));
+    const __m128d p45 = _mm_mul_pd(_mm_loadu_pd(a + 4), _mm_loadu_pd(b + 4));
+    const __m128d p67 = _mm_mul_pd(_mm_loadu_pd(a + 6), _mm_loadu_pd(b + 6));
+    const __m128d s = _mm_add_pd(_mm_add_pd(p01, p23), _mm_add_pd(p45, p67));
+    return (_mm_cvtsd_f64(s) + _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))) + a[8] * b[8];
+#else
+    return Dot9Scalar(a, b);
+#endif
+  }
+  /// Dot9 without SIMD, the same sums in the same order.
+  static double Dot9Scalar(const double* a, const double* b) noexcept {
+    const double lo = (a[0] * b[0] + a[2] * b[2]) + (a[4] * b[4] + a[6] * b[6]);
+    const double hi = (a[1] * b[1] + a[3] * b[3]) + (a[5] * b[5] + a[7] * b[7]);
+    return (lo + hi) + a[8] * b[8];
+  }
+
+  /// r = dq - Jm dx (Jm = this->Jm) and lin = (J_now - J_old) dx, column-major 9x6 J, summed as
+  /// Eigen's fixed-size lazy product sums them: the rows in 2-wide packets, the columns in order
+  /// 0..5; a row left over (row 8 with SSE2, every row without) as the pairwise
+  /// (t0 + (t1 + t2)) + (t3 + (t4 + t5)).
+  void ResidualAndLinearisation(const double* J_now, const double* J_old, const double* dq,
+                                const double* dx, double* r_out, double* lin_out) const noexcept {
+    const double* jm = Jm.data();
+    int i = 0;
+#if defined(__SSE2__)
+    __m128d x[6];
+    Unrolled<0, 6>([&](auto j) { x[j] = _mm_set1_pd(dx[j]); });
+    Unrolled<0, 4>([&](auto p) {
+      constexpr int i = 2 * decltype(p)::value;
+      __m128d m = _mm_mul_pd(_mm_loadu_pd(jm + i), x[0]);
+      __m128d l = _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(J_now + i), _mm_loadu_pd(J_old + i)), x[0]);
+      Unrolled<1, 6>([&](auto j) {
+        m = _mm_add_pd(m, _mm_mul_pd(_mm_loadu_pd(jm + 9 * j + i), x[j]));
+        l = _mm_add_pd(l, _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(J_now + 9 * j + i),
+                                                _mm_loadu_pd(J_old + 9 * j + i)),
+                                     x[j]));
+      });
+      _mm_storeu_pd(r_out + i, _mm_sub_pd(_mm_loadu_pd(dq + i), m));
+      _mm_storeu_pd(lin_out + i, l);
+    });
+    i = 8;
+#endif
+    for (; i < 9; ++i) {
+      double m[6], l[6];
+      Unrolled<0, 6>([&](auto j) {
+        m[j] = jm[9 * j + i] * dx[j];
+        l[j] = (J_now[9 * j + i] - J_old[9 * j + i]) * dx[j];
+      });
+      r_out[i] = dq[i] - ((m[0] + (m[1] + m[2])) + (m[3] + (m[4] + m[5])));
+      lin_out[i] = (l[0] + (l[1] + l[2])) + (l[3] + (l[4] + l[5]));
+    }
   }
 
   /// Isolation, after a successful Evaluate(): a fault f in joint m gives r = P e_m f
