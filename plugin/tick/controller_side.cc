@@ -83,9 +83,8 @@ int ControllerSide::Monitor() noexcept {
   if (ring_count_ < window + 1) return -1;
   const size_t now = static_cast<size_t>(ring_head_);
   const size_t old = static_cast<size_t>((ring_head_ + kMaxWindow + 1 - window) % (kMaxWindow + 1));
-  robot::Vector9d dq;
-  for (int k = 0; k < 9; ++k)
-    dq[k] = ring_q_[now][static_cast<size_t>(k)] - ring_q_[old][static_cast<size_t>(k)];
+  const robot::Vector9d dq = Eigen::Map<const robot::Vector9d>(ring_q_[now].data()) -
+                             Eigen::Map<const robot::Vector9d>(ring_q_[old].data());
   // Watched up to a joint speed of max_step_rad_ / 54 per tick (1.0 rad/s on the robot files here,
   // 1/54 of twice the drives' overspeed): faster joints mean a fast move or one near a leg's
   // singular configuration, where the linearised residual below is not a fault's (it tripped on

@@ -36,8 +36,19 @@ struct EncoderParity {
     robot::Matrix6d G;
     robot::Vector6d rhs;
     Unrolled<0, 6>([&](auto c) {
-      Unrolled<decltype(c)::value, 6>([&](auto r) { G(int{r}, int{c}) = Dot9(jm + 9 * r, jm + 9 * c); });
-      rhs[int{c}] = Dot9(jm + 9 * c, dq.data());
+      // Rows c..5 of column c, two at a time (a last odd one alone).
+      constexpr int cc = decltype(c)::value;
+      Unrolled<0, (7 - cc) / 2>([&](auto h) {
+        constexpr int r = cc + 2 * decltype(h)::value;
+        if constexpr (r + 1 < 6)
+          Dot9x2(jm + 9 * r, jm + 9 * (r + 1), jm + 9 * cc, &G.coeffRef(r, cc));
+        else
+          G(r, cc) = Dot9(jm + 9 * r, jm + 9 * cc);
+      });
+    });
+    Unrolled<0, 3>([&](auto h) {
+      constexpr int c = 2 * decltype(h)::value;
+      Dot9x2(jm + 9 * c, jm + 9 * (c + 1), dq.data(), &rhs.coeffRef(c));
     });
     if (!chol.Factor(G)) return false;
     const robot::Vector6d dx = chol.Solve(rhs);
@@ -45,8 +56,10 @@ struct EncoderParity {
     robot::Vector9d lin;
     ResidualAndLinearisation(J_now.data(), J_old.data(), dq.data(), dx.data(), r.data(),
                              lin.data());
-    residual_rad = std::sqrt(Dot9(r.data(), r.data()));
-    threshold_rad = threshold0_rad + relative * std::sqrt(Dot9(dq.data(), dq.data())) +
+    double rr_dqdq[2];
+    Dot9x2(r.data(), dq.data(), r.data(), dq.data(), rr_dqdq);
+    residual_rad = std::sqrt(rr_dqdq[0]);
+    threshold_rad = threshold0_rad + relative * std::sqrt(rr_dqdq[1]) +
                     std::sqrt(Dot9(lin.data(), lin.data()));
     return true;
   }
@@ -63,6 +76,31 @@ struct EncoderParity {
     return (_mm_cvtsd_f64(s) + _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))) + a[8] * b[8];
 #else
     return Dot9Scalar(a, b);
+#endif
+  }
+  /// out[0] = a0 . b, out[1] = a1 . b0 (b1 = b0 if not given): two Dot9, the same sums, one
+  /// horizontal add.
+  static void Dot9x2(const double* a0, const double* a1, const double* b0, double* out) noexcept {
+    Dot9x2(a0, a1, b0, b0, out);
+  }
+  /// out[0] = a0 . b0, out[1] = a1 . b1.
+  static void Dot9x2(const double* a0, const double* a1, const double* b0, const double* b1,
+                     double* out) noexcept {
+#if defined(__SSE2__)
+    auto packets = [](const double* a, const double* b) {
+      const __m128d p01 = _mm_mul_pd(_mm_loadu_pd(a), _mm_loadu_pd(b));
+      const __m128d p23 = _mm_mul_pd(_mm_loadu_pd(a + 2), _mm_loadu_pd(b + 2));
+      const __m128d p45 = _mm_mul_pd(_mm_loadu_pd(a + 4), _mm_loadu_pd(b + 4));
+      const __m128d p67 = _mm_mul_pd(_mm_loadu_pd(a + 6), _mm_loadu_pd(b + 6));
+      return _mm_add_pd(_mm_add_pd(p01, p23), _mm_add_pd(p45, p67));
+    };
+    const __m128d s0 = packets(a0, b0), s1 = packets(a1, b1);
+    const __m128d h = _mm_add_pd(_mm_unpacklo_pd(s0, s1), _mm_unpackhi_pd(s0, s1));
+    const __m128d t = _mm_mul_pd(_mm_set_pd(a1[8], a0[8]), _mm_set_pd(b1[8], b0[8]));
+    _mm_storeu_pd(out, _mm_add_pd(h, t));
+#else
+    out[0] = Dot9Scalar(a0, b0);
+    out[1] = Dot9Scalar(a1, b1);
 #endif
   }
   /// Dot9 without SIMD, the same sums in the same order.

@@ -220,3 +220,63 @@ TEST_CASE("EncoderParity: a consistent motion leaves a residual at rounding and 
   }
   CHECK(n > 40);
 }
+
+TEST_CASE("EncoderParity's dot products: the packet forms equal the scalar one and Eigen's dot",
+          "[tick][monitor]") {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int t = 0; t < 1000; ++t) {
+    Vector9d a, a1, b, b1;
+    for (int i = 0; i < 9; ++i) {
+      a[i] = n(rng) * std::pow(10.0, t % 5 - 2);
+      a1[i] = n(rng);
+      b[i] = n(rng);
+      b1[i] = n(rng) * 1e-3;
+    }
+    // The same products and sums in the same order: equal up to a contraction into fused
+    // multiply-adds that a compiler may make in the scalar form on a target with FMA.
+    const double scale = a.cwiseAbs().dot(b.cwiseAbs()), scale1 = a1.cwiseAbs().dot(b1.cwiseAbs());
+    const double d = EncoderParity::Dot9(a.data(), b.data());
+    CHECK(std::abs(d - EncoderParity::Dot9Scalar(a.data(), b.data())) <= 1e-15 * scale);
+    CHECK(std::abs(d - a.dot(b)) <= 1e-15 * scale);
+    double two[2];
+    EncoderParity::Dot9x2(a.data(), a1.data(), b.data(), b1.data(), two);
+    CHECK(two[0] == d);
+    CHECK(std::abs(two[1] - a1.dot(b1)) <= 1e-15 * scale1);
+    EncoderParity::Dot9x2(a.data(), a1.data(), b.data(), two);
+    CHECK(two[0] == d);
+    CHECK(std::abs(two[1] - a1.dot(b)) <= 1e-15 * a1.cwiseAbs().dot(b.cwiseAbs()));
+  }
+}
+
+TEST_CASE("EncoderParity's residual and linearisation pass equals the Eigen products",
+          "[tick][monitor]") {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int t = 0; t < 200; ++t) {
+    Matrix96d Jn, Jo;
+    Vector9d dq;
+    Vector6d dx;
+    for (int i = 0; i < 54; ++i) {
+      Jn.data()[i] = n(rng);
+      Jo.data()[i] = Jn.data()[i] + 1e-2 * n(rng);
+    }
+    for (int i = 0; i < 9; ++i) dq[i] = n(rng);
+    for (int i = 0; i < 6; ++i) dx[i] = n(rng);
+    EncoderParity p;
+    p.Jm = (Jn + Jo) * 0.5;
+    Vector9d r, lin;
+    p.ResidualAndLinearisation(Jn.data(), Jo.data(), dq.data(), dx.data(), r.data(), lin.data());
+    Vector9d r_ref = dq;
+    r_ref.noalias() -= p.Jm * dx;
+    Matrix96d dJ = Jn - Jo;
+    const Vector9d lin_ref = dJ * dx;
+    for (int i = 0; i < 9; ++i) {
+      INFO("trial " << t << " row " << i);
+      const double sr = p.Jm.row(i).cwiseAbs().dot(dx.cwiseAbs()) + std::abs(dq[i]);
+      const double sl = dJ.row(i).cwiseAbs().dot(dx.cwiseAbs());
+      CHECK(std::abs(r[i] - r_ref[i]) <= 1e-15 * sr);
+      CHECK(std::abs(lin[i] - lin_ref[i]) <= 1e-15 * sl);
+    }
+  }
+}
