@@ -29,7 +29,19 @@ struct EncoderParity {
   ///    and this term, not a fault, dominates the residual).
   bool Evaluate(const robot::Matrix96d& J_now, const robot::Matrix96d& J_old,
                 const robot::Vector9d& dq, double threshold0_rad, double relative) noexcept {
+    // Jm = (J_now + J_old) * 0.5, unrolled (Eigen's assignment loops over the 27 packets).
+#if defined(__SSE2__)
+    const __m128d half = _mm_set1_pd(0.5);
+    Unrolled<0, 27>([&](auto p) {
+      constexpr int i = 2 * decltype(p)::value;
+      _mm_storeu_pd(Jm.data() + i,
+                    _mm_mul_pd(_mm_add_pd(_mm_loadu_pd(J_now.data() + i),
+                                          _mm_loadu_pd(J_old.data() + i)),
+                               half));
+    });
+#else
     Jm = (J_now + J_old) * 0.5;
+#endif
     // Jm^T Jm (its lower triangle: Cholesky6 reads no more) and Jm^T dq: 27 dot products of
     // contiguous 9-columns.
     const double* jm = Jm.data();
