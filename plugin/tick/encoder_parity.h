@@ -3,10 +3,13 @@
 // window, dq = q(now) - q(old) and Jm = (J(now) + J(old)) / 2 (the trapezoid: dq = integral of
 // J(x) t dt ~ Jm dx); the least-squares motion dx = (Jm^T Jm)^-1 Jm^T dq and the parity residual
 // r = dq - Jm dx = (I - Jm (Jm^T Jm)^-1 Jm^T) dq. Header-only, noexcept, no allocation.
-// Computed once per tick: Jm^T Jm as its 21 distinct dot products (robot::Gram), a fixed-size
-// Cholesky factor (cholesky6.h) and one solve, reused for r and the linearisation term. Tested
-// against the straightforward Eigen form (Eigen::LLT, the solve written twice) in
-// tests/tick/test_tick.cc.
+// Computed once per tick: the lower triangle of Jm^T Jm (21 dot products of contiguous
+// 9-columns, two at a time), a fixed-size Cholesky factor (cholesky6.h) and one solve, reused for r
+// and the linearisation term. The sums are taken in the order Eigen's fixed-size expressions take
+// them with SSE2 (2-wide packets); only the Cholesky factor's inner sums may be ordered otherwise
+// than Eigen::LLT's. tests/tick/test_tick.cc checks the values against the straightforward Eigen
+// form (Eigen::LLT, the solve written twice); `rapr faults` gives bitwise the same metrics and logs
+// with either.
 #pragma once
 
 #include <cmath>
