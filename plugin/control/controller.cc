@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
@@ -205,7 +206,7 @@ void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const T
         ConditioningRatio(sensed_) < config_.degraded.min_conditioning_ratio)
       return Fault(kFlagDegradedSingular, out);
   }
-  StepEvaluated(state_.pose, twist, target, out);
+  StepEvaluated(state_.pose, twist, target, /*form_matrices=*/false, out);
 }
 
 void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, const Vector9d& q,
@@ -217,18 +218,16 @@ void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, co
   if (!state_.valid) return Fault(kFlagSolveFailed, out);
   JtJ_llt_.compute(state_.JtJ);
   if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
-  StepEvaluated(pose, twist, target, out);
+  StepEvaluated(pose, twist, target, /*form_matrices=*/true, out);
 }
 
 void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, const Target& target,
-                               ControllerOutput* out) noexcept {
+                               bool form_matrices, ControllerOutput* out) noexcept {
   if (!target.pose.p_WP_W.allFinite() || !target.pose.R_WB.allFinite() ||
       !target.twist.allFinite() || !target.accel.allFinite())
     return Fault(kFlagNotFinite, out);
   out->pose = pose;
   out->twist = twist;
-  kin_.JacobianDerivative(state_, twist, &Jdot_);
-  dynm_.Compute(state_, twist, Jdot_, config_.dynamics, &dyn_);
 
   // Mode: which gains and which target act this tick (copied only when the mode changes them).
   const Target* tp = &target;
@@ -261,7 +260,29 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
     gp = &collaborative_gains_;
   }
   out->active_mode = active;
-  ComputeImpedance(pose, twist, *tp, *gp, dyn_, &imp_);
+  // M, g, and C t*: the paper's C x_dot* evaluated without forming C (RobotDynamics::
+  // CoriolisTimes, J_dot t* from RobotKinematics::JacobianDerivativeTimes: 3-vectors per leg, no
+  // 9x6 J_dot, no 6x6 C). t* = 0 (collaborative, the wall) gives C t* = 0 exactly (C is finite).
+  // StepFromPose forms J_dot and C as well, for inspection (Jdot(), dynamics_terms()).
+  if (form_matrices) {
+    kin_.JacobianDerivative(state_, twist, &Jdot_);
+    dynm_.Compute(state_, twist, Jdot_, config_.dynamics, &dyn_);
+    matrices_formed_ = true;
+  } else {
+    dynm_.ComputeInertiaGravity(state_, config_.dynamics, &dyn_);
+    if (matrices_formed_) {  // not formed this step: no stale J_dot, C of another state
+      Jdot_.setConstant(std::numeric_limits<double>::quiet_NaN());
+      dyn_.C.setConstant(std::numeric_limits<double>::quiet_NaN());
+      matrices_formed_ = false;
+    }
+  }
+  Vector6d C_tstar = Vector6d::Zero();
+  if (!tp->twist.isZero(0.0)) {
+    Vector9d Jdot_tstar;
+    kin_.JacobianDerivativeTimes(state_, twist, tp->twist, &Jdot_tstar);
+    C_tstar = dynm_.CoriolisTimes(state_, twist, tp->twist, Jdot_tstar);
+  }
+  ComputeImpedance(pose, twist, *tp, *gp, dyn_, C_tstar, &imp_);
   out->u = imp_.u;
   out->zeta = imp_.zeta;
   out->eta = imp_.eta;

@@ -212,7 +212,10 @@ class Controller {
   void StepFromPose(const robot::Pose& pose, const Vector6d& twist, const Vector9d& q_rad,
                     const Target& target, ControllerOutput* out) noexcept;
 
-  /// The intermediate results of the last step.
+  /// The intermediate results of the last step. The law uses C only as the product C t* (eq.
+  /// 17), which the step evaluates without forming C or J_dot (RobotDynamics::CoriolisTimes):
+  /// StepFromPose (`rapr model`, tests) forms them besides, for inspection; after StepFromJoints
+  /// (the HIL tick) dynamics_terms().C and Jdot() are NaN (M, g, g_links are the step's).
   const KinematicState& kinematic_state() const noexcept { return state_; }
   const robot::DynamicsTerms& dynamics_terms() const noexcept { return dyn_; }
   const Matrix96d& Jdot() const noexcept { return Jdot_; }
@@ -223,8 +226,9 @@ class Controller {
  private:
   void Fault(uint32_t cause, ControllerOutput* out) noexcept;
   // The law once state_ holds the kinematics of `pose`.
+  // `form_matrices`: also form J_dot and C (Jdot_, dyn_.C), which the law does not need.
   void StepEvaluated(const robot::Pose& pose, const Vector6d& twist, const Target& target,
-                     ControllerOutput* out) noexcept;
+                     bool form_matrices, ControllerOutput* out) noexcept;
 
   // The 8-encoder FK (sensed_ != 0x1FF): fills state_ and *twist; false on failure.
   bool FitFromSensed(const Vector9d& q, const Vector9d& qdot, Vector6d* twist) noexcept;
@@ -239,6 +243,7 @@ class Controller {
   KinematicState state_;
   robot::DynamicsTerms dyn_;
   Matrix96d Jdot_ = Matrix96d::Zero();
+  bool matrices_formed_ = true;  // Jdot_ and dyn_.C hold the last step's (or their initial zero)
   Eigen::LLT<Matrix6d> JtJ_llt_;        // of state_.JtJ: the twist estimate and, W = I, (18)
   ImpedanceGains collaborative_gains_;  // K = 0, D = config_.collaborative_D
   ImpedanceOutput imp_;

@@ -24,12 +24,21 @@ Matrix6d KTilde(const Matrix3d& R, double eta, const Vector3d& mu, const Matrix6
 void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,
                       const ImpedanceGains& gains, const robot::DynamicsTerms& dyn,
                       ImpedanceOutput* out) noexcept {
+  Vector6d Ct;
+  Ct.noalias() = dyn.C * target.twist;
+  ComputeImpedance(pose, twist, target, gains, dyn, Ct, out);
+}
+
+void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,
+                      const ImpedanceGains& gains, const robot::DynamicsTerms& dyn,
+                      const Vector6d& C_times_target_twist, ImpedanceOutput* out) noexcept {
   Vector3d mu;
   OrientationError(pose.R_WB, target.pose.R_WB, &out->eta, &mu);
   out->zeta.head<3>() = target.pose.p_WP_W - pose.p_WP_W;
   out->zeta.tail<3>() = mu;
   out->Ktilde = KTilde(pose.R_WB, out->eta, mu, gains.K);
-  out->u.noalias() = dyn.M * target.accel + dyn.C * target.twist;
+  out->u.noalias() = dyn.M * target.accel;
+  out->u += C_times_target_twist;
   out->u += dyn.g;
   out->u.noalias() += gains.D * (target.twist - twist) + out->Ktilde * out->zeta;
 }

@@ -52,9 +52,16 @@ void OrientationError(const Matrix3d& R, const Matrix3d& R_target, double* eta,
 /// K~ of eq. (21).
 Matrix6d KTilde(const Matrix3d& R, double eta, const Vector3d& mu, const Matrix6d& K) noexcept;
 
-/// Eq. (17).
+/// Eq. (17), with C t* = dyn.C * target.twist.
 void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,
                       const ImpedanceGains& gains, const robot::DynamicsTerms& dyn,
                       ImpedanceOutput* out) noexcept;
+
+/// Eq. (17) with the term C t* given (`C_times_target_twist`, e.g. RobotDynamics::CoriolisTimes:
+/// the paper's C x_dot* evaluated without forming C); dyn.C is not read. The same u as the
+/// overload above up to the round-off of C t* (tests/control/test_impedance.cc).
+void ComputeImpedance(const Pose& pose, const Vector6d& twist, const Target& target,
+                      const ImpedanceGains& gains, const robot::DynamicsTerms& dyn,
+                      const Vector6d& C_times_target_twist, ImpedanceOutput* out) noexcept;
 
 }  // namespace rapr::control

@@ -41,16 +41,31 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
   const Matrix3d& R = st.pose.R_WB;
   const Matrix3d I_W = R * d_.platform.inertia_about_com_B_kgm2 * R.transpose();
   const Vector3d w = t.tail<3>();
+  InertiaGravity(st, I_W, options, out);
+  out->C = Im * TransposeTimes(st.J, Jdot);
+  out->C.bottomRightCorner<3, 3>().noalias() += Skew(w) * I_W;
+  if (d_.payload.present) AddPayloadCoriolis(st, t, out);  // the paper's form extended (header)
+}
+
+void RobotDynamics::ComputeInertiaGravity(const KinematicState& st, const DynamicsOptions& options,
+                                          DynamicsTerms* out) const noexcept {
+  const Matrix3d& R = st.pose.R_WB;
+  const Matrix3d I_W = R * d_.platform.inertia_about_com_B_kgm2 * R.transpose();
+  InertiaGravity(st, I_W, options, out);
+}
+
+void RobotDynamics::InertiaGravity(const KinematicState& st, const Matrix3d& I_W,
+                                   const DynamicsOptions& options,
+                                   DynamicsTerms* out) const noexcept {
+  const double Im = d_.actuation.joint_side_inertia_kgm2;
   out->M.setZero();
   out->M.topLeftCorner<3, 3>() = d_.platform.mass_kg * Matrix3d::Identity();
   out->M.bottomRightCorner<3, 3>() = I_W;
   out->M += Im * st.JtJ;  // J^T J is the kinematic state's (formed once per tick)
-  out->C = Im * TransposeTimes(st.J, Jdot);
-  out->C.bottomRightCorner<3, 3>().noalias() += Skew(w) * I_W;
   if (options.include_link_inertia) out->M += LinkInertia(st);
   out->g.setZero();
   out->g.head<3>() = -d_.platform.mass_kg * d_.gravity_W_mps2;
-  if (d_.payload.present) AddPayload(st, t, out);  // the paper's form extended (header)
+  if (d_.payload.present) AddPayloadInertiaGravity(st, out);  // the paper's form extended
   out->g_links.setZero();
   if (options.include_link_gravity) {
     Vector9d dV_dq, dV_ds;
@@ -60,25 +75,62 @@ void RobotDynamics::Compute(const KinematicState& st, const Vector6d& t, const M
   }
 }
 
-void RobotDynamics::AddPayload(const KinematicState& st, const Vector6d& t,
-                               DynamicsTerms* out) const noexcept {
+Vector6d RobotDynamics::CoriolisTimes(const KinematicState& st, const Vector6d& t,
+                                      const Vector6d& v, const Vector9d& Jdot_v) const noexcept {
+  // The paper's C x_dot* evaluated without forming C (Compute forms it): each term of C applied
+  // to v from the right, I_W v_w = R (I_p (R^T v_w)) by three 3-vector products.
+  const Matrix3d& R = st.pose.R_WB;
+  const Vector3d w = t.tail<3>();
+  const Vector3d v_w = v.tail<3>();
+  Vector6d Cv;
+  for (int r = 0; r < 6; ++r) Cv[r] = st.J.col(r).dot(Jdot_v);  // J^T (J_dot v), 9-columns
+  Cv *= d_.actuation.joint_side_inertia_kgm2;
+  const Vector3d vw_B = R.transpose() * v_w;
+  const Vector3d Ip_vw_B = d_.platform.inertia_about_com_B_kgm2 * vw_B;
+  const Vector3d I_W_vw = R * Ip_vw_B;
+  Cv.tail<3>() += w.cross(I_W_vw);
+  if (d_.payload.present) {
+    // C_l v = [-m [w x c]x v_w; (-m [c]x [w x c]x + [w]x I_c) v_w] (header comment).
+    const PayloadDescription& L = d_.payload;
+    const double m = L.mass_kg;
+    const Vector3d c = R * L.com_B_m;
+    const Vector3d cd_x_vw = w.cross(c).cross(v_w);  // [c_dot]x v_w
+    const Vector3d Ic_vw = R * (L.inertia_about_com_B_kgm2 * vw_B);
+    Cv.head<3>() -= m * cd_x_vw;
+    Cv.tail<3>() += w.cross(Ic_vw) - m * c.cross(cd_x_vw);
+  }
+  return Cv;
+}
+
+void RobotDynamics::AddPayloadInertiaGravity(const KinematicState& st,
+                                             DynamicsTerms* out) const noexcept {
   const PayloadDescription& L = d_.payload;
   const Matrix3d& R = st.pose.R_WB;
   const double m = L.mass_kg;
   const Vector3d c = R * L.com_B_m;  // P -> payload COM, base frame
   const Matrix3d Ic = R * L.inertia_about_com_B_kgm2 * R.transpose();
-  const Vector3d w = t.tail<3>();
   const Matrix3d Sc = Skew(c);
-  const Matrix3d Scd = Skew(w.cross(c));  // [c_dot]x
   out->M.topLeftCorner<3, 3>().diagonal().array() += m;
   out->M.topRightCorner<3, 3>() -= m * Sc;
   out->M.bottomLeftCorner<3, 3>() += m * Sc;
   out->M.bottomRightCorner<3, 3>() += Ic - m * Sc * Sc;
-  out->C.topRightCorner<3, 3>() -= m * Scd;
-  out->C.bottomRightCorner<3, 3>() += Skew(w) * Ic - m * Sc * Scd;
   const Vector3d f = -m * d_.gravity_W_mps2;
   out->g.head<3>() += f;
   out->g.tail<3>() += c.cross(f);
+}
+
+void RobotDynamics::AddPayloadCoriolis(const KinematicState& st, const Vector6d& t,
+                                       DynamicsTerms* out) const noexcept {
+  const PayloadDescription& L = d_.payload;
+  const Matrix3d& R = st.pose.R_WB;
+  const double m = L.mass_kg;
+  const Vector3d c = R * L.com_B_m;
+  const Matrix3d Ic = R * L.inertia_about_com_B_kgm2 * R.transpose();
+  const Vector3d w = t.tail<3>();
+  const Matrix3d Sc = Skew(c);
+  const Matrix3d Scd = Skew(w.cross(c));  // [c_dot]x
+  out->C.topRightCorner<3, 3>() -= m * Scd;
+  out->C.bottomRightCorner<3, 3>() += Skew(w) * Ic - m * Sc * Scd;
 }
 
 Matrix6d RobotDynamics::LinkInertia(const KinematicState& st) const noexcept {

@@ -48,6 +48,19 @@ class RobotDynamics {
   void Compute(const KinematicState& state, const Vector6d& twist, const Matrix96d& Jdot,
                const DynamicsOptions& options, DynamicsTerms* out) const noexcept;
 
+  /// M, g and g_links of Compute (bitwise the same), without C (left as it is) and so without the
+  /// twist or J_dot: what the controller tick needs besides C t* (CoriolisTimes).
+  void ComputeInertiaGravity(const KinematicState& state, const DynamicsOptions& options,
+                             DynamicsTerms* out) const noexcept;
+
+  /// C(x, t) v, the 6-vector, without forming C: the paper's C x_dot* of eq. (17) (v = t*)
+  /// evaluated as
+  ///   C v = I_m J^T (J_dot(t) v) + [0; [w]x I_W v_w]   (+ the payload's C_l v, header comment)
+  /// with `Jdot_v` = J_dot(t) v from RobotKinematics::JacobianDerivativeTimes. Equal to
+  /// Compute's C times v up to round-off (tests/robot/test_dynamics.cc).
+  Vector6d CoriolisTimes(const KinematicState& state, const Vector6d& twist, const Vector6d& v,
+                         const Vector9d& Jdot_v) const noexcept;
+
   /// The links' contribution to M at `state` (what include_link_inertia adds).
   Matrix6d LinkInertia(const KinematicState& state) const noexcept;
 
@@ -62,10 +75,15 @@ class RobotDynamics {
   }
 
  private:
+  // M, g, g_links of Compute given I_W = R I_p R^T.
+  void InertiaGravity(const KinematicState& state, const Matrix3d& I_W,
+                      const DynamicsOptions& options, DynamicsTerms* out) const noexcept;
+  // Adds the payload's M_l and g_l (header comment) to `out`.
+  void AddPayloadInertiaGravity(const KinematicState& state, DynamicsTerms* out) const noexcept;
+  // Adds the payload's C_l (header comment) to `out`.
+  void AddPayloadCoriolis(const KinematicState& state, const Vector6d& twist,
+                          DynamicsTerms* out) const noexcept;
   // dV/dq (9) and dV/ds (9) of the links' potential energy at `state`.
-  // Adds the payload's M_l, C_l, g_l (header comment) to `out`.
-  void AddPayload(const KinematicState& state, const Vector6d& twist,
-                  DynamicsTerms* out) const noexcept;
   void LinkPotentialGradient(const KinematicState& state, Vector9d* dV_dq,
                              Vector9d* dV_ds) const noexcept;
 

@@ -305,6 +305,49 @@ void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6
   }
 }
 
+void RobotKinematics::JacobianDerivativeTimes(const KinematicState& st, const Vector6d& twist,
+                                              const Vector6d& v,
+                                              Vector9d* Jdot_v) const noexcept {
+  // JacobianDerivative's J_l_dot and K_l_dot (same expressions), then, instead of the 3x6 rhs,
+  // its product with v: J_l_dot (J_p v) + J_l (J_p_dot v) - K_dot (J_i v), with
+  // J_p v = v_lin + v_ang x r and J_p_dot v = [0, -[w x r]x] v = v_ang x (w x r).
+  const Vector3d w = twist.tail<3>();
+  const Vector3d v_lin = v.head<3>(), v_ang = v.tail<3>();
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
+    const LegState& ls = st.legs[i];
+    const Vector3d r = ls.s_W_m - st.pose.p_WP_W;  // R u_i
+    const Eigen::Matrix<double, 3, 6> Ji = st.J.middleRows<3>(3 * i);
+    const Vector3d w_x_r = w.cross(r);
+    const Vector3d sdot = twist.head<3>() + w_x_r;
+    const Vector3d qdot = Ji * twist;
+    const Vector3d Jp_v = v_lin + v_ang.cross(r);
+    const Vector3d Jpdot_v = v_ang.cross(w_x_r);
+    const Vector3d J_v = Ji * v;
+    Vector3d tipdot[3], ratedot[3];
+    for (int k = 0; k < 3; ++k) {
+      tipdot[k] = ls.tip_rate_W_m[k] * qdot[k];
+      ratedot[k] = L.joints[k].axis_W.cross(tipdot[k]);
+    }
+    const Vector3d ddot = (sdot - tipdot[0]) / L.distal_link_length_m;
+    const double Kd00 = ddot.dot(ls.tip_rate_W_m[0]) + ls.d_W.dot(ratedot[0]);
+    Vector3d rhs;
+    rhs[0] = ddot.dot(Jp_v) + ls.d_W.dot(Jpdot_v) - Kd00 * J_v[0];
+    for (int j = 0; j < 2; ++j) {
+      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      Vector3d edot = tipdot[0] + L.rod_attachment_m[j] * ddot;
+      Vector3d udot = (edot - tipdot[j + 1]) / L.rod_length_m[j];
+      const Vector3d& u = ls.rod_dir_W[j];
+      const double Kd_j0 = -(1 - lambda) * (udot.dot(ls.tip_rate_W_m[0]) + u.dot(ratedot[0]));
+      const double Kd_jj = udot.dot(ls.tip_rate_W_m[j + 1]) + u.dot(ratedot[j + 1]);
+      // Row j + 1 of J_l is lambda u^T, of J_l_dot lambda udot^T.
+      rhs[j + 1] = lambda * (udot.dot(Jp_v) + u.dot(Jpdot_v)) - Kd_j0 * J_v[0] -
+                   Kd_jj * J_v[j + 1];
+    }
+    SolveLower3(ls.Kl, rhs, Jdot_v->segment<3>(3 * i));
+  }
+}
+
 Vector6d RobotKinematics::TwistFromJointVelocity(const KinematicState& st,
                                                  const Vector9d& qdot) const noexcept {
   const Vector6d rhs = st.J.transpose() * qdot;

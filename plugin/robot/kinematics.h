@@ -87,6 +87,15 @@ class RobotKinematics {
   void JacobianDerivative(const KinematicState& state, const Vector6d& twist,
                           Matrix96d* Jdot) const noexcept;
 
+  /// J_dot(twist) v, the 9-vector, without forming J_dot: the product JacobianDerivative(state,
+  /// twist) * v evaluated leg by leg with each factor applied to v first (J_p v, J_p_dot v, J_i v
+  /// are 3-vectors instead of 3x6 blocks):
+  ///   (J_dot v)_i = K_li^-1 (J_li_dot (J_p v)_i + J_li (J_p_dot v)_i - K_li_dot (J_i v)),
+  /// with J_li_dot, K_li_dot those of `twist`. Equal to the matrix form up to round-off
+  /// (tests/robot/test_dynamics.cc). The controller tick uses it for the C t* of eq. (17).
+  void JacobianDerivativeTimes(const KinematicState& state, const Vector6d& twist,
+                               const Vector6d& v, Vector9d* Jdot_v) const noexcept;
+
   /// Least-squares twist from joint velocities: t = (J^T J)^-1 J^T q_dot (Cholesky of
   /// state.JtJ; LDLT when J^T J is not numerically positive definite).
   Vector6d TwistFromJointVelocity(const KinematicState& state, const Vector9d& qdot) const noexcept;

@@ -413,3 +413,54 @@ TEST_CASE("the tick with a payload and friction compensation allocates nothing",
   CHECK(out.flags == kFlagNone);
   CHECK(out.tau_friction_Nm.norm() > 0);
 }
+
+TEST_CASE("the tick's C t* (C not formed) gives the u of the matrix form M a* + C t* + g + ...",
+          "[controller][dynamics]") {
+  // StepFromJoints evaluates C t* without forming C (RobotDynamics::CoriolisTimes); StepFromPose
+  // at the pose and twist it estimated also forms J_dot and C: u must be (17) written with that C,
+  // with and without a payload, the links' inertia on and off.
+  for (bool payload : {false, true})
+    for (bool inertia : {false, true}) {
+      RobotDescription d = Rapr9();
+      if (payload) {
+        d.payload.present = true;
+        d.payload.mass_kg = 0.3;
+        d.payload.com_B_m = Vector3d(0.02, 0.015, 0.035);
+        d.payload.inertia_about_com_B_kgm2 = Vector3d(1.6e-4, 1.2e-4, 0.9e-4).asDiagonal();
+      }
+      ControllerConfig cfg = ControllerConfig::FromDescription(d);
+      cfg.dynamics.include_link_inertia = inertia;
+      Controller ctl(d, cfg);
+      RobotKinematics kin(d);
+      std::mt19937 rng(payload * 2 + inertia + 51);
+      for (int n = 0; n < 20; ++n) {
+        Pose x;
+        Vector9d q;
+        REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q, 0.4, 0.05));
+        KinematicState st;
+        kin.Evaluate(x, q, &st);
+        const Vector9d qdot = st.J * rapr::test::RandomTwist(rng);
+        Target target;
+        target.pose = rapr::test::RandomPoseNear(x, rng, 0.05, 0.05, 0.005);
+        target.twist = rapr::test::RandomTwist(rng, 0.2, 1.0);
+        target.accel = rapr::test::RandomTwist(rng, 1.0, 3.0);
+        ControllerOutput tick, ref;
+        ctl.StepFromJoints(q, qdot, target, &tick);
+        REQUIRE((tick.flags & kFlagFault) == 0);
+        CHECK(std::isnan(ctl.dynamics_terms().C(0, 0)));  // not formed by the tick (header)
+        ctl.StepFromPose(tick.pose, tick.twist, q, target, &ref);
+        REQUIRE((ref.flags & kFlagFault) == 0);
+        const DynamicsTerms& dyn = ctl.dynamics_terms();
+        REQUIRE(dyn.C.allFinite());
+        const Vector6d u = dyn.M * target.accel + dyn.C * target.twist + dyn.g +
+                           cfg.task_gains.D * (target.twist - tick.twist) +
+                           ctl.impedance().Ktilde * ref.zeta;
+        INFO("payload " << payload << " inertia " << inertia << " sample " << n);
+        CHECK((tick.u - u).norm() <= 1e-12 * (1 + u.norm()));
+        CHECK((ref.u - u).norm() <= 1e-12 * (1 + u.norm()));
+        CHECK((dyn.C * target.twist).norm() > 1e-4);  // C t* matters at this tolerance
+        CHECK((tick.tau_unsaturated_Nm - ref.tau_unsaturated_Nm).norm() <=
+              1e-12 * (1 + ref.tau_unsaturated_Nm.norm()));
+      }
+    }
+}

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <random>
 
 #include "plugin/control/impedance.h"
@@ -97,6 +98,12 @@ TEST_CASE("the impedance law (17) adds up its terms", "[impedance]") {
         dyn.M * tg.accel + dyn.C * tg.twist + dyn.g + gains.D * (tg.twist - t) + T * gains.K * zeta;
     CHECK((out.u - u).norm() <= 1e-10 * (1 + u.norm()));
     CHECK((out.Ktilde - T * gains.K).norm() <= 1e-12 * (1 + gains.K.norm()));
+    // The overload given C t* (the controller's, C not formed) does not read dyn.C.
+    const Vector6d Ct = dyn.C * tg.twist;
+    dyn.C.setConstant(std::numeric_limits<double>::quiet_NaN());
+    ImpedanceOutput out_v;
+    ComputeImpedance(x, t, tg, gains, dyn, Ct, &out_v);
+    CHECK((out_v.u - u).norm() <= 1e-10 * (1 + u.norm()));
   }
 }
 

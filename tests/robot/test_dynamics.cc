@@ -355,3 +355,64 @@ TEST_CASE("payload: M symmetric positive definite, M_dot - 2C skew, g the gradie
     CHECK_THAT(dd.g.dot(t), WithinAbs(dV, 1e-7));
   }
 }
+
+TEST_CASE("C t* without forming C (the controller's path) equals the matrix form C * t*",
+          "[dynamics][payload]") {
+  // The impedance law (17) uses C only as C(x, t) t*: the tick evaluates J_dot(t) t* leg by leg
+  // (RobotKinematics::JacobianDerivativeTimes) and C t* from it (RobotDynamics::CoriolisTimes).
+  // Both against the matrices JacobianDerivative and Compute form, with and without the payload,
+  // the links' inertia and gravity on and off (M, g of ComputeInertiaGravity bitwise Compute's).
+  for (bool payload : {false, true}) {
+    const RobotDescription d = payload ? WithPayload() : Rapr9();
+    REQUIRE(d.payload.present == payload);
+    RobotKinematics kin(d);
+    RobotDynamics dyn(d);
+    std::mt19937 rng(payload ? 41 : 43);
+    for (int n = 0; n < 40; ++n) {
+      Pose x;
+      Vector9d q;
+      REQUIRE(rapr::test::RandomReachablePose(kin, rng, &x, &q));
+      KinematicState st;
+      kin.Evaluate(x, q, &st);
+      REQUIRE(st.valid);
+      const Vector6d t = rapr::test::RandomTwist(rng);
+      const Vector6d ts = rapr::test::RandomTwist(rng, 0.5, 2.0);
+      Matrix96d Jdot;
+      kin.JacobianDerivative(st, t, &Jdot);
+      Vector9d Jdot_ts;
+      kin.JacobianDerivativeTimes(st, t, ts, &Jdot_ts);
+      const Vector9d Jdot_ts_ref = Jdot * ts;
+      INFO("payload " << payload << " sample " << n);
+      for (int k = 0; k < 9; ++k)
+        CHECK_THAT(Jdot_ts[k], WithinAbs(Jdot_ts_ref[k], 1e-12 * (1 + Jdot_ts_ref.norm())));
+      CHECK(Jdot_ts_ref.norm() > 1e-3);  // a non-trivial J_dot t*
+      for (bool inertia : {false, true})
+        for (bool gravity : {false, true}) {
+          DynamicsOptions o;
+          o.include_link_inertia = inertia;
+          o.include_link_gravity = gravity;
+          DynamicsTerms full, part;
+          dyn.Compute(st, t, Jdot, o, &full);
+          part.C.setConstant(7.0);  // not touched by ComputeInertiaGravity
+          dyn.ComputeInertiaGravity(st, o, &part);
+          CHECK((part.M.array() == full.M.array()).all());
+          CHECK((part.g.array() == full.g.array()).all());
+          CHECK((part.g_links.array() == full.g_links.array()).all());
+          CHECK((part.C.array() == 7.0).all());
+          const Vector6d Cts = dyn.CoriolisTimes(st, t, ts, Jdot_ts);
+          const Vector6d Cts_ref = full.C * ts;
+          INFO("inertia " << inertia << " gravity " << gravity);
+          for (int k = 0; k < 6; ++k)
+            CHECK_THAT(Cts[k], WithinAbs(Cts_ref[k], 1e-12 * (1 + Cts_ref.norm())));
+        }
+      // The payload's part of C t* is there (and checked above): without it, C t* differs.
+      if (payload) {
+        RobotDescription bare = d;
+        bare.payload.present = false;
+        const Vector6d Cts = dyn.CoriolisTimes(st, t, ts, Jdot_ts);
+        const Vector6d Cts0 = RobotDynamics(bare).CoriolisTimes(st, t, ts, Jdot_ts);
+        CHECK((Cts - Cts0).norm() > 1e-6);
+      }
+    }
+  }
+}
