@@ -70,7 +70,15 @@ void RobotDynamics::InertiaGravity(const KinematicState& st, const Matrix3d& I_W
   if (options.include_link_gravity) {
     Vector9d dV_dq, dV_ds;
     LinkPotentialGradient(st, &dV_dq, &dV_ds);
-    out->g_links.noalias() = st.J.transpose() * dV_dq + st.Jp.transpose() * dV_ds;
+    // J^T dV/dq + J_p^T dV/ds, with J_p^T's block i = [I3; [r_i]x] (eq. 5) applied as
+    // [sum dV/ds_i; sum r_i x dV/ds_i] (no 9x6 product with J_p's identity blocks).
+    out->g_links.noalias() = st.J.transpose() * dV_dq;
+    for (int i = 0; i < kNumLegs; ++i) {
+      const Vector3d f = dV_ds.segment<3>(3 * i);
+      const Vector3d r = st.legs[i].s_W_m - st.pose.p_WP_W;  // R u_i
+      out->g_links.head<3>() += f;
+      out->g_links.tail<3>() += r.cross(f);
+    }
     out->g += out->g_links;
   }
 }

@@ -263,7 +263,10 @@ void RobotKinematics::EvaluateWithTips(const Pose& pose, const Vector9d& q,
     SolveLower3(K, JlJp, st->J.middleRows<3>(3 * i));
   }
   st->JtJ = Gram(st->J);
-  st->valid = st->valid && st->J.allFinite();
+  // J finite <=> the trace of J^T J (the sum of J's squared entries) finite: one check instead of
+  // 54 (a NaN or Inf entry makes the sum NaN or Inf; entries above ~1e154 would overflow it,
+  // which no assembled leg's J reaches).
+  st->valid = st->valid && std::isfinite(st->JtJ.trace());
 }
 
 void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6d& twist,
@@ -313,17 +316,20 @@ void RobotKinematics::JacobianDerivativeTimes(const KinematicState& st, const Ve
   // J_p v = v_lin + v_ang x r and J_p_dot v = [0, -[w x r]x] v = v_ang x (w x r).
   const Vector3d w = twist.tail<3>();
   const Vector3d v_lin = v.head<3>(), v_ang = v.tail<3>();
+  // J t and J v for the three legs at once (9x6 times 6, contiguous columns).
+  Vector9d qdot_all, J_v_all;
+  qdot_all.noalias() = st.J * twist;
+  J_v_all.noalias() = st.J * v;
   for (int i = 0; i < kNumLegs; ++i) {
     const LegDescription& L = d_.legs[i];
     const LegState& ls = st.legs[i];
     const Vector3d r = ls.s_W_m - st.pose.p_WP_W;  // R u_i
-    const Eigen::Matrix<double, 3, 6> Ji = st.J.middleRows<3>(3 * i);
     const Vector3d w_x_r = w.cross(r);
     const Vector3d sdot = twist.head<3>() + w_x_r;
-    const Vector3d qdot = Ji * twist;
+    const Vector3d qdot = qdot_all.segment<3>(3 * i);
     const Vector3d Jp_v = v_lin + v_ang.cross(r);
     const Vector3d Jpdot_v = v_ang.cross(w_x_r);
-    const Vector3d J_v = Ji * v;
+    const Vector3d J_v = J_v_all.segment<3>(3 * i);
     Vector3d tipdot[3], ratedot[3];
     for (int k = 0; k < 3; ++k) {
       tipdot[k] = ls.tip_rate_W_m[k] * qdot[k];
