@@ -160,7 +160,8 @@ int BenchModel(int scale) {
   Pose pose_out;
   KinematicState st_out;
   Vector6d tw_out;
-  Matrix96d jdot_out;
+  Vector9d jdot_t_out;
+  Vector6d ct_out;
   DynamicsTerms dt_out;
   ImpedanceOutput imp_out;
   Vector9d tau_out;
@@ -171,7 +172,7 @@ int BenchModel(int scale) {
 
   enum { kKin, kDyn, kImp, kDist, kTick, kLlt, kProd, kCount };
   Measured m[kCount] = {{"kinematics: FK (2)-(3), J_l, K_l, J_p, J, J^T J, twist", {}},
-                        {"dynamics: J_dot, M, C, g (11)-(16)", {}},
+                        {"dynamics: M, g, C t* (J_dot t*, C not formed)", {}},
                         {"impedance law (17), K~ (21)", {}},
                         {"torque distribution (18), LLT of J^T J reused", {}},
                         {"full tick: Controller::StepFromJoints", {}},
@@ -185,9 +186,10 @@ int BenchModel(int scale) {
         llt_kin.compute(st_out.JtJ);
         tw_out = llt_kin.solve(st_out.J.transpose() * qds[k]);
         break;
-      case kDyn:
-        kin.JacobianDerivative(states[k], twists[k], &jdot_out);
-        dyn.Compute(states[k], twists[k], jdot_out, cfg.dynamics, &dt_out);
+      case kDyn:  // as the tick: M, g, and C t* evaluated without forming J_dot or C
+        dyn.ComputeInertiaGravity(states[k], cfg.dynamics, &dt_out);
+        kin.JacobianDerivativeTimes(states[k], twists[k], target.twist, &jdot_t_out);
+        ct_out = dyn.CoriolisTimes(states[k], twists[k], target.twist, jdot_t_out);
         break;
       case kImp:
         rapr::control::ComputeImpedance(poses[k], twists[k], target, gains, terms[k], &imp_out);
@@ -231,7 +233,8 @@ int BenchModel(int scale) {
       Escape(&pose_out);
       Escape(&st_out);
       Escape(&tw_out);
-      Escape(&jdot_out);
+      Escape(&jdot_t_out);
+      Escape(&ct_out);
       Escape(&dt_out);
       Escape(&imp_out);
       Escape(&tau_out);
