@@ -20,12 +20,20 @@ namespace rapr::drives {
 /// drives' MotorConfig, the ideal drive and the controller side all start from it.
 inline constexpr int kSgmcsEncoderBitsPerTurn = 20;
 
+/// 2^n as a double: std::ldexp(1.0, n) without the libm call (issue 13: JointAngle and
+/// counts_per_joint_rad run for every joint every tick). For 0 <= n <= 62 the integer 2^n converts
+/// to the double 2^n exactly, which is ldexp's exact result; other n go to ldexp.
+inline double Pow2(int n) noexcept {
+  if (n >= 0 && n <= 62) return static_cast<double>(int64_t{1} << n);
+  return std::ldexp(1.0, n);
+}
+
 /// Counts of one motor encoder (motor side).
 struct EncoderQuantiser {
   int bits_per_turn = kSgmcsEncoderBitsPerTurn;
 
   double counts_per_motor_rad() const noexcept {
-    return std::ldexp(1.0, bits_per_turn) / (2 * M_PI);
+    return Pow2(bits_per_turn) / (2 * M_PI);
   }
   /// Counts at a motor angle (floor; 0 for a NaN or an angle beyond the int64 range).
   int64_t Counts(double motor_angle_rad) const noexcept {
@@ -50,7 +58,7 @@ struct JointEncoder {
     return quantiser.Counts(MotorAngle(joint_angle_rad));
   }
   double counts_per_joint_rad() const noexcept {
-    return std::ldexp(1.0, quantiser.bits_per_turn) * belt_ratio / (2.0 * M_PI);
+    return Pow2(quantiser.bits_per_turn) * belt_ratio / (2.0 * M_PI);
   }
   /// The controller's joint angle of a reading.
   double JointAngle(int64_t counts) const noexcept {

@@ -37,12 +37,13 @@ class HeartbeatConsumer {
   /// Advances timers; returns the node-ID whose heartbeat was just lost (once), else 0.
   uint8_t Process(uint32_t elapsed_us) noexcept {
     uint8_t lost_node = 0;
-    // Only the armed entries (active_mask_ mirrors active_: a lost entry is not active either).
+    // Only the armed entries: active_mask_ mirrors active_, and a lost entry is not active (so
+    // for i in the mask active_[i] && !lost_[i] hold: not tested again).
     for (unsigned m = active_mask_; m; m &= m - 1) {
       const int i = __builtin_ctz(m);
       const uint8_t n = static_cast<uint8_t>(entries[i] >> 16);
       const uint16_t t = static_cast<uint16_t>(entries[i]);
-      if (n == 0 || t == 0 || !active_[i] || lost_[i]) continue;
+      if (n == 0 || t == 0) continue;
       since_us_[i] += elapsed_us;
       if (since_us_[i] > static_cast<uint64_t>(t) * 1000) {
         lost_[i] = true;

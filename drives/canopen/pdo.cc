@@ -27,6 +27,26 @@ inline void CopyMapped(uint8_t* dst, const uint8_t* src, uint8_t size) noexcept 
   }
 }
 
+// The grouped copies of Pdo::slots_ between the payload and the OD: kToPayload for a TPDO.
+template <size_t kSize, bool kToPayload, typename Slot>
+inline const Slot* CopyGroup(const Slot* s, const Slot* end, uint8_t* payload) noexcept {
+  for (; s != end; ++s) {
+    if (kToPayload)
+      std::memcpy(payload + s->offset, s->data, kSize);
+    else
+      std::memcpy(s->data, payload + s->offset, kSize);
+  }
+  return s;
+}
+template <bool kToPayload, typename Slot>
+inline void CopyGroups(const Slot* slots, const std::array<uint8_t, 4>& end,
+                       uint8_t* payload) noexcept {
+  const Slot* s = CopyGroup<8, kToPayload>(slots, slots + end[0], payload);
+  s = CopyGroup<4, kToPayload>(s, slots + end[1], payload);
+  s = CopyGroup<2, kToPayload>(s, slots + end[2], payload);
+  CopyGroup<1, kToPayload>(s, slots + end[3], payload);
+}
+
 bool InOperational(const Pdo* p) { return p->nmt && *p->nmt == NmtState::kOperational; }
 
 uint32_t CommHook(void* ctx, const OdEntry& e, const uint8_t* data, size_t len) {
@@ -88,6 +108,8 @@ bool Pdo::Rebuild() noexcept {
   nrefs_ = 0;
   length_ = wire_len_ = wire_flags_ = 0;
   mapping_ok_ = false;
+  grouped_ = false;
+  frame_ = Frame{};
   if (od == nullptr || map_count > kPdoMaxMapped) return false;
   unsigned len = 0;
   for (uint8_t i = 0; i < map_count; ++i) {
@@ -99,9 +121,34 @@ bool Pdo::Rebuild() noexcept {
   }
   if (len > kFdMaxLen) return false;
   nrefs_ = map_count;
+  // The grouped copies (see slots_).
+  grouped_ = true;
+  for (uint8_t i = 0; i < nrefs_ && grouped_; ++i) {
+    const Ref& a = refs_[i];
+    if (a.size != 1 && a.size != 2 && a.size != 4 && a.size != 8) grouped_ = false;
+    for (uint8_t j = 0; j < nrefs_ && grouped_; ++j) {
+      const Ref& b = refs_[j];
+      if (a.size != b.size && a.data < b.data + b.size && b.data < a.data + a.size)
+        grouped_ = false;
+    }
+  }
+  if (grouped_) {
+    uint8_t n = 0;
+    static constexpr uint8_t kSizes[4] = {8, 4, 2, 1};
+    for (int g = 0; g < 4; ++g) {
+      uint8_t offset = 0;
+      for (uint8_t i = 0; i < nrefs_; ++i) {
+        if (refs_[i].size == kSizes[g]) slots_[n++] = {refs_[i].data, offset};
+        offset = static_cast<uint8_t>(offset + refs_[i].size);
+      }
+      group_end_[static_cast<size_t>(g)] = n;
+    }
+  }
   length_ = static_cast<uint8_t>(len);
   wire_len_ = length_ > kClassicMaxLen ? FdPaddedLength(length_) : length_;
   wire_flags_ = length_ > kClassicMaxLen ? static_cast<uint8_t>(kFlagFd | kFlagBrs) : 0;
+  frame_.len = wire_len_;
+  frame_.flags = wire_flags_;
   mapping_ok_ = true;
   return true;
 }
@@ -194,6 +241,11 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
 }
 
 void Rpdo::Apply(const uint8_t* data) noexcept {
+  if (grouped_) {
+    // Only read through the payload pointer (kToPayload = false copies payload -> OD).
+    CopyGroups<false>(slots_.data(), group_end_, const_cast<uint8_t*>(data));
+    return;
+  }
   // Locals: the stores into the OD may alias this object, which would reload nrefs_ every entry.
   const Ref* r = refs_.data();
   const Ref* const end = r + nrefs_;
@@ -201,13 +253,6 @@ void Rpdo::Apply(const uint8_t* data) noexcept {
     CopyMapped(r->data, data, r->size);
     data += r->size;
   }
-}
-
-bool Rpdo::ApplySync() noexcept {
-  if (!pending_ || !valid()) return false;
-  pending_ = false;
-  Apply(buffer_.data());
-  return true;
 }
 
 Frame Tpdo::Encode() const noexcept {
@@ -225,19 +270,27 @@ Frame Tpdo::Encode() const noexcept {
   return f;
 }
 
+const Frame& Tpdo::EncodeInPlace() noexcept {
+  frame_.can_id = cob();
+  uint8_t* out = frame_.data;
+  if (grouped_) {
+    CopyGroups<true>(slots_.data(), group_end_, out);
+    return frame_;
+  }
+  const Ref* r = refs_.data();
+  const Ref* const end = r + nrefs_;
+  for (; r != end; ++r) {
+    CopyMapped(out, r->data, r->size);
+    out += r->size;
+  }
+  return frame_;
+}
+
 bool Tpdo::AdvanceTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
   timer_us_ += elapsed_us;
   if (timer_us_ < static_cast<uint64_t>(event_timer_ms) * 1000) return false;
   timer_us_ = 0;
-  return tx.Send(Encode());
-}
-
-bool Tpdo::OnSync(FrameSink& tx) noexcept {
-  if (!valid() || !synchronous()) return false;
-  uint8_t every = transmission_type == 0 ? 1 : transmission_type;
-  if (++sync_count_ < every) return false;
-  sync_count_ = 0;
-  return tx.Send(Encode());
+  return tx.Send(EncodeInPlace());
 }
 
 }  // namespace rapr::canopen

@@ -52,10 +52,24 @@ class Pdo {
   };
   std::array<Ref, kPdoMaxMapped> refs_{};
   uint8_t nrefs_ = 0;
+  /// The same copies grouped by size (issue 13: a copy of a fixed size per entry, no switch on
+  /// the size): slots_[0, group_end_[0]) are 8-byte objects, then 4-, 2- and 1-byte ones, each
+  /// with its offset in the payload, in mapping order within a group. Used when grouped_:
+  /// every size is 1, 2, 4 or 8 and no two entries of different sizes overlap in memory, so the
+  /// order between groups changes nothing (an object mapped twice keeps its order).
+  struct Slot {
+    uint8_t* data;
+    uint8_t offset;
+  };
+  std::array<Slot, kPdoMaxMapped> slots_{};
+  std::array<uint8_t, 4> group_end_{};
+  bool grouped_ = false;
   uint8_t length_ = 0;
   uint8_t wire_len_ = 0;    ///< length_ as sent: FD-padded when > 8 bytes (Rebuild)
   uint8_t wire_flags_ = 0;  ///< kFlagFd | kFlagBrs when > 8 bytes (Rebuild)
   bool mapping_ok_ = false;
+  /// Tpdo's encoded frame: payload zeroed, len and flags set by Rebuild().
+  Frame frame_{};
 };
 
 /// Validates one mapping value against the OD for an RPDO (writable) or TPDO (readable).
@@ -69,8 +83,14 @@ class Rpdo : public Pdo {
   /// the (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until
   /// ApplySync().
   Result OnFrame(const Frame& f) noexcept;
-  /// At SYNC: copies the buffered data into the OD. True when new data was applied.
-  bool ApplySync() noexcept;
+  /// At SYNC: copies the buffered data into the OD. True when new data was applied. Inline
+  /// (issue 13: every drive calls it every cycle).
+  bool ApplySync() noexcept {
+    if (!pending_ || !valid()) return false;
+    pending_ = false;
+    Apply(buffer_.data());
+    return true;
+  }
   /// Decodes `data` (length() bytes) into the OD directly.
   void Apply(const uint8_t* data) noexcept;
   /// Deadline monitoring (sub 5 = event timer, ms; 0 = off): true once when no RPDO arrived within
@@ -97,8 +117,15 @@ class Tpdo : public Pdo {
   Tpdo() { is_rpdo = false; }
   /// Encodes the mapped values into a frame (FD when longer than 8 bytes).
   Frame Encode() const noexcept;
-  /// Called at each SYNC: sends when the transmission type's SYNC count is reached.
-  bool OnSync(FrameSink& tx) noexcept;
+  /// Called at each SYNC: sends when the transmission type's SYNC count is reached. Inline
+  /// (issue 13: every drive calls it every cycle).
+  bool OnSync(FrameSink& tx) noexcept {
+    if (!valid() || !synchronous()) return false;
+    const uint8_t every = transmission_type == 0 ? 1 : transmission_type;
+    if (++sync_count_ < every) return false;
+    sync_count_ = 0;
+    return tx.Send(EncodeInPlace());
+  }
   /// Event-driven (254/255) with an event timer (sub 5, ms): sends when the timer expires.
   bool ProcessTimer(uint32_t elapsed_us, FrameSink& tx) noexcept {
     if (!valid() || synchronous() || event_timer_ms == 0) return false;  // inline: nearly always
@@ -111,6 +138,10 @@ class Tpdo : public Pdo {
 
  private:
   bool AdvanceTimer(uint32_t elapsed_us, FrameSink& tx) noexcept;
+  /// Encode() into frame_ (issue 13: no zeroed 72-byte frame and no copy of it per TPDO): the
+  /// same frame, since Rebuild() zeroes frame_'s payload and the mapped bytes [0, length()) are
+  /// the only ones written; the COB-ID is read at every call, as Encode() does.
+  const Frame& EncodeInPlace() noexcept;
   uint8_t sync_count_ = 0;
   uint64_t timer_us_ = 0;
 };

@@ -17,6 +17,15 @@ namespace rapr::drives {
 using namespace rapr::canopen;
 using cia402::State;
 
+namespace {
+// MakeFrame(0x080, nullptr, 0): the SYNC without counter, built once.
+constexpr Frame kSyncFrame = [] {
+  Frame f;
+  f.can_id = 0x080;
+  return f;
+}();
+}  // namespace
+
 MasterConfig DefaultRobotMasterConfig() {
   MasterConfig c;
   for (uint8_t n = 1; n <= 9; ++n) c.nodes.push_back(MasterNodeConfig{n});
@@ -104,6 +113,12 @@ Master::Master(const MasterConfig& config) : cfg_(config) {
     node_index_[id] = static_cast<int8_t>(i);
     nodes_[i].sdo.SetServer(id);
     nodes_[i].sdo.timeout_us = cfg_.sdo_timeout_us;
+    // RPDO1: compact 6040,6071 (4 bytes); else 6040, 607A, 60FF, 6071, 6072, 6060 (15 bytes, FD 16)
+    // with 0x6060 = 10 (CST) and 0x607A, 0x60FF = 0. SendRpdo fills in the rest.
+    const uint8_t zeros[16] = {};
+    nodes_[i].rpdo =
+        MakeFrame(static_cast<uint16_t>(0x200 + id), zeros, cfg_.compact_pdos ? 4 : 15);
+    if (!cfg_.compact_pdos) nodes_[i].rpdo.data[14] = 10;
   }
   if (cfg_.cycle_period_us == 0) throw std::invalid_argument("master: cycle period must be > 0");
   BuildSteps();
@@ -464,18 +479,16 @@ void Master::RequestShutdown() noexcept {
 }
 
 void Master::SendRpdo(Node& n, FrameSink& tx) noexcept {
-  uint8_t d[16] = {};
+  uint8_t* d = n.rpdo.data;  // the constant bytes were set by the constructor
   PutU16(d, n.controlword);
   if (cfg_.compact_pdos) {
     PutU16(d + 2, static_cast<uint16_t>(n.target_torque));
-    tx.Send(MakeFrame(static_cast<uint16_t>(0x200 + n.cfg.node_id), d, 4));
   } else {
     // 6040, 607A, 60FF, 6071, 6072, 6060
     PutU16(d + 10, static_cast<uint16_t>(n.target_torque));
     PutU16(d + 12, cfg_.max_torque_per_mille);
-    d[14] = 10;
-    tx.Send(MakeFrame(static_cast<uint16_t>(0x200 + n.cfg.node_id), d, 15));
   }
+  tx.Send(n.rpdo);
 }
 
 void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
@@ -557,9 +570,9 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
   }
   if (!sync_on_ || state_ == MasterState::kFailed) return;
   for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
-  if (!cfg_.rpdo_before_sync) tx.Send(MakeFrame(0x080, nullptr, 0));  // SYNC (no counter)
+  if (!cfg_.rpdo_before_sync) tx.Send(kSyncFrame);  // SYNC (no counter)
   for (int i = 0; i < num_nodes_; ++i) SendRpdo(nodes_[i], tx);
-  if (cfg_.rpdo_before_sync) tx.Send(MakeFrame(0x080, nullptr, 0));
+  if (cfg_.rpdo_before_sync) tx.Send(kSyncFrame);
 }
 
 void Master::EndCycle() noexcept {

@@ -191,6 +191,10 @@ class Master {
     bool reset_phase = false;
     bool isolated = false;  ///< degraded: out of service, not commanded, faults ignored
     MasterNodeFeedback fb;
+    /// The node's RPDO1 as SendRpdo sends it: COB-ID, length and the constant bytes are set once
+    /// (constructor), SendRpdo writes the controlword and torque bytes (issue 13: no zeroed
+    /// 72-byte frame built per node and cycle).
+    canopen::Frame rpdo;
   };
   void Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept;
   void BuildSteps();

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "drives/encoder.h"
 #include "drives/fast_math.h"
 
 namespace {
@@ -102,4 +103,16 @@ TEST_CASE("FMin and FMax equal std::fmin and std::fmax bit for bit", "[fast_math
   CHECK(Bits(rapr::drives::FMin(pz, nz)) == Bits(libm_fmin(pz, nz)));
   CHECK(Bits(rapr::drives::FMax(nz, pz)) == Bits(libm_fmax(nz, pz)));
   CHECK(Bits(rapr::drives::FMax(pz, nz)) == Bits(libm_fmax(pz, nz)));
+}
+
+TEST_CASE("Pow2 equals std::ldexp(1.0, n) bit for bit", "[fast_math]") {
+  // Through a pointer, so that the comparison is with libm's ldexp, not a folded constant.
+  double (*volatile libm_ldexp)(double, int) = &std::ldexp;
+  for (int n = -1100; n <= 1100; ++n) {
+    INFO("n = " << n);
+    CHECK(Bits(rapr::drives::Pow2(n)) == Bits(libm_ldexp(1.0, n)));
+  }
+  // What the encoders use it for: 2^20 counts per turn.
+  CHECK(rapr::drives::EncoderQuantiser{20}.counts_per_motor_rad() ==
+        libm_ldexp(1.0, 20) / (2 * M_PI));
 }
