@@ -4,6 +4,7 @@
 // MuJoCo heap allocations per tick (the C++ side is proven allocation-free in test_plugin).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -16,6 +17,7 @@
 #include "drives/canopen_drive_system.h"
 #include "hil/cli/cmd_bench_options.h"
 #include "hil/cli/command_registry.h"
+#include "plugin/mujoco/hil_plugin.h"
 #include "plugin/mujoco/rapr_plugin.h"
 #include "plugin/robot/robot_description.h"
 #include "plugin/scene/mjcf_io.h"
@@ -210,6 +212,31 @@ int BenchFormulations(int scale) {
   return ok ? kExitOk : kExitFailed;
 }
 
+// A moving target for the HIL phase below: the platform's point P on a horizontal circle of radius
+// 10 mm through home, 0.5 Hz, orientation held (the target twist and acceleration are the circle's
+// derivatives). With a target at rest the controller skips the Coriolis term C x_dot* of (17),
+// which is then exactly zero; this phase times the tick that evaluates it.
+class CircleTarget final : public plugin::TargetSource {
+ public:
+  explicit CircleTarget(const robot::Pose& centre_start) : home_(centre_start) {}
+  void Sample(double t_s, control::Target* target) noexcept override {
+    constexpr double r_m = 0.010, w_rad_per_s = 2 * M_PI * 0.5;
+    const double c = std::cos(w_rad_per_s * t_s), s = std::sin(w_rad_per_s * t_s);
+    target->pose = home_;
+    target->pose.p_WP_W.x() += r_m * (1 - c);
+    target->pose.p_WP_W.y() += r_m * s;
+    target->twist.setZero();
+    target->twist[0] = r_m * w_rad_per_s * s;
+    target->twist[1] = r_m * w_rad_per_s * c;
+    target->accel.setZero();
+    target->accel[0] = r_m * w_rad_per_s * w_rad_per_s * c;
+    target->accel[1] = -r_m * w_rad_per_s * w_rad_per_s * s;
+  }
+
+ private:
+  robot::Pose home_;
+};
+
 int BenchHil(int scale) {
   const std::string& which = GetBenchOptions().drives;
   if (which == "all" || which == "scene") {
@@ -318,6 +345,13 @@ int BenchHil(int scale) {
     mj_resetData(m, d_hil);
     P.Reset(m, d_hil);
     phase("canopen (nine SGD7S drives + master, as drives: canopen runs)");
+    // The same with a moving target: the controller then evaluates C x_dot* of (17) as well.
+    CircleTarget circle(P.robot().home);
+    P.SetTargetSource(&circle);
+    mj_resetData(m, d_hil);
+    P.Reset(m, d_hil);
+    phase("canopen, moving target (10 mm circle at 0.5 Hz: C x_dot* of (17) evaluated)");
+    P.SetTargetSource(nullptr);
   }
   rapr_plugin_destroy(p);
   mj_deleteData(d_base);
