@@ -98,12 +98,8 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
   for (int loaded = 0; loaded < 2; ++loaded)
     for (int rep = 0; rep < scale; ++rep)
       for (int v = 0; v < kVariants; ++v) {
-        if (variants[v].cpu_latency_qos) {
-          unsetenv("RAPR_CPU_LATENCY_QOS");  // the plant child and RunController make it
-        } else {
-          setenv("RAPR_CPU_LATENCY_QOS", "0", 1);
-          time::SetCpuLatencyQos(false);  // this process may hold it from an earlier run
-        }
+        // The plant child and RunController make the request, or (off) neither does.
+        time::SetCpuLatencyQosOfRuns(variants[v].cpu_latency_qos);
         // A partition of our own: other DDS users on this machine do not see our frames.
         const std::string part = "rtbench" + std::to_string(getpid()) + "_" +
                                  std::to_string(loaded) + "_" + std::to_string(rep) + "_" +
@@ -143,7 +139,7 @@ int BenchRealtimeDds(int scale, int64_t inproc_p50_ns) {
                   << r.rt.Format() << "controller: " << r.message << "\nplant exit "
                   << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << "\n";
         const double miss =
-            r.rt.cycles ? 100.0 * static_cast<double>(r.rt.deadline_misses) / r.rt.cycles : 100.0;
+            r.rt.cycles ? r.rt.miss_percent() : 100.0;  // no cycle at all: every deadline missed
         std::printf(
             "deadline misses over DDS (%s): %.3f %% (target <= 0.1 %% when nothing else "
             "loads the machine)\n",

@@ -246,25 +246,12 @@ BenchRegistrar bench(
     "2 kHz absolute-deadline pacing: jitter, misses, SYNC -> last feedback (this machine)",
     [](int scale) {
       const int cycles = 4000 * (scale > 0 ? scale : 1);
-      auto pct = [](const time::RtReport& r) {
-        return r.cycles ? 100.0 * static_cast<double>(r.deadline_misses) /
-                              static_cast<double>(r.cycles)
-                        : 0.0;
-      };
-      // RAPR_CPU_LATENCY_QOS=0 keeps EnterRealtime (here and in the split pair) from making the
-      // request; the variable is restored afterwards.
+      // The runs below without and with the request (time::SetCpuLatencyQosOfRuns); the
+      // environment variable it sets is restored afterwards.
       const char* env = std::getenv("RAPR_CPU_LATENCY_QOS");
       const std::string env_before = env ? env : "";
-      auto qos = [](bool on) {
-        if (on) {
-          unsetenv("RAPR_CPU_LATENCY_QOS");
-        } else {
-          setenv("RAPR_CPU_LATENCY_QOS", "0", 1);
-          time::SetCpuLatencyQos(false);
-        }
-      };
       auto empty_loop = [&](bool on) {
-        qos(on);
+        time::SetCpuLatencyQosOfRuns(on);
         time::RtReport base;
         time::EnterRealtime(&base);
         base.wake_late_ns.Reserve(cycles);
@@ -286,7 +273,7 @@ BenchRegistrar bench(
         return base;
       };
       auto pair = [&](bool on) {
-        qos(on);
+        time::SetCpuLatencyQosOfRuns(on);
         split::SplitOptions o;
         o.scenario_file = SourceDir() + "/tests/split/split_short.yaml";
         o.source_dir = SourceDir();
@@ -304,7 +291,7 @@ BenchRegistrar bench(
       std::printf("\n== summary (deadline miss = wake-up later than one period) ==\n");
       std::printf("  %-44s %10s %10s %10s\n", "", "misses", "wake p99", "SYNC->fb p50");
       auto line = [&](const char* what, const time::RtReport& R) {
-        std::printf("  %-44s %8.3f %% %7.1f us %9.1f us\n", what, pct(R),
+        std::printf("  %-44s %8.3f %% %7.1f us %9.1f us\n", what, R.miss_percent(),
                     R.wake_late_ns.Percentile(0.99) * 1e-3,
                     R.sync_to_feedback_ns.size() ? R.sync_to_feedback_ns.Percentile(0.5) * 1e-3
                                                  : 0.0);

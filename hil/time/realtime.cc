@@ -89,7 +89,7 @@ std::string RtReport::Format() const {
   std::snprintf(
       b, sizeof b, "cycles %llu, deadline misses %llu (%.3f %%)\n",
       static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(deadline_misses),
-      cycles ? 100.0 * static_cast<double>(deadline_misses) / static_cast<double>(cycles) : 0.0);
+      miss_percent());
   s += b;
   const SampleSet* sets[] = {&wake_late_ns, &period_ns, &sync_to_feedback_ns};
   const char* names[] = {"wake-up lateness", "period", latency_name.c_str()};
@@ -128,6 +128,15 @@ void RequestCpuLatency(RtReport* r) {
   std::string why;
   r->cpu_latency_qos = SetCpuLatencyQos(true, &why);
   if (!r->cpu_latency_qos) r->notes += "cpu latency request not made (" + why + "); ";
+}
+
+void SetCpuLatencyQosOfRuns(bool on) {
+  if (on) {
+    unsetenv("RAPR_CPU_LATENCY_QOS");
+  } else {
+    setenv("RAPR_CPU_LATENCY_QOS", "0", 1);
+    SetCpuLatencyQos(false);
+  }
 }
 
 namespace {

@@ -43,6 +43,11 @@ struct RtReport {
   SampleSet period_ns;            ///< between successive wake-ups
   SampleSet sync_to_feedback_ns;  ///< SYNC sent -> last TPDO received (controller)
   std::string latency_name = "SYNC -> last feedback";  ///< what sync_to_feedback_ns measures
+  /// deadline_misses / cycles in percent; 0 when no cycle ran.
+  double miss_percent() const noexcept {
+    return cycles ? 100.0 * static_cast<double>(deadline_misses) / static_cast<double>(cycles)
+                  : 0.0;
+  }
   std::string Format() const;
 };
 
@@ -65,6 +70,12 @@ void RequestCpuLatency(RtReport* report);
 /// @param why receives the reason when the request cannot be made (e.g. "EACCES").
 /// @return whether the request is held after the call.
 bool SetCpuLatencyQos(bool on, std::string* why = nullptr);
+
+/// For a process that starts real-time runs afterwards (its own, and children it forks, which
+/// inherit the environment) and compares them without and with the request (`rapr bench
+/// realtime`): on unsets RAPR_CPU_LATENCY_QOS (the runs' RequestCpuLatency makes the request);
+/// off sets it to 0 and drops this process's own request (the request is system-wide).
+void SetCpuLatencyQosOfRuns(bool on);
 
 /// Absolute-deadline pacing on CLOCK_MONOTONIC.
 class Pacer {
