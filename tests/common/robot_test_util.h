@@ -1,5 +1,5 @@
 // Small helpers shared by the robot and control tests: the robot file, SE(3) motion along a twist,
-// and seeded random reachable poses. Header-only, test code only.
+// seeded random reachable poses and SPD matrices. Header-only, test code only.
 #pragma once
 
 #include <random>
@@ -64,6 +64,17 @@ inline robot::Vector6d RandomTwist(std::mt19937& rng, double v_scale = 0.3, doub
   t.head<3>() = v_scale * RandomUnit(rng);
   t.tail<3>() = w_scale * RandomUnit(rng);
   return t;
+}
+
+/// A random symmetric positive definite N x N matrix A A^T + min_eig I, A's entries uniform in
+/// [-1, 1] (row by row).
+template <int N>
+Eigen::Matrix<double, N, N> RandomSpd(std::mt19937& rng, double min_eig = 0.1) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix<double, N, N> A;
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) A(r, c) = u(rng);
+  return A * A.transpose() + min_eig * Eigen::Matrix<double, N, N>::Identity();
 }
 
 /// True when every leg at (x, q) is in the assembly mode the robot is built in, i.e. the one the FK

@@ -65,14 +65,6 @@ Vector9d RowsRemoved(const Matrix96d& J, const Matrix9d& W, const Vector6d& u, c
   return tau;
 }
 
-Matrix9d RandomSpd(std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-1, 1);
-  Matrix9d A;
-  for (int r = 0; r < 9; ++r)
-    for (int c = 0; c < 9; ++c) A(r, c) = u(rng);
-  return A * A.transpose() + 2 * Matrix9d::Identity();
-}
-
 }  // namespace
 
 TEST_CASE("DistributeMasked is the distribution (18) with the dropped joints' torque forced to 0",
@@ -97,7 +89,7 @@ TEST_CASE("DistributeMasked is the distribution (18) with the dropped joints' to
     for (int wk = 0; wk < 3; ++wk) {
       Matrix9d W = Matrix9d::Identity();
       if (wk == 1) W.diagonal() << 1, 2, 3, 0.5, 1, 4, 2, 1, 0.7;
-      if (wk == 2) W = RandomSpd(rng);
+      if (wk == 2) W = rapr::test::RandomSpd<9>(rng, 2.0);
       TorqueDistribution dist;
       REQUIRE(dist.SetWeight(W));
       // The full mask is the plain (18).

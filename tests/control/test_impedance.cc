@@ -19,17 +19,9 @@ using rapr::control::Target;
 using rapr::control::TorqueDistribution;
 using rapr::test::Move;
 using rapr::test::Rapr9;
+using rapr::test::RandomSpd;
 
 namespace {
-
-template <int N>
-Eigen::Matrix<double, N, N> RandomSpd(std::mt19937& rng, double min_eig = 0.1) {
-  std::uniform_real_distribution<double> u(-1, 1);
-  Eigen::Matrix<double, N, N> A;
-  for (int r = 0; r < N; ++r)
-    for (int c = 0; c < N; ++c) A(r, c) = u(rng);
-  return A * A.transpose() + min_eig * Eigen::Matrix<double, N, N>::Identity();
-}
 
 // zeta = [p* - p; mu] computed here from its definition (quaternion of R^T R*, eta >= 0).
 Vector6d Zeta(const Pose& x, const Pose& xs) {
