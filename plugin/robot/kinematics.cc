@@ -4,6 +4,8 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "plugin/robot/sincos.h"
+
 namespace rapr::robot {
 
 const char* ToString(IkStatus s) noexcept {
@@ -62,8 +64,22 @@ void RobotKinematics::CrankTips(int leg, const Vector3d& q, Tips* tips) const no
 }
 
 Vector3d RobotKinematics::CrankTip(int leg, int k, double q) const noexcept {
+  double s, c;
+  SinCos(q, &s, &c);  // bitwise AllCrankTips's SinCos9 (sincos.h)
   const CrankJoint& j = d_.legs[leg].joints[k];
-  return j.pivot_W_m + std::cos(q) * j.crank_at_zero_W_m + std::sin(q) * axis_x_c0_[leg][k];
+  return j.pivot_W_m + c * j.crank_at_zero_W_m + s * axis_x_c0_[leg][k];
+}
+
+void RobotKinematics::AllCrankTips(const Vector9d& q, std::array<Tips, 3>* tips) const noexcept {
+  // Issue 13: the nine sines and cosines two at a time (sincos.h), the same tips as CrankTip's.
+  double s[9], c[9];
+  SinCos9(q.data(), s, c);
+  for (int i = 0; i < kNumLegs; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const CrankJoint& j = d_.legs[i].joints[k];
+      (*tips)[i][k] =
+          j.pivot_W_m + c[3 * i + k] * j.crank_at_zero_W_m + s[3 * i + k] * axis_x_c0_[i][k];
+    }
 }
 
 bool RobotKinematics::WrapIntoLimits(int leg, int k, double* q) const noexcept {
@@ -215,7 +231,7 @@ void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Tips& tips,
 void RobotKinematics::Evaluate(const Pose& pose, const Vector9d& q,
                                KinematicState* st) const noexcept {
   std::array<Tips, 3> tips;
-  for (int i = 0; i < kNumLegs; ++i) CrankTips(i, q.segment<3>(3 * i), &tips[i]);
+  AllCrankTips(q, &tips);
   EvaluateWithTips(pose, q, tips, st);
 }
 
@@ -223,11 +239,10 @@ bool RobotKinematics::EvaluateFromJoints(const Vector9d& q, KinematicState* st,
                                          double* fit_residual_m) const noexcept {
   if (!q.allFinite()) return false;
   std::array<Tips, 3> tips;
+  AllCrankTips(q, &tips);
   std::array<Vector3d, 3> s;
-  for (int i = 0; i < kNumLegs; ++i) {
-    CrankTips(i, q.segment<3>(3 * i), &tips[i]);
+  for (int i = 0; i < kNumLegs; ++i)
     if (!LegForwardFromTips(i, tips[i], &s[i])) return false;
-  }
   Pose pose;
   if (!PoseFromCentres(s, &pose, fit_residual_m)) return false;
   EvaluateWithTips(pose, q, tips, st);

@@ -110,6 +110,8 @@ class RobotKinematics {
  private:
   using Tips = std::array<Vector3d, 3>;
   void CrankTips(int leg, const Vector3d& q_rad, Tips* tips) const noexcept;
+  // The crank tips of all nine joints (q_rad[3 i + k] is joint k of leg i), bitwise CrankTip's.
+  void AllCrankTips(const Vector9d& q_rad, std::array<Tips, 3>* tips) const noexcept;
   bool LegForwardFromTips(int leg, const Tips& tips, Vector3d* s_W_m) const noexcept;
   // FK of eqs. (2)-(3) from the three spherical-joint centres of the legs' FK.
   bool PoseFromCentres(const std::array<Vector3d, 3>& s, Pose* pose,

@@ -1,7 +1,7 @@
 # tests/robot: one Catch2 binary for rapr::robot (description, kinematics, Jacobians, dynamics,
 # singularities) and the `rapr model|workspace|accel` command line on top of it.
 add_executable(test_robot test_main.cc test_description.cc test_kinematics.cc test_dynamics.cc
-                          test_cli.cc test_workspace_assembly_mode.cc)
+                          test_cli.cc test_workspace_assembly_mode.cc test_sincos.cc)
 target_link_libraries(test_robot PRIVATE rapr::robot rapr::control rapr::test_common
                                          nlohmann_json::nlohmann_json Catch2::Catch2 rapr::warnings)
 target_compile_definitions(test_robot PRIVATE RAPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
