@@ -152,9 +152,10 @@ int BenchModel(int scale) {
   std::vector<Matrix6d> spd(kStates);
   for (int k = 0; k < kStates; ++k) spd[k] = terms[k].M;
 
-  std::vector<Eigen::LLT<Matrix6d>> jtj_llts(kStates);
-  for (int k = 0; k < kStates; ++k) jtj_llts[k].compute(states[k].JtJ);
-  Eigen::LLT<Matrix6d> llt_kin;
+  // The tick factors J^T J with robot::Cholesky6 (the baseline stays Eigen::LLT).
+  std::vector<rapr::robot::Cholesky6> jtj_chols(kStates);
+  for (int k = 0; k < kStates; ++k) jtj_chols[k].Factor(states[k].JtJ);
+  rapr::robot::Cholesky6 chol_kin;
 
   // Outputs kept alive so nothing is optimised away.
   Pose pose_out;
@@ -174,17 +175,17 @@ int BenchModel(int scale) {
   Measured m[kCount] = {{"kinematics: FK (2)-(3), J_l, K_l, J_p, J, J^T J, twist", {}},
                         {"dynamics: M, g, C t* (J_dot t*, C not formed)", {}},
                         {"impedance law (17), K~ (21)", {}},
-                        {"torque distribution (18), LLT of J^T J reused", {}},
+                        {"torque distribution (18), J^T J factor reused", {}},
                         {"full tick: Controller::StepFromJoints", {}},
                         {"baseline: 6x6 LLT factor + solve", {}},
                         {"baseline: 9x6 matrix times 6-vector", {}}};
 
   auto run = [&](int which, int k) {
     switch (which) {
-      case kKin:  // as the tick does it: FK and Jacobians in one pass, twist through LLT(J^T J)
+      case kKin:  // as the tick does it: FK and Jacobians in one pass, twist through J^T J's factor
         kin.EvaluateFromJoints(qs[k], &st_out);
-        llt_kin.compute(st_out.JtJ);
-        tw_out = llt_kin.solve(st_out.J.transpose() * qds[k]);
+        chol_kin.Factor(st_out.JtJ);
+        tw_out = chol_kin.Solve(st_out.J.transpose() * qds[k]);
         break;
       case kDyn:  // as the tick: M, g, and C t* evaluated without forming J_dot or C
         dyn.ComputeInertiaGravity(states[k], cfg.dynamics, &dt_out);
@@ -194,8 +195,8 @@ int BenchModel(int scale) {
       case kImp:
         rapr::control::ComputeImpedance(poses[k], twists[k], target, gains, terms[k], &imp_out);
         break;
-      case kDist:  // as the tick: the LLT of J^T J comes from the twist estimate (W = I)
-        dist.Distribute(states[k].J, jtj_llts[k], us[k], cfg.tau0_Nm, &tau_out);
+      case kDist:  // as the tick: the factor of J^T J comes from the twist estimate (W = I)
+        dist.Distribute(states[k].J, jtj_chols[k], us[k], cfg.tau0_Nm, &tau_out);
         break;
       case kTick:
         ctl.StepFromJoints(qs[k], qds[k], target, &ctl_out);

@@ -170,8 +170,8 @@ bool Controller::FitFromSensed(const Vector9d& q, const Vector9d& qdot, Vector6d
   Vector6d rhs;
   rhs.noalias() = Js.transpose() * qdot.cwiseProduct(s);
   *twist = llt.solve(rhs);
-  JtJ_llt_.compute(state_.JtJ);  // the full J^T J: (18) with every actuator reuses it (W = I)
-  return JtJ_llt_.info() == Eigen::Success && twist->allFinite();
+  // The full J^T J: (18) with every actuator reuses it (W = I).
+  return JtJ_chol_.Factor(state_.JtJ) && twist->allFinite();
 }
 
 void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const Target& target,
@@ -187,11 +187,10 @@ void Controller::StepFromJoints(const Vector9d& q, const Vector9d& qdot, const T
     // through the Cholesky factor of J^T J, which the distribution reuses when W = I.
     if (!kin_.EvaluateFromJoints(q, &state_)) return Fault(kFlagFkFailed, out);
     if (!state_.valid) return Fault(kFlagSolveFailed, out);
-    JtJ_llt_.compute(state_.JtJ);
-    if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
+    if (!JtJ_chol_.Factor(state_.JtJ)) return Fault(kFlagSolveFailed, out);
     Vector6d rhs;
     rhs.noalias() = state_.J.transpose() * qdot;
-    twist = JtJ_llt_.solve(rhs);
+    twist = JtJ_chol_.Solve(rhs);
   } else {
     // Degraded: too few sensed rows, or rank-deficient ones, do not determine the pose.
     if (ConditioningRatio(sensed_) < config_.degraded.min_conditioning_ratio)
@@ -216,8 +215,7 @@ void Controller::StepFromPose(const robot::Pose& pose, const Vector6d& twist, co
     return Fault(kFlagNotFinite, out);
   kin_.Evaluate(pose, q, &state_);
   if (!state_.valid) return Fault(kFlagSolveFailed, out);
-  JtJ_llt_.compute(state_.JtJ);
-  if (JtJ_llt_.info() != Eigen::Success) return Fault(kFlagSolveFailed, out);
+  if (!JtJ_chol_.Factor(state_.JtJ)) return Fault(kFlagSolveFailed, out);
   StepEvaluated(pose, twist, target, /*form_matrices=*/true, out);
 }
 
@@ -287,7 +285,7 @@ void Controller::StepEvaluated(const robot::Pose& pose, const Vector6d& twist, c
   out->zeta = imp_.zeta;
   out->eta = imp_.eta;
   if (actuated_ == kAllJoints) {
-    if (!dist_.Distribute(state_.J, JtJ_llt_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
+    if (!dist_.Distribute(state_.J, JtJ_chol_, imp_.u, config_.tau0_Nm, &out->tau_unsaturated_Nm))
       return Fault(kFlagSolveFailed, out);
   } else if (!dist_.DistributeMasked(state_.J, actuated_, imp_.u, config_.tau0_Nm,
                                      &out->tau_unsaturated_Nm)) {

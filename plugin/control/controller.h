@@ -244,7 +244,7 @@ class Controller {
   robot::DynamicsTerms dyn_;
   Matrix96d Jdot_ = Matrix96d::Zero();
   bool matrices_formed_ = true;  // Jdot_ and dyn_.C hold the last step's (or their initial zero)
-  Eigen::LLT<Matrix6d> JtJ_llt_;        // of state_.JtJ: the twist estimate and, W = I, (18)
+  robot::Cholesky6 JtJ_chol_;  // of state_.JtJ: the twist estimate and, W = I, (18)
   ImpedanceGains collaborative_gains_;  // K = 0, D = config_.collaborative_D
   ImpedanceOutput imp_;
 };

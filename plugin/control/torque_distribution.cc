@@ -1,8 +1,14 @@
 #include "plugin/control/torque_distribution.h"
 
 #include <Eigen/Cholesky>
+#include <type_traits>
 
 namespace rapr::control {
+
+namespace {
+Vector6d Solve(const Eigen::LLT<Matrix6d>& llt, const Vector6d& b) { return llt.solve(b); }
+Vector6d Solve(const robot::Cholesky6& chol, const Vector6d& b) { return chol.Solve(b); }
+}  // namespace
 
 TorqueDistribution::TorqueDistribution() = default;
 
@@ -49,10 +55,11 @@ void TorqueDistribution::WeightedJ(const Matrix96d& J, Matrix96d* WiJ) const noe
   }
 }
 
-bool TorqueDistribution::Finish(const Matrix96d& J, const Matrix96d& WiJ,
-                                const Eigen::LLT<Matrix6d>& llt, const Vector6d& u,
-                                const Vector9d& tau0, Vector9d* tau, Matrix9d* N_J) noexcept {
-  if (llt.info() != Eigen::Success) {
+template <class Factor>
+bool TorqueDistribution::Finish(const Matrix96d& J, const Matrix96d& WiJ, const Factor& llt,
+                                bool factored, const Vector6d& u, const Vector9d& tau0,
+                                Vector9d* tau, Matrix9d* N_J) noexcept {
+  if (!factored) {
     tau->setZero();
     return false;
   }
@@ -63,8 +70,10 @@ bool TorqueDistribution::Finish(const Matrix96d& J, const Matrix96d& WiJ,
   Vector6d rhs = u;
   rhs.noalias() -= J.transpose() * tau0;
   *tau = tau0;
-  tau->noalias() += WiJ * llt.solve(rhs);
-  if (N_J) *N_J = Matrix9d::Identity() - WiJ * llt.solve(J.transpose());
+  tau->noalias() += WiJ * Solve(llt, rhs);
+  if constexpr (std::is_same_v<Factor, Eigen::LLT<Matrix6d>>) {
+    if (N_J) *N_J = Matrix9d::Identity() - WiJ * llt.solve(J.transpose());
+  }
   if (!tau->allFinite()) {
     tau->setZero();
     return false;
@@ -77,14 +86,14 @@ bool TorqueDistribution::Distribute(const Matrix96d& J, const Vector6d& u, const
   Matrix96d WiJ;
   WeightedJ(J, &WiJ);
   const Eigen::LLT<Matrix6d> llt(robot::TransposeTimes(J, WiJ));
-  return Finish(J, WiJ, llt, u, tau0, tau, N_J);
+  return Finish(J, WiJ, llt, llt.info() == Eigen::Success, u, tau0, tau, N_J);
 }
 
-bool TorqueDistribution::Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6d>& JtJ_llt,
+bool TorqueDistribution::Distribute(const Matrix96d& J, const robot::Cholesky6& JtJ_chol,
                                     const Vector6d& u, const Vector9d& tau0,
                                     Vector9d* tau) const noexcept {
   if (kind_ != WeightKind::kIdentity) return Distribute(J, u, tau0, tau);
-  return Finish(J, J, JtJ_llt, u, tau0, tau, nullptr);
+  return Finish(J, J, JtJ_chol, JtJ_chol.ok(), u, tau0, tau, nullptr);
 }
 
 bool TorqueDistribution::DistributeMasked(const Matrix96d& J, uint32_t active_mask,
@@ -123,7 +132,7 @@ bool TorqueDistribution::DistributeMasked(const Matrix96d& J, uint32_t active_ma
   Matrix96d WiJ;
   WiJ.noalias() = Wi * J;
   const Eigen::LLT<Matrix6d> llt(robot::TransposeTimes(J, WiJ));
-  if (!Finish(J, WiJ, llt, u, tau0_a, tau, nullptr)) return false;
+  if (!Finish(J, WiJ, llt, llt.info() == Eigen::Success, u, tau0_a, tau, nullptr)) return false;
   tau->array() *= s.array();  // exact zeros (WiJ's rows are zero there already)
   return true;
 }

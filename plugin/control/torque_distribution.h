@@ -12,6 +12,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "plugin/robot/cholesky6.h"
 #include "plugin/robot/types.h"
 
 namespace rapr::control {
@@ -41,8 +42,8 @@ class TorqueDistribution {
   /// The same tau, given the Cholesky factorisation of J^T J at this J (the controller has it from
   /// the twist estimate): with W = I it is J^T W^-1 J and is reused; any other W factorises its
   /// own.
-  /// @return as Distribute (false as well when `JtJ_llt` failed and W = I).
-  bool Distribute(const Matrix96d& J, const Eigen::LLT<Matrix6d>& JtJ_llt, const Vector6d& u,
+  /// @return as Distribute (false as well when `JtJ_chol` failed, !ok(), and W = I).
+  bool Distribute(const Matrix96d& J, const robot::Cholesky6& JtJ_chol, const Vector6d& u,
                   const Vector9d& tau0, Vector9d* tau) const noexcept;
 
   /// Eq. (18) with some actuators out of service (the degraded mode of a lost drive): bit k of
@@ -66,8 +67,10 @@ class TorqueDistribution {
   enum class WeightKind : uint8_t { kIdentity, kDiagonal, kFull };
   // W^-1 J without a 9x9 product where W^-1 is the identity or diagonal.
   void WeightedJ(const Matrix96d& J, Matrix96d* WiJ) const noexcept;
-  // tau = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0), from the factorisation of J^T W^-1 J.
-  static bool Finish(const Matrix96d& J, const Matrix96d& WiJ, const Eigen::LLT<Matrix6d>& llt,
+  // tau = tau0 + W^-1 J (J^T W^-1 J)^-1 (u - J^T tau0), from the factorisation of J^T W^-1 J
+  // (Eigen::LLT, or robot::Cholesky6 without N_J); `factored` false: tau zero, false returned.
+  template <class Factor>
+  static bool Finish(const Matrix96d& J, const Matrix96d& WiJ, const Factor& llt, bool factored,
                      const Vector6d& u, const Vector9d& tau0, Vector9d* tau,
                      Matrix9d* N_J) noexcept;
 

@@ -18,9 +18,12 @@
 #endif
 
 #include "plugin/robot/types.h"
-#include "plugin/tick/cholesky6.h"
+#include "plugin/robot/cholesky6.h"
 
 namespace rapr::tick {
+
+using robot::Cholesky6;
+using robot::Unrolled;
 
 struct EncoderParity {
   /// Evaluates the window (J_now, J_old, dq = q(now) - q(old), rad). Returns false when Jm^T Jm is

@@ -242,7 +242,8 @@ TEST_CASE("torque distribution reusing the factorised J^T J equals the plain one
     KinematicState st;
     kin.Evaluate(x, q, &st);
     REQUIRE(st.valid);
-    const Eigen::LLT<Matrix6d> llt(st.JtJ);
+    rapr::robot::Cholesky6 chol;  // as the controller factors J^T J
+    REQUIRE(chol.Factor(st.JtJ));
     Vector9d tau0;
     for (int k = 0; k < 9; ++k) tau0[k] = ud(rng);
     const Vector6d u = rapr::test::RandomTwist(rng, 20, 2);
@@ -256,15 +257,16 @@ TEST_CASE("torque distribution reusing the factorised J^T J equals the plain one
       CHECK(dist.weight_is_identity() == (kind == 0));
       Vector9d a, b;
       REQUIRE(dist.Distribute(st.J, u, tau0, &a));
-      REQUIRE(dist.Distribute(st.J, llt, u, tau0, &b));
+      REQUIRE(dist.Distribute(st.J, chol, u, tau0, &b));
       INFO("sample " << n << " kind " << kind);
       CHECK((a - b).norm() <= 1e-12 * (1 + a.norm()));
     }
   }
   // A failed factorisation with W = I is a failure, tau zero.
   TorqueDistribution dist;
-  Eigen::LLT<Matrix6d> bad(-Matrix6d::Identity());
-  REQUIRE(bad.info() != Eigen::Success);
+  rapr::robot::Cholesky6 bad;
+  REQUIRE_FALSE(bad.Factor(-Matrix6d::Identity()));
+  REQUIRE_FALSE(bad.ok());
   Vector9d tau = Vector9d::Ones();
   CHECK_FALSE(dist.Distribute(Matrix96d::Ones(), bad, Vector6d::Ones(), Vector9d::Zero(), &tau));
   CHECK(tau.isZero(0.0));

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "plugin/robot/kinematics.h"
-#include "plugin/tick/cholesky6.h"
+#include "plugin/robot/cholesky6.h"
 #include "plugin/tick/encoder_parity.h"
 #include "tests/common/robot_test_util.h"
 
@@ -17,7 +17,7 @@ using rapr::robot::Matrix6d;
 using rapr::robot::Matrix96d;
 using rapr::robot::Vector6d;
 using rapr::robot::Vector9d;
-using rapr::tick::Cholesky6;
+using rapr::robot::Cholesky6;
 using rapr::tick::EncoderParity;
 
 namespace {
@@ -111,8 +111,12 @@ TEST_CASE("Cholesky6 refuses what Eigen::LLT refuses", "[tick][cholesky]") {
   Matrix6d A = RandomSpd(rng, 1.0);
   A -= 100 * Matrix6d::Identity() * A.trace();
   Cholesky6 ch;
+  CHECK_FALSE(ch.ok());  // never factored
+  REQUIRE(ch.Factor(RandomSpd(rng, 1.0)));
+  CHECK(ch.ok());
   CHECK(Eigen::LLT<Matrix6d>(A).info() != Eigen::Success);
   CHECK_FALSE(ch.Factor(A));
+  CHECK_FALSE(ch.ok());  // the last Factor() failed
   // Singular: an exact zero row and column (a joint-space direction no joint sees), pivot 0.
   for (int k = 0; k < 6; ++k) {
     Matrix6d S = RandomSpd(rng, 1.0);

@@ -1,8 +1,10 @@
 // A fixed-size Cholesky factorisation A = L L^T of a symmetric positive definite 6x6 matrix and its
-// solves, for the encoder consistency monitor's normal equations (encoder_parity.h).
-// Eigen::LLT<Matrix6d> runs its generic unblocked code on dynamic-size blocks (a general
-// matrix-vector product per column) and computes the matrix's l1 norm for rcond(), which the
-// monitor never asks for. This is the same algorithm (column by column, the same pivot test, a
+// solves, for the 2 kHz tick's normal equations: the controller's J^T J (the twist estimate and
+// the distribution of eq. (18), plugin/control) and the encoder consistency monitor's
+// (plugin/tick/encoder_parity.h). Eigen::LLT<Matrix6d> runs its generic unblocked code on
+// dynamic-size blocks (a general matrix-vector product per column) and computes the matrix's l1
+// norm for rcond(), which neither ever asks for (issue 13: 1.2k instructions a factorisation
+// against 0.19k here). This is the same algorithm (column by column, the same pivot test, a
 // division by the pivot) as straight-line code: every loop is unrolled at compile time
 // (Unrolled<>). Tested against Eigen::LLT in tests/tick/test_tick.cc. Header-only, noexcept, no
 // allocation.
@@ -13,7 +15,7 @@
 
 #include "plugin/robot/types.h"
 
-namespace rapr::tick {
+namespace rapr::robot {
 
 /// Calls f(std::integral_constant<int, i>{}) for i = B, B + 1, ..., E - 1, unrolled at compile
 /// time (the compiler's own unrolling leaves nested loops with varying bounds rolled). Index an
@@ -35,7 +37,7 @@ class Cholesky6 {
   /// Returns false when a pivot is not positive (Eigen::LLT's NumericalIssue: A is not positive
   /// definite, up to rounding); the factor is then unusable. As Eigen::LLT, a NaN pivot is not
   /// detected (it propagates into the solves).
-  bool Factor(const robot::Matrix6d& A) noexcept {
+  bool Factor(const Matrix6d& A) noexcept {
     bool ok = true;
     Unrolled<0, 6>([&](auto kc) {
       constexpr int k = decltype(kc)::value;
@@ -58,11 +60,15 @@ class Cholesky6 {
         L_[i][k] = a / d;
       });
     });
+    ok_ = ok;
     return ok;
   }
 
+  /// The last Factor()'s result (false before any).
+  bool ok() const noexcept { return ok_; }
+
   /// x = A^-1 b = L^-T L^-1 b (forward, then back substitution). After a successful Factor().
-  robot::Vector6d Solve(const robot::Vector6d& b) const noexcept {
+  Vector6d Solve(const Vector6d& b) const noexcept {
     double y[6];
     Unrolled<0, 6>([&](auto ic) {
       constexpr int i = decltype(ic)::value;
@@ -70,7 +76,7 @@ class Cholesky6 {
       Unrolled<0, i>([&](auto j) { a -= L_[i][j] * y[j]; });
       y[i] = a / L_[i][i];
     });
-    robot::Vector6d x;
+    Vector6d x;
     Unrolled<0, 6>([&](auto ic) {
       constexpr int i = 5 - decltype(ic)::value;
       double a = y[i];
@@ -85,6 +91,7 @@ class Cholesky6 {
 
  private:
   double L_[6][6];  // row-major, the lower triangle only
+  bool ok_ = false;
 };
 
-}  // namespace rapr::tick
+}  // namespace rapr::robot
