@@ -2,36 +2,43 @@
 
 namespace rapr::robot {
 
-void RobotDynamics::LinkPotentialGradient(const KinematicState& st, Vector9d* dV_dq,
-                                          Vector9d* dV_ds) const noexcept {
+RobotDynamics::RobotDynamics(const RobotDescription& description) : d_(description) {
+  // The links' potential V = -sum m gravity . COM with the COMs of LinkPotentialGradient; the
+  // mass share that moves with each crank tip P_k and with S, per leg.
   const LinksDescription& Lk = d_.links;
   const Vector3d& grav = d_.gravity_W_mps2;
-  dV_dq->setZero();
-  dV_ds->setZero();
   for (int i = 0; i < kNumLegs; ++i) {
     const LegDescription& L = d_.legs[i];
-    const LegState& ls = st.legs[i];
-    double gq[3] = {0, 0, 0};
-    Vector3d gs = Vector3d::Zero();
+    double share_q[3], share_s;
     // Cranks: COM = A + f (P - A).
-    for (int k = 0; k < 3; ++k)
-      gq[k] -= Lk.crank_mass_kg[k] * Lk.crank_com_fraction[k] * grav.dot(ls.tip_rate_W_m[k]);
-    // Distal link: COM = (1 - f) B + f S.
-    {
-      double m = Lk.distal_link_mass_kg, f = Lk.distal_link_com_fraction_from_u_joint;
-      gq[0] -= m * (1 - f) * grav.dot(ls.tip_rate_W_m[0]);
-      gs -= m * f * grav;
-    }
-    // Rods: COM = (1 - f) C_j + f E_j with E_j = (1 - lambda) B + lambda S.
+    for (int k = 0; k < 3; ++k) share_q[k] = Lk.crank_mass_kg[k] * Lk.crank_com_fraction[k];
+    // Distal link: COM = (1 - f) B + f S (B = P_0).
+    const double md = Lk.distal_link_mass_kg, fd = Lk.distal_link_com_fraction_from_u_joint;
+    share_q[0] += md * (1 - fd);
+    share_s = md * fd;
+    // Rods: COM = (1 - f) C_j + f E_j with C_j = P_{j+1} and E_j = (1 - lambda) B + lambda S.
     for (int j = 0; j < 2; ++j) {
-      double m = Lk.rod_mass_kg[j], f = Lk.rod_com_fraction_from_crank[j];
-      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
-      gq[j + 1] -= m * (1 - f) * grav.dot(ls.tip_rate_W_m[j + 1]);
-      gq[0] -= m * f * (1 - lambda) * grav.dot(ls.tip_rate_W_m[0]);
-      gs -= m * f * lambda * grav;
+      const double m = Lk.rod_mass_kg[j], f = Lk.rod_com_fraction_from_crank[j];
+      const double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      share_q[j + 1] += m * (1 - f);
+      share_q[0] += m * f * (1 - lambda);
+      share_s += m * f * lambda;
     }
-    for (int k = 0; k < 3; ++k) (*dV_dq)[3 * i + k] = gq[k];
-    dV_ds->segment<3>(3 * i) = gs;
+    for (int k = 0; k < 3; ++k) link_weight_q_W_N_[i][k] = -share_q[k] * grav;
+    link_weight_s_W_N_[i] = -share_s * grav;
+  }
+}
+
+void RobotDynamics::LinkPotentialGradient(const KinematicState& st, Vector9d* dV_dq,
+                                          Vector9d* dV_ds) const noexcept {
+  // dV/dq_k = -share_k gravity . dP_k/dq_k with dP_k/dq_k = a_k x (P_k - A_k) (tip_rate), and
+  // dV/ds = -share_s gravity: the constructor's weights (PotentialEnergy is the reference form;
+  // tests/robot/test_dynamics.cc checks g against its gradient).
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegState& ls = st.legs[i];
+    for (int k = 0; k < 3; ++k)
+      (*dV_dq)[3 * i + k] = link_weight_q_W_N_[i][k].dot(ls.tip_rate_W_m[k]);
+    dV_ds->segment<3>(3 * i) = link_weight_s_W_N_[i];
   }
 }
 

@@ -41,7 +41,7 @@ struct DynamicsTerms {
 
 class RobotDynamics {
  public:
-  explicit RobotDynamics(const RobotDescription& description) : d_(description) {}
+  explicit RobotDynamics(const RobotDescription& description);
 
   /// M, C, g at `state` (as RobotKinematics::Evaluate fills it, J^T J included) with twist `twist`
   /// and the J_dot of that twist.
@@ -88,6 +88,12 @@ class RobotDynamics {
                              Vector9d* dV_ds) const noexcept;
 
   RobotDescription d_;
+  // The links' potential gradient is linear in constants of the description (issue 13: the tick
+  // summed ten mass-fraction products a leg): dV/dq_k = w_q[i][k] . (a_k x (P_k - A_k)) and
+  // dV/ds_i = w_s[i], with w_q[i][k] = -(the mass share that moves with crank k's tip) gravity and
+  // w_s[i] = -(the share that moves with S_i) gravity (LinkPotentialGradient's comments).
+  std::array<std::array<Vector3d, 3>, kNumLegs> link_weight_q_W_N_{};
+  std::array<Vector3d, kNumLegs> link_weight_s_W_N_{};
 };
 
 }  // namespace rapr::robot
