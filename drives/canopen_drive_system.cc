@@ -37,19 +37,17 @@ CanopenDriveSystem::CanopenDriveSystem(const CanopenDriveSystemConfig& config)
 void CanopenDriveSystem::DeliverToDrives() noexcept {
   for (int k = 0; k < kNumJoints; ++k) {
     MemoryBus::Port& p = bus_.port(k + 1);
-    while (Frame* f = p.Front()) {
-      if (!tap_ || tap_(tap_ctx_, k + 1, f)) drives_.Deliver(k, *f, p);
-      p.Pop();
-    }
+    p.Drain([&](Frame& f) {
+      if (!tap_ || tap_(tap_ctx_, k + 1, &f)) drives_.Deliver(k, f, p);
+    });
   }
 }
 
 void CanopenDriveSystem::DeliverToMaster() noexcept {
   MemoryBus::Port& p = bus_.port(0);
-  while (Frame* f = p.Front()) {
-    if (!tap_ || tap_(tap_ctx_, 0, f)) master_.master().OnFrame(*f, p);
-    p.Pop();
-  }
+  p.Drain([&](Frame& f) {
+    if (!tap_ || tap_(tap_ctx_, 0, &f)) master_.master().OnFrame(f, p);
+  });
 }
 
 void CanopenDriveSystem::WriteCommand(const JointCommand& command) noexcept {

@@ -46,4 +46,18 @@ inline double RoundClamped(double x, double lo, double hi) noexcept {
   return FMax(lo, FMin(hi, RoundHalfAway(x)));
 }
 
+/// static_cast<int64_t>(RoundClamped(x, lo, hi)) for integral bounds lo < hi, both nonzero and
+/// within ±2^52 (issue 13: every caller converts the rounded value to an integer). Inside (lo, hi)
+/// |x| < 2^52, so RoundHalfAway's range test is skipped, and so is its copysign (the sign of a zero
+/// does not survive the conversion) and the integer part's conversion back to double; the rest
+/// takes RoundClamped's path (tests/drives/test_fast_math.cc compares the two).
+inline int64_t RoundClampedToInt(double x, double lo, double hi) noexcept {
+  if (x > lo && x < hi) {
+    const int64_t t = static_cast<int64_t>(x);  // exact: |x| < 2^52
+    const double frac = x - static_cast<double>(t);
+    return t + (frac >= 0.5 ? 1 : 0) - (frac <= -0.5 ? 1 : 0);
+  }
+  return static_cast<int64_t>(FMax(lo, FMin(hi, RoundHalfAway(x))));
+}
+
 }  // namespace rapr::drives

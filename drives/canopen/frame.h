@@ -59,9 +59,21 @@ constexpr uint8_t FdPaddedLength(size_t n) noexcept {
   return 0;
 }
 
+/// FdPaddedLength(len) == len for every uint8_t len, as a table (issue 13: the chain of
+/// comparisons ran for every CAN FD frame at the bus, the drive and the master).
+struct FdLengthTable {
+  bool valid[256];
+};
+constexpr FdLengthTable MakeFdLengthTable() noexcept {
+  FdLengthTable t{};
+  for (unsigned n = 0; n < 256; ++n) t.valid[n] = FdPaddedLength(n) == n;
+  return t;
+}
+inline constexpr FdLengthTable kFdLengthTable = MakeFdLengthTable();
+
 /// True when `len` is a length the frame kind allows.
 constexpr bool IsValidLength(uint8_t len, bool fd) noexcept {
-  return fd ? FdPaddedLength(len) == len : len <= kClassicMaxLen;
+  return len <= kClassicMaxLen || (fd && kFdLengthTable.valid[len]);
 }
 
 }  // namespace rapr::canopen

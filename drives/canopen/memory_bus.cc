@@ -43,8 +43,8 @@ void MemoryBus::RebuildRouteState() noexcept {
   routes_valid_ = true;
   fast_ = filter_ == nullptr && uncached_.empty() && ports_.size() <= kMaxRoutedPorts &&
           num_epochs_ <= 1;
-  fast_epoch_ = num_epochs_ == 1 ? epochs_[0] : &kNoEpoch;
-  fast_epoch_value_ = *fast_epoch_;
+  fast_epoch_ = fast_ && num_epochs_ == 1 ? epochs_[0] : &kNoEpoch;
+  fast_epoch_value_ = fast_ ? *fast_epoch_ : kNoEpoch + 1;
 }
 
 void MemoryBus::ComputeRoute(Route& r, int from, const Frame& f) noexcept {
@@ -56,6 +56,13 @@ void MemoryBus::ComputeRoute(Route& r, int from, const Frame& f) noexcept {
   r.to = mask | open_mask_;
   r.declined = cached_mask_ & ~mask;
   r.rejected = static_cast<uint8_t>(__builtin_popcount(r.declined));
+  if (from >= 0 && from < kMaxRoutedPorts) {
+    r.sender = from;
+    r.to_sender = r.to & ~(1u << from);
+    r.rejected_sender = r.rejected - ((r.declined >> from) & 1u);
+  } else {
+    r.sender = -1;
+  }
   r.known = 1;
 }
 

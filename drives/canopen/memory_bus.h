@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "drives/canopen/cob_id.h"
@@ -36,6 +37,24 @@ class MemoryBus {
       // the same cache lines instead of walking through the whole ring (issue 13).
       if (--count_ == 0) head_ = 0;
     }
+    /// Hands every queued frame to `fn(Frame&)` in order, in place (fn may alter it), and drops it:
+    /// Front/fn/Pop until empty, with one update of the queue per run of frames instead of one
+    /// per frame (issue 13). Frames fn makes this port send go to the other ports only; frames
+    /// other ports send meanwhile queue behind and are handed over in the same call.
+    template <typename Fn>
+    void Drain(Fn&& fn) noexcept {
+      while (count_ != 0) {
+        // The run up to the ring's end; head_ and count_ stay put meanwhile, so a frame queued
+        // during fn lands behind it (Deliver's tail = head_ + count_).
+        const size_t run = count_ < cap_ - head_ ? count_ : cap_ - head_;
+        Frame* f = ring_ + head_;
+        for (size_t i = 0; i < run; ++i) fn(f[i]);
+        head_ += run;
+        if (head_ == cap_) head_ = 0;
+        count_ -= run;
+      }
+      head_ = 0;  // emptied: back to the first slot (Pop)
+    }
     size_t pending() const noexcept { return count_; }
     int index() const noexcept { return index_; }
     /// Acceptance filter, as a CAN controller's: frames it rejects are not queued at this port
@@ -46,7 +65,7 @@ class MemoryBus {
       accept_ = accept;
       accept_ctx_ = ctx;
       epoch_ = nullptr;
-      bus_->routes_valid_ = bus_->fast_ = false;
+      bus_->InvalidateRoutes();
     }
     /// The same filter with its answers cached by COB-ID (issue 13: the filter was ~30 % of a
     /// nine-drive cycle). Contract: for a frame without flag bits (29-bit, RTR, error) and with a
@@ -58,7 +77,7 @@ class MemoryBus {
       accept_ = accept;
       accept_ctx_ = ctx;
       epoch_ = epoch;
-      bus_->routes_valid_ = bus_->fast_ = false;
+      bus_->InvalidateRoutes();
     }
 
    private:
@@ -86,7 +105,7 @@ class MemoryBus {
   void SetFilter(Filter f, void* ctx) noexcept {
     filter_ = f;
     filter_ctx_ = ctx;
-    routes_valid_ = fast_ = false;  // the fast path of Broadcast is for buses without a filter
+    InvalidateRoutes();  // the fast path of Broadcast is for buses without a filter
   }
   void Clear() noexcept;
 
@@ -100,7 +119,8 @@ class MemoryBus {
   /// Inline fast path (issue 13): no bus filter, every filtered port cached, routes valid, a plain
   /// frame; the rest goes through BroadcastGeneral, which does the same with every case.
   bool Broadcast(int from, const Frame& f) noexcept {
-    if (!fast_ || *fast_epoch_ != fast_epoch_value_ || (f.can_id & 0xE0000000u) != 0 ||
+    // Not fast_: fast_epoch_value_ differs from *fast_epoch_ (InvalidateRoutes), one test for both.
+    if (*fast_epoch_ != fast_epoch_value_ || (f.can_id & 0xE0000000u) != 0 ||
         !IsValidLength(f.len, f.is_fd()))
       return BroadcastGeneral(from, f);
     ++sent_;
@@ -108,9 +128,16 @@ class MemoryBus {
     Route& r = route_[f.can_id & 0x7FFu];
     if (!r.known) ComputeRoute(r, from, f);
     // The sender is not a receiver: its own "no" is not a declined delivery. (fast_: from < 32.)
-    rejected_ += r.rejected - ((r.declined >> from) & 1u);
+    uint32_t to;
+    if (r.sender == from) {  // the usual sender of the COB-ID: its figures were kept
+      to = r.to_sender;
+      rejected_ += r.rejected_sender;
+    } else {
+      to = r.to & ~(1u << from);
+      rejected_ += r.rejected - ((r.declined >> from) & 1u);
+    }
     bool ok = true;
-    for (uint32_t m = r.to & ~(1u << from); m; m &= m - 1)
+    for (uint32_t m = to; m; m &= m - 1)
       ok = Deliver(ports_[static_cast<size_t>(__builtin_ctz(m))], f) && ok;
     return ok;
   }
@@ -122,9 +149,25 @@ class MemoryBus {
     }
     size_t tail = p.head_ + p.count_;
     if (tail >= p.cap_) tail -= p.cap_;
-    p.ring_[tail] = f;
+    CopyFrame(p.ring_ + tail, f);
     ++p.count_;
     return true;
+  }
+  /// The header and the payload a receiver may read (issue 13: a SYNC or an RPDO of 4 bytes was
+  /// copied as the whole 72-byte frame): every reader honours len, and the first 8 payload bytes
+  /// always come along (the fault injector hashes data[0, 8) whatever the length,
+  /// hil/bus/fault_transport.cc). Bytes beyond max(8, len) rounded up to 8 are not copied: the
+  /// queue slot keeps an older frame's there.
+  static void CopyFrame(Frame* dst, const Frame& f) noexcept {
+    auto* d = reinterpret_cast<uint8_t*>(dst);
+    const auto* s = reinterpret_cast<const uint8_t*>(&f);
+    std::memcpy(d, s, 16);  // header + data[0, 8)
+    if (f.len > kClassicMaxLen) {
+      if (f.len <= 24)
+        std::memcpy(d + 16, s + 16, 16);  // data[8, 24)
+      else
+        std::memcpy(d + 16, s + 16, sizeof(Frame) - 16);
+    }
   }
   // Routes of the cached filters (issue 13): for each 11-bit COB-ID the set of epoch-cached ports
   // that accept it (bit per port), computed on first use and dropped when an epoch moves.
@@ -133,8 +176,19 @@ class MemoryBus {
     uint32_t declined = 0;  // the cached ports that decline it
     uint8_t known = 0;      // computed
     uint8_t rejected = 0;   // popcount(declined)
+    // The same for the port that sent the COB-ID when the route was computed (-1: none): its
+    // receivers (to without the sender) and declined deliveries (without its own "no").
+    int32_t sender = -1;
+    uint32_t to_sender = 0;
+    uint32_t rejected_sender = 0;
   };
   void RebuildRouteState() noexcept;
+  /// Route state to be rebuilt; the fast path is off until then (its epoch test fails).
+  void InvalidateRoutes() noexcept {
+    routes_valid_ = fast_ = false;
+    fast_epoch_ = &kNoEpoch;
+    fast_epoch_value_ = kNoEpoch + 1;
+  }
   void ComputeRoute(Route& r, int from, const Frame& f) noexcept;
   bool EpochsMoved() const noexcept {
     for (int e = 0; e < num_epochs_; ++e)
@@ -145,9 +199,10 @@ class MemoryBus {
   std::vector<Port> ports_;
   bool routes_valid_ = false;  // route state matches the ports' filters and epochs
   bool fast_ = false;  // routes valid, no bus filter, no uncached filter, <= 32 ports, <= 1 epoch
-  // The one epoch of the fast path (a constant 0 when no port has one) and its value.
+  // The one epoch of the fast path (a constant 0 when no port has one) and its value; not fast_:
+  // kNoEpoch and a value it never has.
   const uint32_t* fast_epoch_ = &kNoEpoch;
-  uint32_t fast_epoch_value_ = 0;
+  uint32_t fast_epoch_value_ = kNoEpoch + 1;
   static constexpr uint32_t kNoEpoch = 0;
   uint32_t cached_mask_ = 0;   // ports with an epoch-cached filter
   uint32_t open_mask_ = 0;     // ports without a filter (accept everything)

@@ -1,6 +1,7 @@
 #include "drives/canopen/pdo.h"
 
 #include <cstring>
+#include <initializer_list>
 
 namespace rapr::canopen {
 namespace {
@@ -104,11 +105,51 @@ uint32_t CheckPdoMapping(const ObjectDictionary& od, uint32_t value, bool rpdo) 
   return kAbortNone;
 }
 
+template <bool kToPayload, uint8_t... kSizes>
+void Pdo::CopyShape(const Ref* refs, uint8_t* payload) noexcept {
+  // Entry i at the sum of the sizes before it; a memcpy of a constant size is one load and store.
+  size_t i = 0, offset = 0;
+  (void)std::initializer_list<int>{(
+      (kToPayload ? std::memcpy(payload + offset, refs[i].data, kSizes)
+                  : std::memcpy(refs[i].data, payload + offset, kSizes)),
+      ++i, offset += kSizes, 0)...};
+}
+
+Pdo::ShapeCopy Pdo::FindShapeCopy() const noexcept {
+  // The shapes of drives/README.md's PDO maps (both profiles) and the master's compact remap.
+  struct Shape {
+    uint8_t n;
+    uint8_t sizes[6];
+    ShapeCopy to_payload, from_payload;
+  };
+  static constexpr Shape kShapes[] = {
+      {1, {1}, &CopyShape<true, 1>, &CopyShape<false, 1>},
+      {1, {2}, &CopyShape<true, 2>, &CopyShape<false, 2>},
+      {1, {4}, &CopyShape<true, 4>, &CopyShape<false, 4>},
+      {2, {2, 2}, &CopyShape<true, 2, 2>, &CopyShape<false, 2, 2>},
+      {2, {2, 4}, &CopyShape<true, 2, 4>, &CopyShape<false, 2, 4>},
+      {3, {2, 4, 2}, &CopyShape<true, 2, 4, 2>, &CopyShape<false, 2, 4, 2>},
+      {3, {2, 4, 4}, &CopyShape<true, 2, 4, 4>, &CopyShape<false, 2, 4, 4>},
+      {4, {2, 4, 2, 1}, &CopyShape<true, 2, 4, 2, 1>, &CopyShape<false, 2, 4, 2, 1>},
+      {4, {2, 4, 4, 2}, &CopyShape<true, 2, 4, 4, 2>, &CopyShape<false, 2, 4, 4, 2>},
+      {6, {2, 4, 4, 2, 2, 1}, &CopyShape<true, 2, 4, 4, 2, 2, 1>,
+       &CopyShape<false, 2, 4, 4, 2, 2, 1>},
+  };
+  for (const Shape& s : kShapes) {
+    if (s.n != nrefs_) continue;
+    bool same = true;
+    for (uint8_t i = 0; i < nrefs_ && same; ++i) same = refs_[i].size == s.sizes[i];
+    if (same) return is_rpdo ? s.from_payload : s.to_payload;
+  }
+  return nullptr;
+}
+
 bool Pdo::Rebuild() noexcept {
   nrefs_ = 0;
   length_ = wire_len_ = wire_flags_ = 0;
   mapping_ok_ = false;
   grouped_ = false;
+  shape_copy_ = nullptr;
   frame_ = Frame{};
   if (od == nullptr || map_count > kPdoMaxMapped) return false;
   unsigned len = 0;
@@ -144,6 +185,7 @@ bool Pdo::Rebuild() noexcept {
       group_end_[static_cast<size_t>(g)] = n;
     }
   }
+  shape_copy_ = FindShapeCopy();
   length_ = static_cast<uint8_t>(len);
   wire_len_ = length_ > kClassicMaxLen ? FdPaddedLength(length_) : length_;
   wire_flags_ = length_ > kClassicMaxLen ? static_cast<uint8_t>(kFlagFd | kFlagBrs) : 0;
@@ -240,7 +282,7 @@ Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
   return r == Result::kTooLong ? r : Result::kApplied;
 }
 
-void Rpdo::Apply(const uint8_t* data) noexcept {
+void Rpdo::ApplyGeneral(const uint8_t* data) noexcept {
   if (grouped_) {
     // Only read through the payload pointer (kToPayload = false copies payload -> OD).
     CopyGroups<false>(slots_.data(), group_end_, const_cast<uint8_t*>(data));
@@ -270,7 +312,7 @@ Frame Tpdo::Encode() const noexcept {
   return f;
 }
 
-const Frame& Tpdo::EncodeInPlace() noexcept {
+const Frame& Tpdo::EncodeInPlaceGeneral() noexcept {
   frame_.can_id = cob();
   uint8_t* out = frame_.data;
   if (grouped_) {

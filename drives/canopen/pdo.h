@@ -64,6 +64,17 @@ class Pdo {
   std::array<Slot, kPdoMaxMapped> slots_{};
   std::array<uint8_t, 4> group_end_{};
   bool grouped_ = false;
+  /// The copies of a mapping of one of the common shapes (issue 13: the sizes of the default
+  /// and the master's maps, e.g. 6041,6064,606C,6077 = 2,4,4,2 bytes), unrolled with sizes and
+  /// offsets known at compile time: refs_ in mapping order between the payload and the OD, as the
+  /// generic loop does them. kToPayload for a TPDO. nullptr (other shapes): slots_ or refs_.
+  /// Chosen by Rebuild().
+  using ShapeCopy = void (*)(const Ref* refs, uint8_t* payload) noexcept;
+  ShapeCopy shape_copy_ = nullptr;
+  template <bool kToPayload, uint8_t... kSizes>
+  static void CopyShape(const Ref* refs, uint8_t* payload) noexcept;
+  /// The routine of the shape of refs_[0, nrefs_) in the direction of this PDO; nullptr if none.
+  ShapeCopy FindShapeCopy() const noexcept;
   uint8_t length_ = 0;
   uint8_t wire_len_ = 0;    ///< length_ as sent: FD-padded when > 8 bytes (Rebuild)
   uint8_t wire_flags_ = 0;  ///< kFlagFd | kFlagBrs when > 8 bytes (Rebuild)
@@ -91,8 +102,13 @@ class Rpdo : public Pdo {
     Apply(buffer_.data());
     return true;
   }
-  /// Decodes `data` (length() bytes) into the OD directly.
-  void Apply(const uint8_t* data) noexcept;
+  /// Decodes `data` (length() bytes) into the OD directly. The shape's routine inline (issue 13).
+  void Apply(const uint8_t* data) noexcept {
+    if (shape_copy_ != nullptr)
+      shape_copy_(refs_.data(), const_cast<uint8_t*>(data));  // only read (payload -> OD)
+    else
+      ApplyGeneral(data);
+  }
   /// Deadline monitoring (sub 5 = event timer, ms; 0 = off): true once when no RPDO arrived within
   /// the time after the first one (caller sends EMCY 0x8250).
   bool ProcessDeadline(uint32_t elapsed_us) noexcept {
@@ -105,6 +121,7 @@ class Rpdo : public Pdo {
   uint32_t received() const noexcept { return received_; }
 
  private:
+  void ApplyGeneral(const uint8_t* data) noexcept;
   std::array<uint8_t, kFdMaxLen> buffer_{};
   bool pending_ = false;
   uint32_t received_ = 0;
@@ -141,7 +158,14 @@ class Tpdo : public Pdo {
   /// Encode() into frame_ (issue 13: no zeroed 72-byte frame and no copy of it per TPDO): the
   /// same frame, since Rebuild() zeroes frame_'s payload and the mapped bytes [0, length()) are
   /// the only ones written; the COB-ID is read at every call, as Encode() does.
-  const Frame& EncodeInPlace() noexcept;
+  /// The shape's routine inline (issue 13).
+  const Frame& EncodeInPlace() noexcept {
+    if (shape_copy_ == nullptr) return EncodeInPlaceGeneral();
+    frame_.can_id = cob();
+    shape_copy_(refs_.data(), frame_.data);
+    return frame_;
+  }
+  const Frame& EncodeInPlaceGeneral() noexcept;
   uint8_t sync_count_ = 0;
   uint64_t timer_us_ = 0;
 };

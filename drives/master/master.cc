@@ -462,8 +462,8 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
     Node& n = nodes_[i];
     double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
     if (!std::isfinite(pm)) pm = 0;
-    pm = RoundClamped(pm, -32767.0, 32767.0);
-    n.target_torque = n.isolated ? 0 : static_cast<int16_t>(pm);
+    n.target_torque =
+        n.isolated ? 0 : static_cast<int16_t>(RoundClampedToInt(pm, -32767.0, 32767.0));
   }
 }
 

@@ -44,7 +44,8 @@ class MotorModel {
  public:
   explicit MotorModel(const MotorConfig& c) noexcept
       : cfg_(c),
-        counts_per_rad_(EncoderQuantiser{c.encoder_bits_per_turn}.counts_per_motor_rad()) {}
+        counts_per_rad_(EncoderQuantiser{c.encoder_bits_per_turn}.counts_per_motor_rad()),
+        overspeed_rad_per_s_(c.overspeed_rpm * 2 * M_PI / 60) {}
   const MotorConfig& config() const noexcept { return cfg_; }
 
   /// Advances the torque loop by dt with `demand_Nm`, limited to ±min(limit_Nm, peak). `power`
@@ -91,7 +92,7 @@ class MotorModel {
   bool overload_cleared() const noexcept;
   bool overspeed(double motor_velocity_rad_per_s) const noexcept {
     // NaN counts as overspeed.
-    return !(std::fabs(motor_velocity_rad_per_s) <= cfg_.overspeed_rpm * 2 * M_PI / 60);
+    return !(std::fabs(motor_velocity_rad_per_s) <= overspeed_rad_per_s_);
   }
   /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
   int64_t Counts(double motor_angle_rad) const noexcept {
@@ -113,6 +114,9 @@ class MotorModel {
   void UpdateDecay(double dt_s) noexcept;
   MotorConfig cfg_;
   double counts_per_rad_;
+  /// cfg_.overspeed_rpm * 2 * M_PI / 60, the threshold as overspeed() computed it every call
+  /// (issue 13: twice per cycle; the same operations, the same double).
+  double overspeed_rad_per_s_;
   double torque_ = 0;
   double thermal_ = 0;
   // The step's decay factors exp(-dt/τ) and exp(-dt/T) for the last dt (the bus period: computed

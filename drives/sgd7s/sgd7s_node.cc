@@ -76,6 +76,7 @@ Sgd7sNode::Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config)
   sdo_.SetWrittenCallback(&Sgd7sNode::Written, this);
   sync_.missing_tolerated = cfg_.sync_missing_tolerated;
   PowerOn();
+  RebuildPlan();
 }
 
 void Sgd7sNode::BuildOd() {
@@ -299,7 +300,6 @@ void Sgd7sNode::RebuildPlan() noexcept {
     if (t.valid() && !t.synchronous() && t.event_timer_ms != 0) plan_.tpdo_timer |= bit;
   }
   plan_epoch_ = *epoch_;
-  plan_known_ = true;
 }
 
 uint32_t Sgd7sNode::ignored_frames() const noexcept {
@@ -562,7 +562,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
   auto per_mille = [&](double t) {
-    return static_cast<int16_t>(RoundClamped(t / rated * 1000.0, -32768.0, 32767.0));
+    return static_cast<int16_t>(RoundClampedToInt(t / rated * 1000.0, -32768.0, 32767.0));
   };
   torque_actual_ = per_mille(s.torque_end_Nm);
   torque_demand_ = per_mille(power_on ? demand : 0.0);
@@ -602,7 +602,8 @@ void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
   // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
   const double v = velocity * motor_.counts_per_rad();
   velocity_actual_ =
-      std::isfinite(v) ? static_cast<int32_t>(RoundClamped(v, -2147483648.0, 2147483647.0)) : 0;
+      std::isfinite(v) ? static_cast<int32_t>(RoundClampedToInt(v, -2147483648.0, 2147483647.0))
+                       : 0;
 }
 
 void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {

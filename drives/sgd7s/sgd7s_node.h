@@ -87,6 +87,7 @@ class Sgd7sNode {
   void ShareAcceptanceEpoch(uint32_t* shared) noexcept {
     epoch_ = shared != nullptr ? shared : &accept_epoch_;
     ++*epoch_;
+    RebuildPlan();  // plan_epoch_ refers to the new counter from now on
   }
   /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
   /// mode's loop and the motor model. EMCY frames go out here.
@@ -146,8 +147,9 @@ class Sgd7sNode {
     uint8_t tpdo_sync = 0;      ///< valid() and synchronous()
     uint8_t tpdo_timer = 0;     ///< valid(), event-driven, with an event timer
   };
+  /// (The constructor computes the first plan: one test per call, issue 13.)
   const PdoPlan& Plan() noexcept {
-    if (!plan_known_ || plan_epoch_ != *epoch_) RebuildPlan();
+    if (plan_epoch_ != *epoch_) RebuildPlan();
     return plan_;
   }
   void RebuildPlan() noexcept;
@@ -226,8 +228,7 @@ class Sgd7sNode {
   uint32_t accept_epoch_ = 0;         // the node's own epoch
   uint32_t* epoch_ = &accept_epoch_;  // acceptance_epoch(): own or shared
   PdoPlan plan_;
-  uint32_t plan_epoch_ = 0;  // *epoch_ when plan_ was computed
-  bool plan_known_ = false;
+  uint32_t plan_epoch_ = 0;  // *epoch_ when plan_ was computed (always computed: constructor)
   uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
   /// Communication conditions present (kComm* bits): what keeps 0x1001 bit 4 set.

@@ -79,6 +79,19 @@ TEST_CASE("RoundHalfAway equals std::round bit for bit", "[fast_math]") {
   }
 }
 
+TEST_CASE("RoundClampedToInt equals RoundClamped converted to an integer", "[fast_math]") {
+  // The drives' and the master's bounds (0x6077/0x6074, 0x6071, 0x606C).
+  const double bounds[3][2] = {{-32768.0, 32767.0}, {-32767.0, 32767.0},
+                               {-2147483648.0, 2147483647.0}};
+  for (const auto& b : bounds) {
+    for (double x : Values()) {
+      INFO("x = " << x << ", bounds " << b[0] << ", " << b[1]);
+      CHECK(rapr::drives::RoundClampedToInt(x, b[0], b[1]) ==
+            static_cast<int64_t>(rapr::drives::RoundClamped(x, b[0], b[1])));
+    }
+  }
+}
+
 TEST_CASE("FMin and FMax equal std::fmin and std::fmax bit for bit", "[fast_math]") {
   const std::vector<double> v = Values();
   for (size_t i = 0; i + 1 < v.size(); i += (i < 64 ? 1 : 3)) {  // all the special values
