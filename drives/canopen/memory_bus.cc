@@ -12,6 +12,7 @@ MemoryBus::MemoryBus(int ports, size_t cap) : ports_(static_cast<size_t>(ports))
     ports_[i].storage_.resize(cap);
     ports_[i].ring_ = ports_[i].storage_.data();
     ports_[i].cap_ = cap;
+    if (i < kMaxRoutedPorts) port_ptr_[static_cast<size_t>(i)] = &ports_[static_cast<size_t>(i)];
   }
 }
 

@@ -118,6 +118,10 @@ class MemoryBus {
  private:
   /// Inline fast path (issue 13): no bus filter, every filtered port cached, routes valid, a plain
   /// frame; the rest goes through BroadcastGeneral, which does the same with every case.
+  // Inline into Port::Send (issue 13: GCC kept it out of line, behind a jump).
+#if defined(__GNUC__)
+  __attribute__((always_inline))
+#endif
   bool Broadcast(int from, const Frame& f) noexcept {
     // Not fast_: fast_epoch_value_ differs from *fast_epoch_ (InvalidateRoutes), one test for both.
     if (*fast_epoch_ != fast_epoch_value_ || (f.can_id & 0xE0000000u) != 0 ||
@@ -138,7 +142,7 @@ class MemoryBus {
     }
     bool ok = true;
     for (uint32_t m = to; m; m &= m - 1)
-      ok = Deliver(ports_[static_cast<size_t>(__builtin_ctz(m))], f) && ok;
+      ok = Deliver(*port_ptr_[static_cast<size_t>(__builtin_ctz(m))], f) && ok;
     return ok;
   }
   bool BroadcastGeneral(int from, const Frame& f) noexcept;
@@ -197,6 +201,9 @@ class MemoryBus {
   }
   static constexpr int kMaxRoutedPorts = 32;
   std::vector<Port> ports_;
+  // &ports_[i] for the routed ports (ports_ never reallocates after construction): the fast path
+  // indexes with one load instead of the multiply by sizeof(Port) (issue 13).
+  std::array<Port*, kMaxRoutedPorts> port_ptr_{};
   bool routes_valid_ = false;  // route state matches the ports' filters and epochs
   bool fast_ = false;  // routes valid, no bus filter, no uncached filter, <= 32 ports, <= 1 epoch
   // The one epoch of the fast path (a constant 0 when no port has one) and its value; not fast_:

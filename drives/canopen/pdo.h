@@ -138,6 +138,11 @@ class Tpdo : public Pdo {
   /// (issue 13: every drive calls it every cycle).
   bool OnSync(FrameSink& tx) noexcept {
     if (!valid() || !synchronous()) return false;
+    return OnSyncValid(tx);
+  }
+  /// OnSync for a PDO known to be valid() and synchronous() (issue 13: a node's PDO plan, which
+  /// is recomputed whenever either may have changed, says so; no second test).
+  bool OnSyncValid(FrameSink& tx) noexcept {
     const uint8_t every = transmission_type == 0 ? 1 : transmission_type;
     if (++sync_count_ < every) return false;
     sync_count_ = 0;

@@ -547,29 +547,34 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
   if (state_ == MasterState::kBooting && all_enabled && sync_on_)
     state_ = MasterState::kOperational;
   if (state_ == MasterState::kOperational) {
-    for (int i = 0; i < num_nodes_; ++i)
-      nodes_[i].controlword = nodes_[i].isolated ? cia402::kCmdDisableVoltage
-                              : enable_          ? cia402::kCmdEnableOperation
-                                                 : cia402::kCmdDisableOperation;
-  }
-  if (state_ == MasterState::kShuttingDown) {
-    bool all_off = true;
+    // Operational implies sync_on_ (set before it, cleared only by Start and the shutdown, which
+    // leave it): the TPDO flags of the cycle are cleared in the same loop (issue 13).
+    const uint16_t cw = enable_ ? cia402::kCmdEnableOperation : cia402::kCmdDisableOperation;
     for (int i = 0; i < num_nodes_; ++i) {
-      State s = cia402::StateFromStatusword(nodes_[i].fb.statusword);
-      all_off &=
-          s != State::kOperationEnabled && s != State::kQuickStopActive && s != State::kSwitchedOn;
+      Node& n = nodes_[i];
+      n.controlword = n.isolated ? uint16_t{cia402::kCmdDisableVoltage} : cw;
+      n.tpdo_this_cycle = false;
     }
-    if ((all_off && shutdown_cycles_ > 0) || ++shutdown_cycles_ > 200) {
-      tx.Send(MakeNmtFrame(NmtCommand::kStop, 0));
-      Log(0, MasterEventKind::kNmtStop, 0);
-      state_ = MasterState::kStopped;
-      sync_on_ = false;
-      return;
+  } else {
+    if (state_ == MasterState::kShuttingDown) {
+      bool all_off = true;
+      for (int i = 0; i < num_nodes_; ++i) {
+        State s = cia402::StateFromStatusword(nodes_[i].fb.statusword);
+        all_off &= s != State::kOperationEnabled && s != State::kQuickStopActive &&
+                   s != State::kSwitchedOn;
+      }
+      if ((all_off && shutdown_cycles_ > 0) || ++shutdown_cycles_ > 200) {
+        tx.Send(MakeNmtFrame(NmtCommand::kStop, 0));
+        Log(0, MasterEventKind::kNmtStop, 0);
+        state_ = MasterState::kStopped;
+        sync_on_ = false;
+        return;
+      }
+      ++shutdown_cycles_;
     }
-    ++shutdown_cycles_;
+    if (!sync_on_ || state_ == MasterState::kFailed) return;
+    for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
   }
-  if (!sync_on_ || state_ == MasterState::kFailed) return;
-  for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
   if (!cfg_.rpdo_before_sync) tx.Send(kSyncFrame);  // SYNC (no counter)
   for (int i = 0; i < num_nodes_; ++i) SendRpdo(nodes_[i], tx);
   if (cfg_.rpdo_before_sync) tx.Send(kSyncFrame);
@@ -577,6 +582,8 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
 
 void Master::EndCycle() noexcept {
   if (!sync_on_) return;
+  // A local: the stores into nodes_ (int missed) would reload it every node (issue 13).
+  const int max_missed = cfg_.max_missed_tpdo_cycles;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
     const uint8_t id = n.cfg.node_id;
@@ -588,12 +595,12 @@ void Master::EndCycle() noexcept {
     const bool drive_fault = (n.fb.statusword & cia402::kSwFault) != 0 && n.have_pos;
     if (state_ == MasterState::kBooting && n.phase == NodePhase::kEnabling && n.tpdo_this_cycle)
       Walk402(n);
-    n.fb.fault = drive_fault || n.hb_lost || n.missed > cfg_.max_missed_tpdo_cycles || n.isolated;
+    n.fb.fault = drive_fault || n.hb_lost || n.missed > max_missed || n.isolated;
     if (state_ != MasterState::kOperational || n.isolated) {
       n.emcy_pending = false;
       continue;
     }
-    if (n.missed > cfg_.max_missed_tpdo_cycles) {
+    if (n.missed > max_missed) {
       Log(id, MasterEventKind::kTpdoMissing, static_cast<uint32_t>(n.missed));
       IsolateOrStop(i, "TPDO missing", static_cast<uint32_t>(n.missed));
     } else if (drive_fault && !n.fault_reported) {

@@ -96,10 +96,15 @@ class MotorModel {
   }
   /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
   int64_t Counts(double motor_angle_rad) const noexcept {
-    // EncoderQuantiser::Counts with its counts per radian computed once (the same double).
-    const double c = std::floor(motor_angle_rad * counts_per_rad_);
-    if (!(c > -9.0e18 && c < 9.0e18)) return 0;
-    return static_cast<int64_t>(c);
+    // EncoderQuantiser::Counts with its counts per radian computed once (the same double), and
+    // floor in integers (issue 13: ~20 instructions of std::floor's inline expansion). x and
+    // floor(x) pass the range test alike (beyond 2^52 every double is an integer, x = floor(x));
+    // inside it the truncation is exact and one below it for a negative non-integer, which is
+    // floor (tests/drives/test_fast_math.cc compares with EncoderQuantiser::Counts).
+    const double x = motor_angle_rad * counts_per_rad_;
+    if (!(x > -9.0e18 && x < 9.0e18)) return 0;
+    const int64_t t = static_cast<int64_t>(x);
+    return static_cast<double>(t) > x ? t - 1 : t;
   }
   double counts_per_rad() const noexcept { return counts_per_rad_; }
   void Reset() noexcept {

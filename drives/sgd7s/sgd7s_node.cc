@@ -610,8 +610,9 @@ void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {
   if (!tpdo_due_) return;
   tpdo_due_ = false;
   if (nmt_.state() != NmtState::kOperational) return;
+  // tpdo_sync: valid() and synchronous() (PdoPlan), so OnSync's test is skipped.
   for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
-    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSync(tx);
+    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSyncValid(tx);
 }
 
 }  // namespace rapr::drives

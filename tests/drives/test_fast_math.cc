@@ -11,6 +11,7 @@
 
 #include "drives/encoder.h"
 #include "drives/fast_math.h"
+#include "drives/sgd7s/motor_model.h"
 
 namespace {
 uint64_t Bits(double x) {
@@ -89,6 +90,23 @@ TEST_CASE("RoundClampedToInt equals RoundClamped converted to an integer", "[fas
       CHECK(rapr::drives::RoundClampedToInt(x, b[0], b[1]) ==
             static_cast<int64_t>(rapr::drives::RoundClamped(x, b[0], b[1])));
     }
+  }
+}
+
+TEST_CASE("MotorModel::Counts equals EncoderQuantiser::Counts (std::floor)", "[fast_math]") {
+  const rapr::drives::MotorModel m{rapr::drives::MotorConfig{}};
+  const rapr::drives::EncoderQuantiser q{m.config().encoder_bits_per_turn};
+  for (double x : Values()) {
+    // Angles whose counts are the special values, and the values as angles.
+    for (double a : {x / m.counts_per_rad(), x, x * 1e-6}) {
+      INFO("angle = " << a);
+      CHECK(m.Counts(a) == q.Counts(a));
+    }
+  }
+  for (double c : {9.0e18, -9.0e18, 8.999999999999999e18, -8.999999999999999e18}) {
+    const double a = c / m.counts_per_rad();
+    INFO("counts = " << c);
+    CHECK(m.Counts(a) == q.Counts(a));
   }
 }
 
