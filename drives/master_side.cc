@@ -22,7 +22,7 @@ bool MasterSide::ReadFeedback(JointFeedback* fb) noexcept {
     fb->torque_actual_Nm[k] =
         n.torque_actual_per_mille * 1e-3 * master_.rated_torque_Nm(k) * belt_ratio_;
     fb->statusword[k] = n.statusword;
-    if (n.fault || !n.fresh) fb->fault_mask |= 1u << k;
+    fb->fault_mask |= static_cast<uint32_t>(n.fault | !n.fresh) << k;  // no branch (issue 13)
     fb->all_fresh &= n.fresh;
     any |= n.fresh;
   }
@@ -32,7 +32,7 @@ bool MasterSide::ReadFeedback(JointFeedback* fb) noexcept {
 
 void MasterSide::WriteCommand(const JointCommand& command, uint32_t elapsed_us,
                               canopen::FrameSink& tx) noexcept {
-  std::array<double, kNumJoints> motor{};
+  std::array<double, kNumJoints> motor;  // every element set below
   for (int k = 0; k < kNumJoints; ++k) motor[k] = command.torque_Nm[k] / belt_ratio_;
   master_.SetCommand(motor.data(), command.enable);
   master_.BeginCycle(elapsed_us, tx);

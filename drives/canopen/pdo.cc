@@ -262,32 +262,6 @@ void Pdo::Register(ObjectDictionary& o, uint8_t node_id) {
   }
 }
 
-Rpdo::Result Rpdo::OnFrame(const Frame& f) noexcept {
-  if (!valid() || f.cob_id() != cob() || f.is_rtr()) return Result::kIgnored;
-  if (f.len < length_) return Result::kTooShort;
-  Result r = Result::kBuffered;
-  // FdPaddedLength(length_), which Rebuild() keeps as wire_len_ (length_ itself up to 8 bytes).
-  const uint8_t padded = f.is_fd() ? wire_len_ : length_;
-  if (f.len > padded) r = Result::kTooLong;
-  ++received_;
-  since_us_ = 0;
-  timed_out_ = false;
-  if (synchronous()) {
-    // Apply reads the first length_ bytes only: a fixed-size copy that covers them (not a memcpy
-    // call of length_; issue 13: 8 bytes for the usual RPDOs instead of the whole 64).
-    if (length_ <= 8)
-      std::memcpy(buffer_.data(), f.data, 8);
-    else if (length_ <= 16)
-      std::memcpy(buffer_.data(), f.data, 16);
-    else
-      std::memcpy(buffer_.data(), f.data, kFdMaxLen);
-    pending_ = true;
-    return r;
-  }
-  Apply(f.data);
-  return r == Result::kTooLong ? r : Result::kApplied;
-}
-
 void Rpdo::ApplyGeneral(const uint8_t* data) noexcept {
   if (grouped_) {
     // Only read through the payload pointer (kToPayload = false copies payload -> OD).

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 #include "drives/canopen/cob_id.h"
 #include "drives/canopen/nmt.h"
@@ -92,8 +93,32 @@ class Rpdo : public Pdo {
   Rpdo() { is_rpdo = true; }
   /// A frame on cob(): too short -> kTooShort (not applied, caller sends EMCY 0x8210); longer than
   /// the (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until
-  /// ApplySync().
-  Result OnFrame(const Frame& f) noexcept;
+  /// ApplySync(). Inline (issue 13: every drive's RPDO every cycle).
+  Result OnFrame(const Frame& f) noexcept {
+    if (!valid() || f.cob_id() != cob() || f.is_rtr()) return Result::kIgnored;
+    if (f.len < length_) return Result::kTooShort;
+    Result r = Result::kBuffered;
+    // FdPaddedLength(length_), which Rebuild() keeps as wire_len_ (length_ itself up to 8 bytes).
+    const uint8_t padded = f.is_fd() ? wire_len_ : length_;
+    if (f.len > padded) r = Result::kTooLong;
+    ++received_;
+    since_us_ = 0;
+    timed_out_ = false;
+    if (synchronous()) {
+      // Apply reads the first length_ bytes only: a fixed-size copy that covers them (not a
+      // memcpy call of length_; issue 13: 8 bytes for the usual RPDOs instead of the whole 64).
+      if (length_ <= 8)
+        std::memcpy(buffer_.data(), f.data, 8);
+      else if (length_ <= 16)
+        std::memcpy(buffer_.data(), f.data, 16);
+      else
+        std::memcpy(buffer_.data(), f.data, kFdMaxLen);
+      pending_ = true;
+      return r;
+    }
+    Apply(f.data);
+    return r == Result::kTooLong ? r : Result::kApplied;
+  }
   /// At SYNC: copies the buffered data into the OD. True when new data was applied. Inline
   /// (issue 13: every drive calls it every cycle).
   bool ApplySync() noexcept {

@@ -102,6 +102,7 @@ Master::Master(const MasterConfig& config) : cfg_(config) {
   if (cfg_.nodes.empty() || cfg_.nodes.size() > kMaxNodes)
     throw std::invalid_argument("master: need 1.." + std::to_string(kMaxNodes) + " nodes");
   num_nodes_ = static_cast<int>(cfg_.nodes.size());
+  tpdo_len_ = cfg_.compact_pdos ? 12 : 9;
   for (int i = 0; i < num_nodes_; ++i) {
     uint8_t id = cfg_.nodes[i].node_id;
     if (id < 1 || id > 127 || id == cfg_.master_node_id)
@@ -235,8 +236,7 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     const int i = node_index_[id - 0x180];  // Find(id - 0x180), by table
     if (i < 0) return;
     Node& n = nodes_[i];
-    const uint8_t need = cfg_.compact_pdos ? 12 : 9;
-    if (f.len < need) {
+    if (f.len < tpdo_len_) {
       ++ignored_;
       return;
     }
@@ -259,6 +259,12 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     n.tpdo_this_cycle = true;
     return;
   }
+  OnOtherFrame(f, tx);
+}
+
+// Out of line (issue 13): OnFrame's TPDO path then saves fewer registers.
+void Master::OnOtherFrame(const Frame& f, FrameSink& tx) noexcept {
+  const uint16_t id = f.cob_id();
   uint8_t hb_node;
   NmtState hb_state;
   if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
@@ -502,13 +508,15 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     tx.Send(MakeFrame(static_cast<uint16_t>(0x700 + cfg_.master_node_id), &s, 1));
   }
   bool all_ready = true, all_enabled = true;
+  // A local: the stores into nodes_ would reload it every node (issue 13).
+  const uint64_t hb_timeout_us = cfg_.drive_heartbeat_timeout_ms * 1000u;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
     n.sdo.Process(elapsed_us, tx);
     n.phase_us += elapsed_us;
     if (n.hb_seen && !n.hb_lost) {
       n.hb_since_us += elapsed_us;
-      if (n.hb_since_us > cfg_.drive_heartbeat_timeout_ms * 1000u) {
+      if (n.hb_since_us > hb_timeout_us) {
         n.hb_lost = true;
         n.fb.fault = true;
         Log(n.cfg.node_id, MasterEventKind::kHeartbeatLost, 0);
@@ -595,7 +603,8 @@ void Master::EndCycle() noexcept {
     const bool drive_fault = (n.fb.statusword & cia402::kSwFault) != 0 && n.have_pos;
     if (state_ == MasterState::kBooting && n.phase == NodePhase::kEnabling && n.tpdo_this_cycle)
       Walk402(n);
-    n.fb.fault = drive_fault || n.hb_lost || n.missed > max_missed || n.isolated;
+    // | of the four: the same value as ||, without a branch per term (issue 13).
+    n.fb.fault = drive_fault | n.hb_lost | (n.missed > max_missed) | n.isolated;
     if (state_ != MasterState::kOperational || n.isolated) {
       n.emcy_pending = false;
       continue;

@@ -197,6 +197,11 @@ class Master {
     canopen::Frame rpdo;
   };
   void Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept;
+  /// OnFrame's frames other than TPDO1 (heartbeats, EMCY, SDO answers).
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnOtherFrame(const canopen::Frame& f, FrameSink& tx) noexcept;
   void BuildSteps();
   void RunBootStep(Node& n, FrameSink& tx) noexcept;
   void Walk402(Node& n) noexcept;
@@ -210,6 +215,7 @@ class Master {
   MasterConfig cfg_;
   std::array<Node, kMaxNodes> nodes_;
   int num_nodes_ = 0;
+  uint8_t tpdo_len_ = 12;  ///< TPDO1's mapped length: 12 (compact_pdos) or 9 bytes
   /// Node-ID -> index in nodes_ (-1: not configured): Find() without the search, for the TPDOs.
   std::array<int8_t, 128> node_index_ = MakeEmptyIndex();
   static constexpr std::array<int8_t, 128> MakeEmptyIndex() noexcept {

@@ -325,24 +325,7 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   const uint16_t id = f.cob_id();
   const NmtState st = nmt_.state();
-  if (id == 0x000) {
-    switch (nmt_.OnFrame(f)) {
-      case NmtSlave::ResetRequest::kNode:
-        ResetApplication();
-        ResetCommunication();
-        break;
-      case NmtSlave::ResetRequest::kCommunication:
-        ResetCommunication();
-        break;
-      case NmtSlave::ResetRequest::kNone:
-        break;
-    }
-    nmt_cache_ = nmt_.state();
-    if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
-        sm_.power_enabled())
-      controlword_ = cia402::kCmdQuickStop;  // leaving operational: quick stop (0x6007 = 3)
-    return;
-  }
+  if (id == 0x000) return OnNmtFrame(f, st);
   if (st == NmtState::kInitialising) return;
   if (sync_.Matches(f)) {
     if (st == NmtState::kStopped) return;
@@ -388,13 +371,33 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   // Heartbeats after the RPDOs (the cyclic traffic): no RPDO can sit at 0x701..0x77F (COB-IDs
   // 0x181..0x57F only, CommHook), so the order changes nothing.
+  OnHeartbeatFrame(f);
+}
+
+// Out of line (issue 13): the cyclic SYNC and RPDO path of OnFrame then saves fewer registers.
+void Sgd7sNode::OnNmtFrame(const Frame& f, NmtState st) noexcept {
+  switch (nmt_.OnFrame(f)) {
+    case NmtSlave::ResetRequest::kNode:
+      ResetApplication();
+      ResetCommunication();
+      break;
+    case NmtSlave::ResetRequest::kCommunication:
+      ResetCommunication();
+      break;
+    case NmtSlave::ResetRequest::kNone:
+      break;
+  }
+  nmt_cache_ = nmt_.state();
+  if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
+      sm_.power_enabled())
+    controlword_ = cia402::kCmdQuickStop;  // leaving operational: quick stop (0x6007 = 3)
+}
+
+void Sgd7sNode::OnHeartbeatFrame(const Frame& f) noexcept {
   uint8_t hb_node;
   NmtState hb_state;
-  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
-    hb_consumer_.OnHeartbeat(hb_node, hb_state);
-    return;
-  }
-  // Not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
+  if (DecodeHeartbeat(f, &hb_node, &hb_state)) hb_consumer_.OnHeartbeat(hb_node, hb_state);
+  // Else not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
 }
 
 void Sgd7sNode::RaiseComm(uint8_t bit, uint16_t code) noexcept {
@@ -418,7 +421,12 @@ void Sgd7sNode::RaiseFault(uint16_t code, uint8_t reg) noexcept {
   }
 }
 
-double Sgd7sNode::Demand(double dt) noexcept {
+// Demand and UpdateStatusword inline into Process (issue 13: calls GCC kept, every drive every
+// cycle); both are used in this file only.
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline double Sgd7sNode::Demand(double dt) noexcept {
   const double rated = cfg_.motor.rated_torque_Nm;
   const double cpr = motor_.counts_per_rad();
   const MotorConfig& m = cfg_.motor;
@@ -570,7 +578,10 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   emcy_.Flush(tx);
 }
 
-void Sgd7sNode::UpdateStatusword() noexcept {
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Sgd7sNode::UpdateStatusword() noexcept {
   uint16_t sw = cia402::StateBits(sm_.state()) | cia402::kSwRemote;
   if (cfg_.main_power_on) sw |= cia402::kSwVoltageEnabled;
   if (limited_) sw |= cia402::kSwInternalLimit;
@@ -592,18 +603,6 @@ void Sgd7sNode::UpdateStatusword() noexcept {
       sw |= cia402::kSwTargetReached;
   }
   statusword_ = sw;
-}
-
-void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
-  motor_angle_rad_ = angle;
-  motor_velocity_ = velocity;
-  counts_ = motor_.Counts(angle);
-  position_actual_ = static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
-  // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
-  const double v = velocity * motor_.counts_per_rad();
-  velocity_actual_ =
-      std::isfinite(v) ? static_cast<int32_t>(RoundClampedToInt(v, -2147483648.0, 2147483647.0))
-                       : 0;
 }
 
 void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "drives/canopen/emcy.h"
@@ -15,6 +16,7 @@
 #include "drives/canopen/sdo_server.h"
 #include "drives/canopen/sync.h"
 #include "drives/cia402/state_machine.h"
+#include "drives/fast_math.h"
 #include "drives/sgd7s/motor_model.h"
 
 namespace rapr::drives {
@@ -93,7 +95,19 @@ class Sgd7sNode {
   /// mode's loop and the motor model. EMCY frames go out here.
   void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;
   /// Encoder sampling with the plant's motor-side state (0x6064, 0x606C; overspeed check).
-  void SamplePlant(double motor_angle_rad, double motor_velocity_rad_per_s) noexcept;
+  /// Inline (issue 13: every drive every cycle, from DriveBank).
+  void SamplePlant(double motor_angle_rad, double motor_velocity_rad_per_s) noexcept {
+    motor_angle_rad_ = motor_angle_rad;
+    motor_velocity_ = motor_velocity_rad_per_s;
+    counts_ = motor_.Counts(motor_angle_rad);
+    position_actual_ =
+        static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
+    // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
+    const double v = motor_velocity_rad_per_s * motor_.counts_per_rad();
+    velocity_actual_ =
+        std::isfinite(v) ? static_cast<int32_t>(RoundClampedToInt(v, -2147483648.0, 2147483647.0))
+                         : 0;
+  }
   /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant).
   void SendSyncTpdos(canopen::FrameSink& tx) noexcept;
 
@@ -125,6 +139,15 @@ class Sgd7sNode {
   void ResetApplication() noexcept;
   static void Written(void* ctx, uint16_t index, uint8_t sub);
   void RaiseFault(uint16_t code, uint8_t reg) noexcept;
+  /// OnFrame's NMT command (`st`: the NMT state before it) and heartbeat cases.
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnNmtFrame(const canopen::Frame& f, canopen::NmtState st) noexcept;
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnHeartbeatFrame(const canopen::Frame& f) noexcept;
   double Demand(double dt_s) noexcept;
   void UpdateStatusword() noexcept;
   /// CiA 301 error register: communication condition `bit` (kComm*) is present / has gone. When
