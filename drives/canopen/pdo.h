@@ -96,6 +96,10 @@ class Rpdo : public Pdo {
   /// ApplySync(). Inline (issue 13: every drive's RPDO every cycle).
   Result OnFrame(const Frame& f) noexcept {
     if (!valid() || f.cob_id() != cob() || f.is_rtr()) return Result::kIgnored;
+    return OnMatchedFrame(f);
+  }
+  /// OnFrame for a frame the caller knows to be on cob() of a valid() RPDO and not RTR.
+  Result OnMatchedFrame(const Frame& f) noexcept {
     if (f.len < length_) return Result::kTooShort;
     Result r = Result::kBuffered;
     // FdPaddedLength(length_), which Rebuild() keeps as wire_len_ (length_ itself up to 8 bytes).
@@ -122,7 +126,12 @@ class Rpdo : public Pdo {
   /// At SYNC: copies the buffered data into the OD. True when new data was applied. Inline
   /// (issue 13: every drive calls it every cycle).
   bool ApplySync() noexcept {
-    if (!pending_ || !valid()) return false;
+    if (!valid()) return false;
+    return ApplySyncValid();
+  }
+  /// ApplySync for an RPDO the caller knows to be valid() (issue 13: a node's PDO plan).
+  bool ApplySyncValid() noexcept {
+    if (!pending_) return false;
     pending_ = false;
     Apply(buffer_.data());
     return true;

@@ -332,10 +332,12 @@ void Master::RunBootStep(Node& n, FrameSink& tx) noexcept {
     static constexpr uint8_t kSub[4] = {1, 2, 3, 0};
     if (st == SdoClient::Status::kDone && n.step < 4) {
       uint32_t v = n.sdo.value_u32();
-      if (n.step < 3)
+      if (n.step < 3) {
         n.identity[n.step] = v;
-      else
+      } else {
         n.rated_mNm = v == 0 ? 5000 : v;
+        n.rated_Nm = n.rated_mNm * 1e-3;
+      }
       ++n.step;
       n.sdo.Reset();
     }
@@ -466,7 +468,7 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
   enable_ = enable;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
-    double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
+    double pm = torque[i] / n.rated_Nm * 1000.0;  // rated_Nm = rated_mNm * 1e-3
     if (!std::isfinite(pm)) pm = 0;
     n.target_torque =
         n.isolated ? 0 : static_cast<int16_t>(RoundClampedToInt(pm, -32767.0, 32767.0));
@@ -484,7 +486,11 @@ void Master::RequestShutdown() noexcept {
   }
 }
 
-void Master::SendRpdo(Node& n, FrameSink& tx) noexcept {
+// Inline into BeginCycle (issue 13: a call per node and cycle).
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Master::SendRpdo(Node& n, FrameSink& tx) noexcept {
   uint8_t* d = n.rpdo.data;  // the constant bytes were set by the constructor
   PutU16(d, n.controlword);
   if (cfg_.compact_pdos) {

@@ -139,7 +139,7 @@ class Master {
   int num_nodes() const noexcept { return num_nodes_; }
   const MasterNodeFeedback& feedback(int i) const noexcept { return nodes_[i].fb; }
   /// Rated torque read from each node's 0x6076, N·m.
-  double rated_torque_Nm(int i) const noexcept { return nodes_[i].rated_mNm * 1e-3; }
+  double rated_torque_Nm(int i) const noexcept { return nodes_[i].rated_Nm; }
   uint64_t cycle() const noexcept { return cycle_; }
   /// Human-readable reason of kFailed / kSafeStop (static buffer; empty when none).
   const char* error() const noexcept { return error_; }
@@ -175,6 +175,7 @@ class Master {
     int step = 0;
     uint32_t identity[3] = {};
     uint32_t rated_mNm = 5000;
+    double rated_Nm = 5000 * 1e-3;  ///< rated_mNm * 1e-3, set with it (issue 13: per cycle twice)
     uint64_t phase_us = 0;
     uint64_t hb_since_us = 0;
     bool hb_seen = false;

@@ -338,7 +338,7 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     sync_seen_ = true;
     if (st == NmtState::kOperational) {
       for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1))
-        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySync();
+        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySyncValid();  // valid(): the plan
       tpdo_due_ = true;
     }
     return;
@@ -351,7 +351,9 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1)) {
       Rpdo& p = rpdo_[static_cast<size_t>(__builtin_ctz(m))];
       if (p.cob() != id) continue;
-      switch (p.OnFrame(f)) {
+      // valid() (rpdo_valid), on cob() and no RTR (the malformed test above): OnFrame's own
+      // tests are skipped (issue 13).
+      switch (p.OnMatchedFrame(f)) {
         case Rpdo::Result::kTooShort:
           RaiseComm(kCommPdoShort, kEmcyPdoLength);
           break;
@@ -605,13 +607,5 @@ inline void Sgd7sNode::UpdateStatusword() noexcept {
   statusword_ = sw;
 }
 
-void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {
-  if (!tpdo_due_) return;
-  tpdo_due_ = false;
-  if (nmt_.state() != NmtState::kOperational) return;
-  // tpdo_sync: valid() and synchronous() (PdoPlan), so OnSync's test is skipped.
-  for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
-    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSyncValid(tx);
-}
 
 }  // namespace rapr::drives

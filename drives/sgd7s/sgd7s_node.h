@@ -108,8 +108,16 @@ class Sgd7sNode {
         std::isfinite(v) ? static_cast<int32_t>(RoundClampedToInt(v, -2147483648.0, 2147483647.0))
                          : 0;
   }
-  /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant).
-  void SendSyncTpdos(canopen::FrameSink& tx) noexcept;
+  /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant). Inline (issue
+  /// 13: every drive every cycle, from DriveBank).
+  void SendSyncTpdos(canopen::FrameSink& tx) noexcept {
+    if (!tpdo_due_) return;
+    tpdo_due_ = false;
+    if (nmt_.state() != canopen::NmtState::kOperational) return;
+    // tpdo_sync: valid() and synchronous() (PdoPlan), so OnSync's test is skipped.
+    for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
+      tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSyncValid(tx);
+  }
 
   /// Mean motor-side torque over the last Process step, N·m (what the plant gets).
   double applied_torque_Nm() const noexcept { return applied_torque_Nm_; }
