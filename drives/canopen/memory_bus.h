@@ -127,10 +127,12 @@ class MemoryBus {
     if (*fast_epoch_ != fast_epoch_value_ || (f.can_id & 0xE0000000u) != 0 ||
         !IsValidLength(f.len, f.is_fd()))
       return BroadcastGeneral(from, f);
+    Route& r = route_[f.can_id & 0x7FFu];
+    // A COB-ID not routed since the routes were (re)built: BroadcastGeneral computes its route
+    // and does the same as below (issue 13: without a call here the fast path saves no registers).
+    if (!r.known) return BroadcastGeneral(from, f);
     ++sent_;
     bytes_ += f.len;
-    Route& r = route_[f.can_id & 0x7FFu];
-    if (!r.known) ComputeRoute(r, from, f);
     // The sender is not a receiver: its own "no" is not a declined delivery. (fast_: from < 32.)
     uint32_t to;
     if (r.sender == from) {  // the usual sender of the COB-ID: its figures were kept

@@ -511,27 +511,33 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     injected_fault_ = 0;
   }
   // A valid mode set (over SDO or RPDO) becomes the displayed mode.
-  if (mode_ == 0 || mode_ == 8 || mode_ == 9 || mode_ == 10) mode_display_ = mode_;
+  // (Already displayed, nearly always: one comparison, issue 13.)
+  if (mode_ != mode_display_ && (mode_ == 0 || mode_ == 8 || mode_ == 9 || mode_ == 10))
+    mode_display_ = mode_;
 
   const State before = sm_.state();
   bool in_fault = before == State::kFault || before == State::kFaultReactionActive;
   bool fault_now = !in_fault && pending_fault_ != 0;
   bool cleared = true;
-  switch (error_code_) {
-    case kEmcyOverspeed:
-      cleared = !motor_.overspeed(motor_velocity_);
-      break;
-    case kEmcyOverload:
-      cleared = motor_.overload_cleared();
-      break;
-    case kEmcyHeartbeat:
-      cleared = !hb_consumer_.any_lost();
-      break;
-    case kEmcyCommunication:
-      cleared = !sync_.timed_out();
-      break;
-    default:
-      break;
+  // No fault latched (0x603F = 0, nearly always): the switch's default without its comparisons
+  // (issue 13).
+  if (error_code_ != 0) {
+    switch (error_code_) {
+      case kEmcyOverspeed:
+        cleared = !motor_.overspeed(motor_velocity_);
+        break;
+      case kEmcyOverload:
+        cleared = motor_.overload_cleared();
+        break;
+      case kEmcyHeartbeat:
+        cleared = !hb_consumer_.any_lost();
+        break;
+      case kEmcyCommunication:
+        cleared = !sync_.timed_out();
+        break;
+      default:
+        break;
+    }
   }
   bool qs_done = std::fabs(motor_velocity_) < cfg_.motor.standstill_rad_per_s ||
                  quick_stop_option_ == cia402::kQsDisable;
