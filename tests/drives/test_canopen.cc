@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "drives/canopen/emcy.h"
 #include "drives/canopen/heartbeat.h"
@@ -28,6 +29,145 @@ TEST_CASE("frames: FD padding and default COB-IDs", "[canopen]") {
   CHECK(DefaultRpdoCobId(1, 5) == 0x305);
   CHECK(CobId(FunctionCode::kSdoRx, 9) == 0x609);
   CHECK(CobId(FunctionCode::kHeartbeat, 9) == 0x709);
+}
+
+TEST_CASE("frames: IsValidLength's table equals FdPaddedLength", "[canopen]") {
+  for (unsigned n = 0; n < 256; ++n) {
+    const uint8_t len = static_cast<uint8_t>(n);
+    INFO("len = " << n);
+    CHECK(IsValidLength(len, false) == (len <= kClassicMaxLen));
+    CHECK(IsValidLength(len, true) == (FdPaddedLength(len) == len));
+  }
+}
+
+namespace {
+// Captures the frames a PDO sends.
+struct CaptureSink final : FrameSink {
+  Frame last{};
+  int count = 0;
+  bool Send(const Frame& f) noexcept override {
+    last = f;
+    ++count;
+    return true;
+  }
+};
+// Mappable objects of every integer size, in one place so that a test can compare them all.
+struct PdoObjects {
+  uint8_t u8 = 0;
+  uint16_t u16 = 0;
+  uint32_t u32 = 0;
+  uint64_t u64 = 0;
+  uint16_t u16b = 0;
+  uint32_t u32b = 0;
+  int8_t i8 = 0;
+};
+void AddPdoObjects(ObjectDictionary& od, PdoObjects& o) {
+  od.AddVar(0x2001, "u8", DataType::kUint8, Access::kRW, &o.u8, true);
+  od.AddVar(0x2002, "u16", DataType::kUint16, Access::kRW, &o.u16, true);
+  od.AddVar(0x2003, "u32", DataType::kUint32, Access::kRW, &o.u32, true);
+  od.AddVar(0x2004, "u64", DataType::kUint64, Access::kRW, &o.u64, true);
+  od.AddVar(0x2005, "u16b", DataType::kUint16, Access::kRW, &o.u16b, true);
+  od.AddVar(0x2006, "u32b", DataType::kUint32, Access::kRW, &o.u32b, true);
+  od.AddVar(0x2007, "i8", DataType::kInt8, Access::kRW, &o.i8, true);
+  od.Finish();
+}
+}  // namespace
+
+// The PDOs copy with one routine per mapping shape (issue 13, Pdo::CopyShape) or, for other
+// shapes, the grouped or the plain loop: every way must give the bytes of the plain loop
+// (Tpdo::Encode) and decode as it does, an object mapped twice included.
+TEST_CASE("PDO: the copy of every mapping shape equals the plain loop", "[canopen][pdo]") {
+  ObjectDictionary od;
+  PdoObjects o;
+  AddPdoObjects(od, o);
+  const uint32_t k8 = PdoMapEntry(0x2001, 0, 8), k16 = PdoMapEntry(0x2002, 0, 16),
+                 k32 = PdoMapEntry(0x2003, 0, 32), k64 = PdoMapEntry(0x2004, 0, 64),
+                 k16b = PdoMapEntry(0x2005, 0, 16), k32b = PdoMapEntry(0x2006, 0, 32),
+                 ki8 = PdoMapEntry(0x2007, 0, 8);
+  // The shapes with a routine (2,2 / 2,4 / 2,4,2 / 2,4,4 / 2,4,2,1 / 2,4,4,2 / 2,4,4,2,2,1 / 1 /
+  // 2 / 4), the same object twice, and shapes without one (grouped and plain loops).
+  const std::vector<std::vector<uint32_t>> maps = {
+      {k8},
+      {k16},
+      {k32},
+      {k16, k16b},
+      {k16, k16},
+      {k16, k32},
+      {k16, k32, k16b},
+      {k16, k32, k32b},
+      {k16, k32, k16b, ki8},
+      {k16, k32, k32b, k16b},
+      {k16, k32, k32b, k16b, k16, k8},
+      {k64, k8},
+      {k8, k8, ki8},
+      {k32, k16, k32b},
+      {k64, k32, k32b, k16, k16b, k8, ki8},
+      {k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32, k32},
+  };
+  uint8_t seed = 1;
+  for (const auto& map : maps) {
+    INFO("mapping of " << map.size() << " objects, first 0x" << std::hex << map[0]);
+    Tpdo t;
+    t.od = &od;
+    t.cob_id = 0x181;
+    t.transmission_type = 1;
+    t.map_count = static_cast<uint8_t>(map.size());
+    for (size_t i = 0; i < map.size(); ++i) t.map[i] = map[i];
+    REQUIRE(t.Rebuild());
+    o.u8 = static_cast<uint8_t>(seed + 1);
+    o.u16 = static_cast<uint16_t>(0x1234 + seed);
+    o.u32 = 0x89ABCDEFu + seed;
+    o.u64 = 0x0123456789ABCDEFull + seed;
+    o.u16b = static_cast<uint16_t>(0xBEEF ^ seed);
+    o.u32b = 0x7F00FF00u ^ seed;
+    o.i8 = static_cast<int8_t>(-seed);
+    ++seed;
+    CaptureSink sink;
+    REQUIRE(t.OnSync(sink));
+    const Frame want = t.Encode();
+    CHECK(sink.last.can_id == want.can_id);
+    CHECK(sink.last.len == want.len);
+    CHECK(sink.last.flags == want.flags);
+    CHECK(std::memcmp(sink.last.data, want.data, want.len) == 0);
+
+    // The same mapping as an event-driven RPDO (applied at once) from a payload of its own.
+    Rpdo r;
+    r.od = &od;
+    r.cob_id = 0x201;
+    r.transmission_type = 255;
+    r.map_count = t.map_count;
+    r.map = t.map;
+    REQUIRE(r.Rebuild());
+    Frame in = want;
+    in.can_id = 0x201;
+    for (int i = 0; i < kFdMaxLen; ++i) in.data[i] = static_cast<uint8_t>(0x5A + 7 * i + seed);
+    PdoObjects expect = o;
+    {
+      // The plain loop on a copy of the objects: entry after entry, in mapping order.
+      size_t off = 0;
+      for (uint32_t e : map) {
+        const uint16_t index = static_cast<uint16_t>(e >> 16);
+        const size_t size = (e & 0xFF) / 8;
+        void* dst = index == 0x2001   ? static_cast<void*>(&expect.u8)
+                    : index == 0x2002 ? static_cast<void*>(&expect.u16)
+                    : index == 0x2003 ? static_cast<void*>(&expect.u32)
+                    : index == 0x2004 ? static_cast<void*>(&expect.u64)
+                    : index == 0x2005 ? static_cast<void*>(&expect.u16b)
+                    : index == 0x2006 ? static_cast<void*>(&expect.u32b)
+                                      : static_cast<void*>(&expect.i8);
+        std::memcpy(dst, in.data + off, size);
+        off += size;
+      }
+    }
+    CHECK(r.OnFrame(in) == Rpdo::Result::kApplied);
+    CHECK(o.u8 == expect.u8);
+    CHECK(o.u16 == expect.u16);
+    CHECK(o.u32 == expect.u32);
+    CHECK(o.u64 == expect.u64);
+    CHECK(o.u16b == expect.u16b);
+    CHECK(o.u32b == expect.u32b);
+    CHECK(o.i8 == expect.i8);
+  }
 }
 
 TEST_CASE("boot-up frame, then pre-operational, NMT commands", "[canopen][nmt]") {

@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include "drives/canopen_drive_system.h"
 #include "plugin/robot/robot_description.h"
@@ -488,4 +490,54 @@ TEST_CASE("the acceptance filter takes the heartbeats of monitored nodes only (0
   CHECK_FALSE(node.WantsFrame(hb));
   bus.port(0).Send(hb);
   CHECK(bus.port(1).pending() == 1);
+}
+
+// Port::Drain and the bus's partial copies (issue 13): every frame in order, across the ring's
+// end and with frames queued while it runs; a receiver gets the header, the payload its length
+// covers and at least data[0, 8) (the fault injector hashes those whatever the length).
+TEST_CASE("memory bus: Drain hands over every frame in order; the payload of len arrives",
+          "[system]") {
+  MemoryBus bus(3, 5);
+  auto frame = [](uint16_t id, uint8_t len, bool fd, uint8_t fill) {
+    Frame f;
+    f.can_id = id;
+    f.len = len;
+    f.flags = fd ? static_cast<uint8_t>(kFlagFd | kFlagBrs) : 0;
+    for (int i = 0; i < kFdMaxLen; ++i) f.data[i] = static_cast<uint8_t>(fill + i);
+    return f;
+  };
+  // Three frames, two taken with Front/Pop: the next three wrap around the ring's end.
+  for (uint8_t i = 0; i < 3; ++i) bus.port(0).Send(frame(0x181 + i, 8, false, i));
+  bus.port(1).Pop();
+  bus.port(1).Pop();
+  const uint8_t lens[3] = {0, 12, 64};
+  for (uint8_t i = 0; i < 3; ++i) bus.port(0).Send(frame(0x184 + i, lens[i], lens[i] > 8, 0x40));
+  REQUIRE(bus.port(1).pending() == 4);
+  std::vector<Frame> got;
+  bool sent_meanwhile = false;
+  bus.port(1).Drain([&](Frame& f) {
+    got.push_back(f);
+    if (!sent_meanwhile) {  // another port sends while the queue is handed over: it comes too
+      sent_meanwhile = true;
+      bus.port(2).Send(frame(0x190, 1, false, 0x77));
+    }
+  });
+  CHECK(bus.port(1).pending() == 0);
+  REQUIRE(got.size() == 5);
+  const uint16_t ids[5] = {0x183, 0x184, 0x185, 0x186, 0x190};
+  for (size_t i = 0; i < got.size(); ++i) {
+    INFO("frame " << i);
+    CHECK(got[i].cob_id() == ids[i]);
+    const Frame want = i == 0   ? frame(0x183, 8, false, 2)
+                       : i == 4 ? frame(0x190, 1, false, 0x77)
+                                : frame(ids[i], lens[i - 1], lens[i - 1] > 8, 0x40);
+    CHECK(got[i].len == want.len);
+    CHECK(got[i].flags == want.flags);
+    const int n = want.len < 8 ? 8 : want.len;
+    CHECK(std::memcmp(got[i].data, want.data, static_cast<size_t>(n)) == 0);
+  }
+  // The queue starts again at its first slot and keeps working.
+  bus.port(0).Send(frame(0x181, 2, false, 9));
+  REQUIRE(bus.port(1).Front() != nullptr);
+  CHECK(bus.port(1).Front()->data[1] == 10);
 }
