@@ -495,7 +495,7 @@ TEST_CASE("the acceptance filter takes the heartbeats of monitored nodes only (0
 // Port::Drain and the bus's partial copies (issue 13): every frame in order, across the ring's
 // end and with frames queued while it runs; a receiver gets the header, the payload its length
 // covers and at least data[0, 8) (the fault injector hashes those whatever the length).
-TEST_CASE("memory bus: Drain hands over every frame in order; the payload of len arrives",
+TEST_CASE("memory bus: Drain hands over every frame in order, the payload of len arrives",
           "[system]") {
   MemoryBus bus(3, 5);
   auto frame = [](uint16_t id, uint8_t len, bool fd, uint8_t fill) {
