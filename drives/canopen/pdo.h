@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 #include "drives/canopen/cob_id.h"
 #include "drives/canopen/nmt.h"
@@ -64,6 +65,17 @@ class Pdo {
   std::array<Slot, kPdoMaxMapped> slots_{};
   std::array<uint8_t, 4> group_end_{};
   bool grouped_ = false;
+  /// The copies of a mapping of one of the common shapes (issue 13: the sizes of the default
+  /// and the master's maps, e.g. 6041,6064,606C,6077 = 2,4,4,2 bytes), unrolled with sizes and
+  /// offsets known at compile time: refs_ in mapping order between the payload and the OD, as the
+  /// generic loop does them. kToPayload for a TPDO. nullptr (other shapes): slots_ or refs_.
+  /// Chosen by Rebuild().
+  using ShapeCopy = void (*)(const Ref* refs, uint8_t* payload) noexcept;
+  ShapeCopy shape_copy_ = nullptr;
+  template <bool kToPayload, uint8_t... kSizes>
+  static void CopyShape(const Ref* refs, uint8_t* payload) noexcept;
+  /// The routine of the shape of refs_[0, nrefs_) in the direction of this PDO; nullptr if none.
+  ShapeCopy FindShapeCopy() const noexcept;
   uint8_t length_ = 0;
   uint8_t wire_len_ = 0;    ///< length_ as sent: FD-padded when > 8 bytes (Rebuild)
   uint8_t wire_flags_ = 0;  ///< kFlagFd | kFlagBrs when > 8 bytes (Rebuild)
@@ -81,18 +93,56 @@ class Rpdo : public Pdo {
   Rpdo() { is_rpdo = true; }
   /// A frame on cob(): too short -> kTooShort (not applied, caller sends EMCY 0x8210); longer than
   /// the (FD-padded) mapping -> kTooLong (applied, EMCY 0x8220). Synchronous: buffered until
-  /// ApplySync().
-  Result OnFrame(const Frame& f) noexcept;
+  /// ApplySync(). Inline (issue 13: every drive's RPDO every cycle).
+  Result OnFrame(const Frame& f) noexcept {
+    if (!valid() || f.cob_id() != cob() || f.is_rtr()) return Result::kIgnored;
+    return OnMatchedFrame(f);
+  }
+  /// OnFrame for a frame the caller knows to be on cob() of a valid() RPDO and not RTR.
+  Result OnMatchedFrame(const Frame& f) noexcept {
+    if (f.len < length_) return Result::kTooShort;
+    Result r = Result::kBuffered;
+    // FdPaddedLength(length_), which Rebuild() keeps as wire_len_ (length_ itself up to 8 bytes).
+    const uint8_t padded = f.is_fd() ? wire_len_ : length_;
+    if (f.len > padded) r = Result::kTooLong;
+    ++received_;
+    since_us_ = 0;
+    timed_out_ = false;
+    if (synchronous()) {
+      // Apply reads the first length_ bytes only: a fixed-size copy that covers them (not a
+      // memcpy call of length_; issue 13: 8 bytes for the usual RPDOs instead of the whole 64).
+      if (length_ <= 8)
+        std::memcpy(buffer_.data(), f.data, 8);
+      else if (length_ <= 16)
+        std::memcpy(buffer_.data(), f.data, 16);
+      else
+        std::memcpy(buffer_.data(), f.data, kFdMaxLen);
+      pending_ = true;
+      return r;
+    }
+    Apply(f.data);
+    return r == Result::kTooLong ? r : Result::kApplied;
+  }
   /// At SYNC: copies the buffered data into the OD. True when new data was applied. Inline
   /// (issue 13: every drive calls it every cycle).
   bool ApplySync() noexcept {
-    if (!pending_ || !valid()) return false;
+    if (!valid()) return false;
+    return ApplySyncValid();
+  }
+  /// ApplySync for an RPDO the caller knows to be valid() (issue 13: a node's PDO plan).
+  bool ApplySyncValid() noexcept {
+    if (!pending_) return false;
     pending_ = false;
     Apply(buffer_.data());
     return true;
   }
-  /// Decodes `data` (length() bytes) into the OD directly.
-  void Apply(const uint8_t* data) noexcept;
+  /// Decodes `data` (length() bytes) into the OD directly. The shape's routine inline (issue 13).
+  void Apply(const uint8_t* data) noexcept {
+    if (shape_copy_ != nullptr)
+      shape_copy_(refs_.data(), const_cast<uint8_t*>(data));  // only read (payload -> OD)
+    else
+      ApplyGeneral(data);
+  }
   /// Deadline monitoring (sub 5 = event timer, ms; 0 = off): true once when no RPDO arrived within
   /// the time after the first one (caller sends EMCY 0x8250).
   bool ProcessDeadline(uint32_t elapsed_us) noexcept {
@@ -105,6 +155,7 @@ class Rpdo : public Pdo {
   uint32_t received() const noexcept { return received_; }
 
  private:
+  void ApplyGeneral(const uint8_t* data) noexcept;
   std::array<uint8_t, kFdMaxLen> buffer_{};
   bool pending_ = false;
   uint32_t received_ = 0;
@@ -121,6 +172,11 @@ class Tpdo : public Pdo {
   /// (issue 13: every drive calls it every cycle).
   bool OnSync(FrameSink& tx) noexcept {
     if (!valid() || !synchronous()) return false;
+    return OnSyncValid(tx);
+  }
+  /// OnSync for a PDO known to be valid() and synchronous() (issue 13: a node's PDO plan, which
+  /// is recomputed whenever either may have changed, says so; no second test).
+  bool OnSyncValid(FrameSink& tx) noexcept {
     const uint8_t every = transmission_type == 0 ? 1 : transmission_type;
     if (++sync_count_ < every) return false;
     sync_count_ = 0;
@@ -141,7 +197,14 @@ class Tpdo : public Pdo {
   /// Encode() into frame_ (issue 13: no zeroed 72-byte frame and no copy of it per TPDO): the
   /// same frame, since Rebuild() zeroes frame_'s payload and the mapped bytes [0, length()) are
   /// the only ones written; the COB-ID is read at every call, as Encode() does.
-  const Frame& EncodeInPlace() noexcept;
+  /// The shape's routine inline (issue 13).
+  const Frame& EncodeInPlace() noexcept {
+    if (shape_copy_ == nullptr) return EncodeInPlaceGeneral();
+    frame_.can_id = cob();
+    shape_copy_(refs_.data(), frame_.data);
+    return frame_;
+  }
+  const Frame& EncodeInPlaceGeneral() noexcept;
   uint8_t sync_count_ = 0;
   uint64_t timer_us_ = 0;
 };

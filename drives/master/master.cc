@@ -102,6 +102,7 @@ Master::Master(const MasterConfig& config) : cfg_(config) {
   if (cfg_.nodes.empty() || cfg_.nodes.size() > kMaxNodes)
     throw std::invalid_argument("master: need 1.." + std::to_string(kMaxNodes) + " nodes");
   num_nodes_ = static_cast<int>(cfg_.nodes.size());
+  tpdo_len_ = cfg_.compact_pdos ? 12 : 9;
   for (int i = 0; i < num_nodes_; ++i) {
     uint8_t id = cfg_.nodes[i].node_id;
     if (id < 1 || id > 127 || id == cfg_.master_node_id)
@@ -235,8 +236,7 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     const int i = node_index_[id - 0x180];  // Find(id - 0x180), by table
     if (i < 0) return;
     Node& n = nodes_[i];
-    const uint8_t need = cfg_.compact_pdos ? 12 : 9;
-    if (f.len < need) {
+    if (f.len < tpdo_len_) {
       ++ignored_;
       return;
     }
@@ -259,6 +259,12 @@ void Master::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     n.tpdo_this_cycle = true;
     return;
   }
+  OnOtherFrame(f, tx);
+}
+
+// Out of line (issue 13): OnFrame's TPDO path then saves fewer registers.
+void Master::OnOtherFrame(const Frame& f, FrameSink& tx) noexcept {
+  const uint16_t id = f.cob_id();
   uint8_t hb_node;
   NmtState hb_state;
   if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
@@ -326,10 +332,12 @@ void Master::RunBootStep(Node& n, FrameSink& tx) noexcept {
     static constexpr uint8_t kSub[4] = {1, 2, 3, 0};
     if (st == SdoClient::Status::kDone && n.step < 4) {
       uint32_t v = n.sdo.value_u32();
-      if (n.step < 3)
+      if (n.step < 3) {
         n.identity[n.step] = v;
-      else
+      } else {
         n.rated_mNm = v == 0 ? 5000 : v;
+        n.rated_Nm = n.rated_mNm * 1e-3;
+      }
       ++n.step;
       n.sdo.Reset();
     }
@@ -460,10 +468,10 @@ void Master::SetCommand(const double* torque, bool enable) noexcept {
   enable_ = enable;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
-    double pm = torque[i] / (n.rated_mNm * 1e-3) * 1000.0;
+    double pm = torque[i] / n.rated_Nm * 1000.0;  // rated_Nm = rated_mNm * 1e-3
     if (!std::isfinite(pm)) pm = 0;
-    pm = RoundClamped(pm, -32767.0, 32767.0);
-    n.target_torque = n.isolated ? 0 : static_cast<int16_t>(pm);
+    n.target_torque =
+        n.isolated ? 0 : static_cast<int16_t>(RoundClampedToInt(pm, -32767.0, 32767.0));
   }
 }
 
@@ -478,7 +486,11 @@ void Master::RequestShutdown() noexcept {
   }
 }
 
-void Master::SendRpdo(Node& n, FrameSink& tx) noexcept {
+// Inline into BeginCycle (issue 13: a call per node and cycle).
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Master::SendRpdo(Node& n, FrameSink& tx) noexcept {
   uint8_t* d = n.rpdo.data;  // the constant bytes were set by the constructor
   PutU16(d, n.controlword);
   if (cfg_.compact_pdos) {
@@ -502,13 +514,15 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
     tx.Send(MakeFrame(static_cast<uint16_t>(0x700 + cfg_.master_node_id), &s, 1));
   }
   bool all_ready = true, all_enabled = true;
+  // A local: the stores into nodes_ would reload it every node (issue 13).
+  const uint64_t hb_timeout_us = cfg_.drive_heartbeat_timeout_ms * 1000u;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
     n.sdo.Process(elapsed_us, tx);
     n.phase_us += elapsed_us;
     if (n.hb_seen && !n.hb_lost) {
       n.hb_since_us += elapsed_us;
-      if (n.hb_since_us > cfg_.drive_heartbeat_timeout_ms * 1000u) {
+      if (n.hb_since_us > hb_timeout_us) {
         n.hb_lost = true;
         n.fb.fault = true;
         Log(n.cfg.node_id, MasterEventKind::kHeartbeatLost, 0);
@@ -547,29 +561,34 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
   if (state_ == MasterState::kBooting && all_enabled && sync_on_)
     state_ = MasterState::kOperational;
   if (state_ == MasterState::kOperational) {
-    for (int i = 0; i < num_nodes_; ++i)
-      nodes_[i].controlword = nodes_[i].isolated ? cia402::kCmdDisableVoltage
-                              : enable_          ? cia402::kCmdEnableOperation
-                                                 : cia402::kCmdDisableOperation;
-  }
-  if (state_ == MasterState::kShuttingDown) {
-    bool all_off = true;
+    // Operational implies sync_on_ (set before it, cleared only by Start and the shutdown, which
+    // leave it): the TPDO flags of the cycle are cleared in the same loop (issue 13).
+    const uint16_t cw = enable_ ? cia402::kCmdEnableOperation : cia402::kCmdDisableOperation;
     for (int i = 0; i < num_nodes_; ++i) {
-      State s = cia402::StateFromStatusword(nodes_[i].fb.statusword);
-      all_off &=
-          s != State::kOperationEnabled && s != State::kQuickStopActive && s != State::kSwitchedOn;
+      Node& n = nodes_[i];
+      n.controlword = n.isolated ? uint16_t{cia402::kCmdDisableVoltage} : cw;
+      n.tpdo_this_cycle = false;
     }
-    if ((all_off && shutdown_cycles_ > 0) || ++shutdown_cycles_ > 200) {
-      tx.Send(MakeNmtFrame(NmtCommand::kStop, 0));
-      Log(0, MasterEventKind::kNmtStop, 0);
-      state_ = MasterState::kStopped;
-      sync_on_ = false;
-      return;
+  } else {
+    if (state_ == MasterState::kShuttingDown) {
+      bool all_off = true;
+      for (int i = 0; i < num_nodes_; ++i) {
+        State s = cia402::StateFromStatusword(nodes_[i].fb.statusword);
+        all_off &= s != State::kOperationEnabled && s != State::kQuickStopActive &&
+                   s != State::kSwitchedOn;
+      }
+      if ((all_off && shutdown_cycles_ > 0) || ++shutdown_cycles_ > 200) {
+        tx.Send(MakeNmtFrame(NmtCommand::kStop, 0));
+        Log(0, MasterEventKind::kNmtStop, 0);
+        state_ = MasterState::kStopped;
+        sync_on_ = false;
+        return;
+      }
+      ++shutdown_cycles_;
     }
-    ++shutdown_cycles_;
+    if (!sync_on_ || state_ == MasterState::kFailed) return;
+    for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
   }
-  if (!sync_on_ || state_ == MasterState::kFailed) return;
-  for (int i = 0; i < num_nodes_; ++i) nodes_[i].tpdo_this_cycle = false;
   if (!cfg_.rpdo_before_sync) tx.Send(kSyncFrame);  // SYNC (no counter)
   for (int i = 0; i < num_nodes_; ++i) SendRpdo(nodes_[i], tx);
   if (cfg_.rpdo_before_sync) tx.Send(kSyncFrame);
@@ -577,6 +596,8 @@ void Master::BeginCycle(uint32_t elapsed_us, FrameSink& tx) noexcept {
 
 void Master::EndCycle() noexcept {
   if (!sync_on_) return;
+  // A local: the stores into nodes_ (int missed) would reload it every node (issue 13).
+  const int max_missed = cfg_.max_missed_tpdo_cycles;
   for (int i = 0; i < num_nodes_; ++i) {
     Node& n = nodes_[i];
     const uint8_t id = n.cfg.node_id;
@@ -588,12 +609,13 @@ void Master::EndCycle() noexcept {
     const bool drive_fault = (n.fb.statusword & cia402::kSwFault) != 0 && n.have_pos;
     if (state_ == MasterState::kBooting && n.phase == NodePhase::kEnabling && n.tpdo_this_cycle)
       Walk402(n);
-    n.fb.fault = drive_fault || n.hb_lost || n.missed > cfg_.max_missed_tpdo_cycles || n.isolated;
+    // | of the four: the same value as ||, without a branch per term (issue 13).
+    n.fb.fault = drive_fault | n.hb_lost | (n.missed > max_missed) | n.isolated;
     if (state_ != MasterState::kOperational || n.isolated) {
       n.emcy_pending = false;
       continue;
     }
-    if (n.missed > cfg_.max_missed_tpdo_cycles) {
+    if (n.missed > max_missed) {
       Log(id, MasterEventKind::kTpdoMissing, static_cast<uint32_t>(n.missed));
       IsolateOrStop(i, "TPDO missing", static_cast<uint32_t>(n.missed));
     } else if (drive_fault && !n.fault_reported) {

@@ -139,7 +139,7 @@ class Master {
   int num_nodes() const noexcept { return num_nodes_; }
   const MasterNodeFeedback& feedback(int i) const noexcept { return nodes_[i].fb; }
   /// Rated torque read from each node's 0x6076, N·m.
-  double rated_torque_Nm(int i) const noexcept { return nodes_[i].rated_mNm * 1e-3; }
+  double rated_torque_Nm(int i) const noexcept { return nodes_[i].rated_Nm; }
   uint64_t cycle() const noexcept { return cycle_; }
   /// Human-readable reason of kFailed / kSafeStop (static buffer; empty when none).
   const char* error() const noexcept { return error_; }
@@ -175,6 +175,7 @@ class Master {
     int step = 0;
     uint32_t identity[3] = {};
     uint32_t rated_mNm = 5000;
+    double rated_Nm = 5000 * 1e-3;  ///< rated_mNm * 1e-3, set with it (issue 13: per cycle twice)
     uint64_t phase_us = 0;
     uint64_t hb_since_us = 0;
     bool hb_seen = false;
@@ -197,6 +198,11 @@ class Master {
     canopen::Frame rpdo;
   };
   void Log(uint8_t node, MasterEventKind k, uint32_t v) noexcept;
+  /// OnFrame's frames other than TPDO1 (heartbeats, EMCY, SDO answers).
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnOtherFrame(const canopen::Frame& f, FrameSink& tx) noexcept;
   void BuildSteps();
   void RunBootStep(Node& n, FrameSink& tx) noexcept;
   void Walk402(Node& n) noexcept;
@@ -210,6 +216,7 @@ class Master {
   MasterConfig cfg_;
   std::array<Node, kMaxNodes> nodes_;
   int num_nodes_ = 0;
+  uint8_t tpdo_len_ = 12;  ///< TPDO1's mapped length: 12 (compact_pdos) or 9 bytes
   /// Node-ID -> index in nodes_ (-1: not configured): Find() without the search, for the TPDOs.
   std::array<int8_t, 128> node_index_ = MakeEmptyIndex();
   static constexpr std::array<int8_t, 128> MakeEmptyIndex() noexcept {

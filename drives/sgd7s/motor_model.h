@@ -44,7 +44,8 @@ class MotorModel {
  public:
   explicit MotorModel(const MotorConfig& c) noexcept
       : cfg_(c),
-        counts_per_rad_(EncoderQuantiser{c.encoder_bits_per_turn}.counts_per_motor_rad()) {}
+        counts_per_rad_(EncoderQuantiser{c.encoder_bits_per_turn}.counts_per_motor_rad()),
+        overspeed_rad_per_s_(c.overspeed_rpm * 2 * M_PI / 60) {}
   const MotorConfig& config() const noexcept { return cfg_; }
 
   /// Advances the torque loop by dt with `demand_Nm`, limited to ±min(limit_Nm, peak). `power`
@@ -91,14 +92,19 @@ class MotorModel {
   bool overload_cleared() const noexcept;
   bool overspeed(double motor_velocity_rad_per_s) const noexcept {
     // NaN counts as overspeed.
-    return !(std::fabs(motor_velocity_rad_per_s) <= cfg_.overspeed_rpm * 2 * M_PI / 60);
+    return !(std::fabs(motor_velocity_rad_per_s) <= overspeed_rad_per_s_);
   }
   /// Encoder counts of a motor angle (drives/encoder.h's EncoderQuantiser: floor, multi-turn).
   int64_t Counts(double motor_angle_rad) const noexcept {
-    // EncoderQuantiser::Counts with its counts per radian computed once (the same double).
-    const double c = std::floor(motor_angle_rad * counts_per_rad_);
-    if (!(c > -9.0e18 && c < 9.0e18)) return 0;
-    return static_cast<int64_t>(c);
+    // EncoderQuantiser::Counts with its counts per radian computed once (the same double), and
+    // floor in integers (issue 13: ~20 instructions of std::floor's inline expansion). x and
+    // floor(x) pass the range test alike (beyond 2^52 every double is an integer, x = floor(x));
+    // inside it the truncation is exact and one below it for a negative non-integer, which is
+    // floor (tests/drives/test_fast_math.cc compares with EncoderQuantiser::Counts).
+    const double x = motor_angle_rad * counts_per_rad_;
+    if (!(x > -9.0e18 && x < 9.0e18)) return 0;
+    const int64_t t = static_cast<int64_t>(x);
+    return static_cast<double>(t) > x ? t - 1 : t;
   }
   double counts_per_rad() const noexcept { return counts_per_rad_; }
   void Reset() noexcept {
@@ -113,6 +119,9 @@ class MotorModel {
   void UpdateDecay(double dt_s) noexcept;
   MotorConfig cfg_;
   double counts_per_rad_;
+  /// cfg_.overspeed_rpm * 2 * M_PI / 60, the threshold as overspeed() computed it every call
+  /// (issue 13: twice per cycle; the same operations, the same double).
+  double overspeed_rad_per_s_;
   double torque_ = 0;
   double thermal_ = 0;
   // The step's decay factors exp(-dt/τ) and exp(-dt/T) for the last dt (the bus period: computed

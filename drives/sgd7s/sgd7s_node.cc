@@ -76,6 +76,7 @@ Sgd7sNode::Sgd7sNode(uint8_t node_id, const Sgd7sConfig& config)
   sdo_.SetWrittenCallback(&Sgd7sNode::Written, this);
   sync_.missing_tolerated = cfg_.sync_missing_tolerated;
   PowerOn();
+  RebuildPlan();
 }
 
 void Sgd7sNode::BuildOd() {
@@ -299,7 +300,6 @@ void Sgd7sNode::RebuildPlan() noexcept {
     if (t.valid() && !t.synchronous() && t.event_timer_ms != 0) plan_.tpdo_timer |= bit;
   }
   plan_epoch_ = *epoch_;
-  plan_known_ = true;
 }
 
 uint32_t Sgd7sNode::ignored_frames() const noexcept {
@@ -325,24 +325,7 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   const uint16_t id = f.cob_id();
   const NmtState st = nmt_.state();
-  if (id == 0x000) {
-    switch (nmt_.OnFrame(f)) {
-      case NmtSlave::ResetRequest::kNode:
-        ResetApplication();
-        ResetCommunication();
-        break;
-      case NmtSlave::ResetRequest::kCommunication:
-        ResetCommunication();
-        break;
-      case NmtSlave::ResetRequest::kNone:
-        break;
-    }
-    nmt_cache_ = nmt_.state();
-    if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
-        sm_.power_enabled())
-      controlword_ = cia402::kCmdQuickStop;  // leaving operational: quick stop (0x6007 = 3)
-    return;
-  }
+  if (id == 0x000) return OnNmtFrame(f, st);
   if (st == NmtState::kInitialising) return;
   if (sync_.Matches(f)) {
     if (st == NmtState::kStopped) return;
@@ -355,7 +338,7 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     sync_seen_ = true;
     if (st == NmtState::kOperational) {
       for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1))
-        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySync();
+        rpdo_[static_cast<size_t>(__builtin_ctz(m))].ApplySyncValid();  // valid(): the plan
       tpdo_due_ = true;
     }
     return;
@@ -368,7 +351,9 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
     for (uint8_t m = Plan().rpdo_valid; m; m &= static_cast<uint8_t>(m - 1)) {
       Rpdo& p = rpdo_[static_cast<size_t>(__builtin_ctz(m))];
       if (p.cob() != id) continue;
-      switch (p.OnFrame(f)) {
+      // valid() (rpdo_valid), on cob() and no RTR (the malformed test above): OnFrame's own
+      // tests are skipped (issue 13).
+      switch (p.OnMatchedFrame(f)) {
         case Rpdo::Result::kTooShort:
           RaiseComm(kCommPdoShort, kEmcyPdoLength);
           break;
@@ -388,13 +373,33 @@ void Sgd7sNode::OnFrame(const Frame& f, FrameSink& tx) noexcept {
   }
   // Heartbeats after the RPDOs (the cyclic traffic): no RPDO can sit at 0x701..0x77F (COB-IDs
   // 0x181..0x57F only, CommHook), so the order changes nothing.
+  OnHeartbeatFrame(f);
+}
+
+// Out of line (issue 13): the cyclic SYNC and RPDO path of OnFrame then saves fewer registers.
+void Sgd7sNode::OnNmtFrame(const Frame& f, NmtState st) noexcept {
+  switch (nmt_.OnFrame(f)) {
+    case NmtSlave::ResetRequest::kNode:
+      ResetApplication();
+      ResetCommunication();
+      break;
+    case NmtSlave::ResetRequest::kCommunication:
+      ResetCommunication();
+      break;
+    case NmtSlave::ResetRequest::kNone:
+      break;
+  }
+  nmt_cache_ = nmt_.state();
+  if (st == NmtState::kOperational && nmt_.state() != NmtState::kOperational &&
+      sm_.power_enabled())
+    controlword_ = cia402::kCmdQuickStop;  // leaving operational: quick stop (0x6007 = 3)
+}
+
+void Sgd7sNode::OnHeartbeatFrame(const Frame& f) noexcept {
   uint8_t hb_node;
   NmtState hb_state;
-  if (DecodeHeartbeat(f, &hb_node, &hb_state)) {
-    hb_consumer_.OnHeartbeat(hb_node, hb_state);
-    return;
-  }
-  // Not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
+  if (DecodeHeartbeat(f, &hb_node, &hb_state)) hb_consumer_.OnHeartbeat(hb_node, hb_state);
+  // Else not addressed to this node (other nodes' PDOs, SDOs, EMCYs): nothing to do.
 }
 
 void Sgd7sNode::RaiseComm(uint8_t bit, uint16_t code) noexcept {
@@ -418,7 +423,12 @@ void Sgd7sNode::RaiseFault(uint16_t code, uint8_t reg) noexcept {
   }
 }
 
-double Sgd7sNode::Demand(double dt) noexcept {
+// Demand and UpdateStatusword inline into Process (issue 13: calls GCC kept, every drive every
+// cycle); both are used in this file only.
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline double Sgd7sNode::Demand(double dt) noexcept {
   const double rated = cfg_.motor.rated_torque_Nm;
   const double cpr = motor_.counts_per_rad();
   const MotorConfig& m = cfg_.motor;
@@ -501,27 +511,33 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
     injected_fault_ = 0;
   }
   // A valid mode set (over SDO or RPDO) becomes the displayed mode.
-  if (mode_ == 0 || mode_ == 8 || mode_ == 9 || mode_ == 10) mode_display_ = mode_;
+  // (Already displayed, nearly always: one comparison, issue 13.)
+  if (mode_ != mode_display_ && (mode_ == 0 || mode_ == 8 || mode_ == 9 || mode_ == 10))
+    mode_display_ = mode_;
 
   const State before = sm_.state();
   bool in_fault = before == State::kFault || before == State::kFaultReactionActive;
   bool fault_now = !in_fault && pending_fault_ != 0;
   bool cleared = true;
-  switch (error_code_) {
-    case kEmcyOverspeed:
-      cleared = !motor_.overspeed(motor_velocity_);
-      break;
-    case kEmcyOverload:
-      cleared = motor_.overload_cleared();
-      break;
-    case kEmcyHeartbeat:
-      cleared = !hb_consumer_.any_lost();
-      break;
-    case kEmcyCommunication:
-      cleared = !sync_.timed_out();
-      break;
-    default:
-      break;
+  // No fault latched (0x603F = 0, nearly always): the switch's default without its comparisons
+  // (issue 13).
+  if (error_code_ != 0) {
+    switch (error_code_) {
+      case kEmcyOverspeed:
+        cleared = !motor_.overspeed(motor_velocity_);
+        break;
+      case kEmcyOverload:
+        cleared = motor_.overload_cleared();
+        break;
+      case kEmcyHeartbeat:
+        cleared = !hb_consumer_.any_lost();
+        break;
+      case kEmcyCommunication:
+        cleared = !sync_.timed_out();
+        break;
+      default:
+        break;
+    }
   }
   bool qs_done = std::fabs(motor_velocity_) < cfg_.motor.standstill_rad_per_s ||
                  quick_stop_option_ == cia402::kQsDisable;
@@ -562,7 +578,7 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   applied_torque_Nm_ = s.torque_avg_Nm;
   limited_ = s.limited;
   auto per_mille = [&](double t) {
-    return static_cast<int16_t>(RoundClamped(t / rated * 1000.0, -32768.0, 32767.0));
+    return static_cast<int16_t>(RoundClampedToInt(t / rated * 1000.0, -32768.0, 32767.0));
   };
   torque_actual_ = per_mille(s.torque_end_Nm);
   torque_demand_ = per_mille(power_on ? demand : 0.0);
@@ -570,7 +586,10 @@ void Sgd7sNode::Process(uint32_t elapsed_us, FrameSink& tx) noexcept {
   emcy_.Flush(tx);
 }
 
-void Sgd7sNode::UpdateStatusword() noexcept {
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Sgd7sNode::UpdateStatusword() noexcept {
   uint16_t sw = cia402::StateBits(sm_.state()) | cia402::kSwRemote;
   if (cfg_.main_power_on) sw |= cia402::kSwVoltageEnabled;
   if (limited_) sw |= cia402::kSwInternalLimit;
@@ -594,23 +613,5 @@ void Sgd7sNode::UpdateStatusword() noexcept {
   statusword_ = sw;
 }
 
-void Sgd7sNode::SamplePlant(double angle, double velocity) noexcept {
-  motor_angle_rad_ = angle;
-  motor_velocity_ = velocity;
-  counts_ = motor_.Counts(angle);
-  position_actual_ = static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
-  // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
-  const double v = velocity * motor_.counts_per_rad();
-  velocity_actual_ =
-      std::isfinite(v) ? static_cast<int32_t>(RoundClamped(v, -2147483648.0, 2147483647.0)) : 0;
-}
-
-void Sgd7sNode::SendSyncTpdos(FrameSink& tx) noexcept {
-  if (!tpdo_due_) return;
-  tpdo_due_ = false;
-  if (nmt_.state() != NmtState::kOperational) return;
-  for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
-    tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSync(tx);
-}
 
 }  // namespace rapr::drives

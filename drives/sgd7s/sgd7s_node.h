@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "drives/canopen/emcy.h"
@@ -15,6 +16,7 @@
 #include "drives/canopen/sdo_server.h"
 #include "drives/canopen/sync.h"
 #include "drives/cia402/state_machine.h"
+#include "drives/fast_math.h"
 #include "drives/sgd7s/motor_model.h"
 
 namespace rapr::drives {
@@ -87,14 +89,35 @@ class Sgd7sNode {
   void ShareAcceptanceEpoch(uint32_t* shared) noexcept {
     epoch_ = shared != nullptr ? shared : &accept_epoch_;
     ++*epoch_;
+    RebuildPlan();  // plan_epoch_ refers to the new counter from now on
   }
   /// One drive cycle of `elapsed_us`: boot-up, timers (SDO, heartbeat, SYNC), the 402 machine, the
   /// mode's loop and the motor model. EMCY frames go out here.
   void Process(uint32_t elapsed_us, canopen::FrameSink& tx) noexcept;
   /// Encoder sampling with the plant's motor-side state (0x6064, 0x606C; overspeed check).
-  void SamplePlant(double motor_angle_rad, double motor_velocity_rad_per_s) noexcept;
-  /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant).
-  void SendSyncTpdos(canopen::FrameSink& tx) noexcept;
+  /// Inline (issue 13: every drive every cycle, from DriveBank).
+  void SamplePlant(double motor_angle_rad, double motor_velocity_rad_per_s) noexcept {
+    motor_angle_rad_ = motor_angle_rad;
+    motor_velocity_ = motor_velocity_rad_per_s;
+    counts_ = motor_.Counts(motor_angle_rad);
+    position_actual_ =
+        static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(counts_)));
+    // Rounded and clamped to INT32; NaN / infinite -> 0 (round(x) is finite exactly when x is).
+    const double v = motor_velocity_rad_per_s * motor_.counts_per_rad();
+    velocity_actual_ =
+        std::isfinite(v) ? static_cast<int32_t>(RoundClampedToInt(v, -2147483648.0, 2147483647.0))
+                         : 0;
+  }
+  /// Sends the synchronous TPDOs due since the last SYNC (call after SamplePlant). Inline (issue
+  /// 13: every drive every cycle, from DriveBank).
+  void SendSyncTpdos(canopen::FrameSink& tx) noexcept {
+    if (!tpdo_due_) return;
+    tpdo_due_ = false;
+    if (nmt_.state() != canopen::NmtState::kOperational) return;
+    // tpdo_sync: valid() and synchronous() (PdoPlan), so OnSync's test is skipped.
+    for (uint8_t m = Plan().tpdo_sync; m; m &= static_cast<uint8_t>(m - 1))
+      tpdo_[static_cast<size_t>(__builtin_ctz(m))].OnSyncValid(tx);
+  }
 
   /// Mean motor-side torque over the last Process step, N·m (what the plant gets).
   double applied_torque_Nm() const noexcept { return applied_torque_Nm_; }
@@ -124,6 +147,15 @@ class Sgd7sNode {
   void ResetApplication() noexcept;
   static void Written(void* ctx, uint16_t index, uint8_t sub);
   void RaiseFault(uint16_t code, uint8_t reg) noexcept;
+  /// OnFrame's NMT command (`st`: the NMT state before it) and heartbeat cases.
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnNmtFrame(const canopen::Frame& f, canopen::NmtState st) noexcept;
+#if defined(__GNUC__)
+  __attribute__((noinline))
+#endif
+  void OnHeartbeatFrame(const canopen::Frame& f) noexcept;
   double Demand(double dt_s) noexcept;
   void UpdateStatusword() noexcept;
   /// CiA 301 error register: communication condition `bit` (kComm*) is present / has gone. When
@@ -146,8 +178,9 @@ class Sgd7sNode {
     uint8_t tpdo_sync = 0;      ///< valid() and synchronous()
     uint8_t tpdo_timer = 0;     ///< valid(), event-driven, with an event timer
   };
+  /// (The constructor computes the first plan: one test per call, issue 13.)
   const PdoPlan& Plan() noexcept {
-    if (!plan_known_ || plan_epoch_ != *epoch_) RebuildPlan();
+    if (plan_epoch_ != *epoch_) RebuildPlan();
     return plan_;
   }
   void RebuildPlan() noexcept;
@@ -226,8 +259,7 @@ class Sgd7sNode {
   uint32_t accept_epoch_ = 0;         // the node's own epoch
   uint32_t* epoch_ = &accept_epoch_;  // acceptance_epoch(): own or shared
   PdoPlan plan_;
-  uint32_t plan_epoch_ = 0;  // *epoch_ when plan_ was computed
-  bool plan_known_ = false;
+  uint32_t plan_epoch_ = 0;  // *epoch_ when plan_ was computed (always computed: constructor)
   uint64_t fra_us_ = 0;  ///< time spent in Fault reaction active
   uint32_t malformed_ = 0;
   /// Communication conditions present (kComm* bits): what keeps 0x1001 bit 4 set.

@@ -11,6 +11,7 @@
 
 #include "drives/encoder.h"
 #include "drives/fast_math.h"
+#include "drives/sgd7s/motor_model.h"
 
 namespace {
 uint64_t Bits(double x) {
@@ -76,6 +77,36 @@ TEST_CASE("RoundHalfAway equals std::round bit for bit", "[fast_math]") {
       CHECK(std::isnan(a));
     else
       CHECK(Bits(a) == Bits(b));
+  }
+}
+
+TEST_CASE("RoundClampedToInt equals RoundClamped converted to an integer", "[fast_math]") {
+  // The drives' and the master's bounds (0x6077/0x6074, 0x6071, 0x606C).
+  const double bounds[3][2] = {{-32768.0, 32767.0}, {-32767.0, 32767.0},
+                               {-2147483648.0, 2147483647.0}};
+  for (const auto& b : bounds) {
+    for (double x : Values()) {
+      INFO("x = " << x << ", bounds " << b[0] << ", " << b[1]);
+      CHECK(rapr::drives::RoundClampedToInt(x, b[0], b[1]) ==
+            static_cast<int64_t>(rapr::drives::RoundClamped(x, b[0], b[1])));
+    }
+  }
+}
+
+TEST_CASE("MotorModel::Counts equals EncoderQuantiser::Counts (std::floor)", "[fast_math]") {
+  const rapr::drives::MotorModel m{rapr::drives::MotorConfig{}};
+  const rapr::drives::EncoderQuantiser q{m.config().encoder_bits_per_turn};
+  for (double x : Values()) {
+    // Angles whose counts are the special values, and the values as angles.
+    for (double a : {x / m.counts_per_rad(), x, x * 1e-6}) {
+      INFO("angle = " << a);
+      CHECK(m.Counts(a) == q.Counts(a));
+    }
+  }
+  for (double c : {9.0e18, -9.0e18, 8.999999999999999e18, -8.999999999999999e18}) {
+    const double a = c / m.counts_per_rad();
+    INFO("counts = " << c);
+    CHECK(m.Counts(a) == q.Counts(a));
   }
 }
 
