@@ -4,10 +4,10 @@
 // (plugin/tick/encoder_parity.h). Eigen::LLT<Matrix6d> runs its generic unblocked code on
 // dynamic-size blocks (a general matrix-vector product per column) and computes the matrix's l1
 // norm for rcond(), which neither ever asks for (issue 13: 1.2k instructions a factorisation
-// against 0.19k here). This is the same algorithm (column by column, the same pivot test, a
-// division by the pivot) as straight-line code: every loop is unrolled at compile time
-// (Unrolled<>). Tested against Eigen::LLT in tests/tick/test_tick.cc. Header-only, noexcept, no
-// allocation.
+// against 0.19k here). This is the same algorithm (column by column, the same pivot test) as
+// straight-line code: every loop is unrolled at compile time (Unrolled<>); one division per pivot
+// (its reciprocal, kept for the solves) where Eigen divides every entry. Tested against Eigen::LLT
+// in tests/tick/test_tick.cc. Header-only, noexcept, no allocation.
 #pragma once
 
 #include <cmath>
@@ -54,10 +54,12 @@ class Cholesky6 {
       }
       d = std::sqrt(d);
       L_[k][k] = d;
+      const double inv_d = 1.0 / d;
+      inv_diag_[k] = inv_d;
       Unrolled<k + 1, 6>([&](auto i) {
         double a = A(int{i}, k);
         Unrolled<0, k>([&](auto j) { a -= L_[i][j] * L_[k][j]; });
-        L_[i][k] = a / d;
+        L_[i][k] = a * inv_d;
       });
     });
     ok_ = ok;
@@ -74,14 +76,14 @@ class Cholesky6 {
       constexpr int i = decltype(ic)::value;
       double a = b[i];
       Unrolled<0, i>([&](auto j) { a -= L_[i][j] * y[j]; });
-      y[i] = a / L_[i][i];
+      y[i] = a * inv_diag_[i];
     });
     Vector6d x;
     Unrolled<0, 6>([&](auto ic) {
       constexpr int i = 5 - decltype(ic)::value;
       double a = y[i];
       Unrolled<i + 1, 6>([&](auto j) { a -= L_[j][i] * x[int{j}]; });
-      x[i] = a / L_[i][i];
+      x[i] = a * inv_diag_[i];
     });
     return x;
   }
@@ -91,6 +93,11 @@ class Cholesky6 {
 
  private:
   double L_[6][6];  // row-major, the lower triangle only
+  // 1 / L(k, k): the divisions of the column updates and of both substitutions become products
+  // (issue 13: each substitution is a chain of six steps, and a division's latency is ~3x a
+  // product's; the factor and the solves differ from Eigen::LLT's in the last bits, which
+  // tests/tick/test_tick.cc bounds).
+  double inv_diag_[6];
   bool ok_ = false;
 };
 

@@ -38,12 +38,15 @@ Matrix3d TriangleFrame(const Vector3d& a, const Vector3d& b, const Vector3d& c,
 }
 
 // X = K^-1 B for a lower-triangular 3x3 K (K_li, eq. 6), by forward substitution (fixed size, no
-// temporaries: Eigen's triangularView solve takes its blocked dynamic-size path here).
+// temporaries: Eigen's triangularView solve takes its blocked dynamic-size path here). The three
+// pivots' reciprocals first, then products (issue 13: the substitution is a chain, and a division
+// takes ~3x a product's latency; a row of 6 took three divisions).
 template <typename Rhs, typename Dst>
 void SolveLower3(const Matrix3d& K, const Rhs& B, Dst&& X) {
-  X.row(0) = B.row(0) / K(0, 0);
-  X.row(1) = (B.row(1) - K(1, 0) * X.row(0)) / K(1, 1);
-  X.row(2) = (B.row(2) - K(2, 0) * X.row(0) - K(2, 1) * X.row(1)) / K(2, 2);
+  const double inv0 = 1.0 / K(0, 0), inv1 = 1.0 / K(1, 1), inv2 = 1.0 / K(2, 2);
+  X.row(0) = B.row(0) * inv0;
+  X.row(1) = (B.row(1) - K(1, 0) * X.row(0)) * inv1;
+  X.row(2) = (B.row(2) - K(2, 0) * X.row(0) - K(2, 1) * X.row(1)) * inv2;
 }
 }  // namespace
 

@@ -6,10 +6,10 @@
 // Computed once per tick: the lower triangle of Jm^T Jm (21 dot products of contiguous
 // 9-columns, two at a time), a fixed-size Cholesky factor (cholesky6.h) and one solve, reused for r
 // and the linearisation term. The sums are taken in the order Eigen's fixed-size expressions take
-// them with SSE2 (2-wide packets); only the Cholesky factor's inner sums may be ordered otherwise
-// than Eigen::LLT's. tests/tick/test_tick.cc checks the values against the straightforward Eigen
-// form (Eigen::LLT, the solve written twice); `rapr faults` gives bitwise the same metrics and logs
-// with either.
+// them with SSE2 (2-wide packets); only the Cholesky factor (its inner sums' order, products by
+// the pivots' reciprocals) differs from Eigen::LLT's in the last bits. tests/tick/test_tick.cc
+// checks the values against the straightforward Eigen form (Eigen::LLT, the solve written twice),
+// and `rapr faults` meets every assertion of its matrix (ctest faults.matrix).
 #pragma once
 
 #include <cmath>
