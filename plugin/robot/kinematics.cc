@@ -51,11 +51,19 @@ void SolveLower3(const Matrix3d& K, const Rhs& B, Dst&& X) {
 }  // namespace
 
 RobotKinematics::RobotKinematics(const RobotDescription& description) : d_(description) {
-  for (int i = 0; i < kNumLegs; ++i)
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegDescription& L = d_.legs[i];
     for (int k = 0; k < 3; ++k) {
-      const CrankJoint& j = d_.legs[i].joints[k];
+      const CrankJoint& j = L.joints[k];
       axis_x_c0_[i][k] = j.axis_W.cross(j.crank_at_zero_W_m);
     }
+    inv_distal_length_[i] = 1.0 / L.distal_link_length_m;
+    for (int j = 0; j < 2; ++j) {
+      lambda_[i][j] = L.rod_attachment_m[j] / L.distal_link_length_m;
+      inv_rod_length_[i][j] = 1.0 / L.rod_length_m[j];
+      inv_two_e_[i][j] = 1.0 / (2 * L.rod_attachment_m[j]);
+    }
+  }
   const auto& u = d_.platform.u_B_m;
   u_bar_B_m_.setZero();
   for (int i = 0; i < 3; ++i) u_bar_B_m_ += u[i] / 3.0;
@@ -148,16 +156,20 @@ bool RobotKinematics::LegForwardFromTips(int leg, const Tips& tips, Vector3d* s)
   for (int j = 0; j < 2; ++j) {
     b[j] = B - tips[j + 1];
     double e = L.rod_attachment_m[j];
-    h[j] = (L.rod_length_m[j] * L.rod_length_m[j] - b[j].squaredNorm() - e * e) / (2 * e);
+    h[j] = (L.rod_length_m[j] * L.rod_length_m[j] - b[j].squaredNorm() - e * e) *
+           inv_two_e_[leg][j];
   }
   // d . b_j = h_j for j = 2, 3 and |d| = 1: a line meeting the unit sphere.
   Vector3d n = b[0].cross(b[1]);
   double n2 = n.squaredNorm();
   if (!(n2 > 1e-18)) return false;
-  Eigen::Matrix2d G;
-  G << b[0].dot(b[0]), b[0].dot(b[1]), b[0].dot(b[1]), b[1].dot(b[1]);
-  Eigen::Vector2d ab = G.inverse() * Eigen::Vector2d(h[0], h[1]);
-  Vector3d x0 = ab[0] * b[0] + ab[1] * b[1];
+  // x0 = a b_2 + b b_3 with G [a; b] = h, G the 2x2 Gram matrix of b_2, b_3 (det G = |n|^2 > 0),
+  // by Cramer's rule with one reciprocal (issue 13: Eigen's inverse() of a 2x2 went through its
+  // generic determinant code).
+  const double g00 = b[0].dot(b[0]), g01 = b[0].dot(b[1]), g11 = b[1].dot(b[1]);
+  const double inv_det = 1.0 / (g00 * g11 - g01 * g01);
+  const double a0 = (g11 * h[0] - g01 * h[1]) * inv_det, a1 = (g00 * h[1] - g01 * h[0]) * inv_det;
+  Vector3d x0 = a0 * b[0] + a1 * b[1];
   double rem = 1.0 - x0.squaredNorm();
   if (rem < -1e-12) return false;
   double t = L.fk_assembly_mode_sign * std::sqrt(std::max(rem, 0.0) / n2);
@@ -194,8 +206,7 @@ bool RobotKinematics::PoseFromCentres(const std::array<Vector3d, 3>& s, Pose* po
   // x towards S_1, z normal to the triangle (S_i counter-clockwise), y = z x x; the same frame
   // built from the u_i (constant, F_u^T kept from the constructor) gives R = F_s F_u^T. Exact when
   // the S_i are consistent (closed form, no SVD).
-  Vector3d s_bar = Vector3d::Zero();
-  for (int i = 0; i < 3; ++i) s_bar += s[i] / 3.0;
+  const Vector3d s_bar = (s[0] + s[1] + s[2]) * (1.0 / 3);
   pose->R_WB = TriangleFrame(s[0], s[1], s[2], s_bar) * frame_u_T_;
   pose->p_WP_W = s_bar - pose->R_WB * u_bar_B_m_;
   if (fit_residual_m) {
@@ -221,7 +232,7 @@ void RobotKinematics::EvaluateLeg(int i, const Vector3d& s, const Tips& tips,
   ls->Kl.setZero();
   ls->Kl(0, 0) = ls->d_W.dot(ls->tip_rate_W_m[0]);
   for (int j = 0; j < 2; ++j) {
-    double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+    const double lambda = lambda_[i][j];
     ls->e_W_m[j] = B + L.rod_attachment_m[j] * ls->d_W;
     ls->rod_dir_W[j] = (ls->e_W_m[j] - ls->tip_W_m[j + 1]).normalized();
     const Vector3d& u = ls->rod_dir_W[j];
@@ -302,14 +313,14 @@ void RobotKinematics::JacobianDerivative(const KinematicState& st, const Vector6
       tipdot[k] = ls.tip_rate_W_m[k] * qdot[k];
       ratedot[k] = L.joints[k].axis_W.cross(tipdot[k]);
     }
-    const Vector3d ddot = (sdot - tipdot[0]) / L.distal_link_length_m;
+    const Vector3d ddot = (sdot - tipdot[0]) * inv_distal_length_[i];
     Matrix3d Jl_dot, Kl_dot = Matrix3d::Zero();
     Jl_dot.row(0) = ddot.transpose();
     Kl_dot(0, 0) = ddot.dot(ls.tip_rate_W_m[0]) + ls.d_W.dot(ratedot[0]);
     for (int j = 0; j < 2; ++j) {
-      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      const double lambda = lambda_[i][j];
       Vector3d edot = tipdot[0] + L.rod_attachment_m[j] * ddot;
-      Vector3d udot = (edot - tipdot[j + 1]) / L.rod_length_m[j];
+      Vector3d udot = (edot - tipdot[j + 1]) * inv_rod_length_[i][j];
       const Vector3d& u = ls.rod_dir_W[j];
       Jl_dot.row(j + 1) = lambda * udot.transpose();
       Kl_dot(j + 1, 0) = -(1 - lambda) * (udot.dot(ls.tip_rate_W_m[0]) + u.dot(ratedot[0]));
@@ -353,14 +364,14 @@ void RobotKinematics::JacobianDerivativeTimes(const KinematicState& st, const Ve
       tipdot[k] = ls.tip_rate_W_m[k] * qdot[k];
       ratedot[k] = L.joints[k].axis_W.cross(tipdot[k]);
     }
-    const Vector3d ddot = (sdot - tipdot[0]) / L.distal_link_length_m;
+    const Vector3d ddot = (sdot - tipdot[0]) * inv_distal_length_[i];
     const double Kd00 = ddot.dot(ls.tip_rate_W_m[0]) + ls.d_W.dot(ratedot[0]);
     Vector3d rhs;
     rhs[0] = ddot.dot(Jp_v) + ls.d_W.dot(Jpdot_v) - Kd00 * J_v[0];
     for (int j = 0; j < 2; ++j) {
-      double lambda = L.rod_attachment_m[j] / L.distal_link_length_m;
+      const double lambda = lambda_[i][j];
       Vector3d edot = tipdot[0] + L.rod_attachment_m[j] * ddot;
-      Vector3d udot = (edot - tipdot[j + 1]) / L.rod_length_m[j];
+      Vector3d udot = (edot - tipdot[j + 1]) * inv_rod_length_[i][j];
       const Vector3d& u = ls.rod_dir_W[j];
       const double Kd_j0 = -(1 - lambda) * (udot.dot(ls.tip_rate_W_m[0]) + u.dot(ratedot[0]));
       const double Kd_jj = udot.dot(ls.tip_rate_W_m[j + 1]) + u.dot(ratedot[j + 1]);

@@ -125,6 +125,10 @@ class RobotKinematics {
   std::array<std::array<Vector3d, 3>, 3> axis_x_c0_;  // a_k x c0_k
   Vector3d u_bar_B_m_ = Vector3d::Zero();             // centroid of the u_i
   Matrix3d frame_u_T_ = Matrix3d::Identity();         // F_u^T of eq. (3), constant
+  // Per leg, from the description (issue 13: divisions by constants on the tick became products):
+  // lambda_j = e_j / l (E_j's place on the distal link), 1 / l, 1 / l_j (rods), 1 / (2 e_j).
+  std::array<std::array<double, 2>, 3> lambda_{}, inv_rod_length_{}, inv_two_e_{};
+  std::array<double, 3> inv_distal_length_{};
 };
 
 }  // namespace rapr::robot
