@@ -194,9 +194,13 @@ IkStatus RobotKinematics::InverseKinematics(const Pose& pose, Vector9d* q) const
 
 bool RobotKinematics::ForwardKinematics(const Vector9d& q, Pose* pose,
                                         double* fit_residual_m) const noexcept {
+  if (!q.allFinite()) return false;
+  // The tips as EvaluateFromJoints takes them (SinCos9), so that the two agree bit for bit.
+  std::array<Tips, 3> tips;
+  AllCrankTips(q, &tips);
   std::array<Vector3d, 3> s;
   for (int i = 0; i < kNumLegs; ++i)
-    if (!LegForward(i, q.segment<3>(3 * i), &s[i])) return false;
+    if (!LegForwardFromTips(i, tips[i], &s[i])) return false;
   return PoseFromCentres(s, pose, fit_residual_m);
 }
 

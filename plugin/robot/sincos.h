@@ -1,6 +1,6 @@
 // SinCos: sin x and cos x of an angle, and SinCos9 of nine at once, for the crank tips of the
 // 2 kHz tick (issue 13: glibc's sincos cost ~110 instructions a call, nine calls a tick, ~4 % of
-// the CANopen HIL tick; SinCos9 takes ~40 an angle, two angles per SSE2 packet).
+// the CANopen HIL tick; SinCos9 takes ~65 an angle, two angles per SSE2 packet).
 //
 // Method (textbook, e.g. J.-M. Muller, "Elementary Functions", ch. 11 and 14):
 //  - reduction by pi/2: n = round(x 2/pi), x = n pi/2 + (y + t), with pi/2 split into three
@@ -13,7 +13,10 @@
 // Beyond |x| = 2^19 (no joint of this robot gets there) and for a non-finite x: std::sin and
 // std::cos. SinCos and SinCos9 do the same IEEE operations in the same order (SSE2 packets are
 // lane-wise the scalar operations; no contraction into FMA on x86-64 without -mfma), so they agree
-// bit for bit. Accuracy against glibc and the bitwise agreement: tests/robot/test_sincos.cc.
+// bit for bit; a build that contracts (-mfma with -ffp-contract=fast) may differ in the last bit,
+// which test_sincos reports. The kinematics take every tip of one evaluation from SinCos9 (FK and
+// EvaluateFromJoints alike). Accuracy against glibc and the bitwise agreement:
+// tests/robot/test_sincos.cc.
 #pragma once
 
 #include <cmath>
