@@ -5,14 +5,12 @@
 
 namespace rapr::control {
 
-namespace {
-Vector6d Solve(const Eigen::LLT<Matrix6d>& llt, const Vector6d& b) { return llt.solve(b); }
-Vector6d Solve(const robot::Cholesky6& chol, const Vector6d& b) { return chol.Solve(b); }
-}  // namespace
-
 TorqueDistribution::TorqueDistribution() = default;
 
 namespace {
+Vector6d Solve(const Eigen::LLT<Matrix6d>& llt, const Vector6d& b) { return llt.solve(b); }
+Vector6d Solve(const robot::Cholesky6& chol, const Vector6d& b) { return chol.Solve(b); }
+
 bool IsDiagonal(const Matrix9d& A) {
   for (int c = 0; c < 9; ++c)
     for (int r = 0; r < 9; ++r)

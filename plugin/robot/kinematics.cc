@@ -74,11 +74,17 @@ void RobotKinematics::CrankTips(int leg, const Vector3d& q, Tips* tips) const no
   for (int k = 0; k < 3; ++k) (*tips)[k] = CrankTip(leg, k, q[k]);
 }
 
+// Inline (private, used in this file only): the nine tips of a tick stay in AllCrankTips's loop.
+inline Vector3d RobotKinematics::TipFrom(int leg, int k, double sin_q,
+                                         double cos_q) const noexcept {
+  const CrankJoint& j = d_.legs[leg].joints[k];
+  return j.pivot_W_m + cos_q * j.crank_at_zero_W_m + sin_q * axis_x_c0_[leg][k];
+}
+
 Vector3d RobotKinematics::CrankTip(int leg, int k, double q) const noexcept {
   double s, c;
   SinCos(q, &s, &c);  // bitwise AllCrankTips's SinCos9 (sincos.h)
-  const CrankJoint& j = d_.legs[leg].joints[k];
-  return j.pivot_W_m + c * j.crank_at_zero_W_m + s * axis_x_c0_[leg][k];
+  return TipFrom(leg, k, s, c);
 }
 
 void RobotKinematics::AllCrankTips(const Vector9d& q, std::array<Tips, 3>* tips) const noexcept {
@@ -86,11 +92,7 @@ void RobotKinematics::AllCrankTips(const Vector9d& q, std::array<Tips, 3>* tips)
   double s[9], c[9];
   SinCos9(q.data(), s, c);
   for (int i = 0; i < kNumLegs; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const CrankJoint& j = d_.legs[i].joints[k];
-      (*tips)[i][k] =
-          j.pivot_W_m + c[3 * i + k] * j.crank_at_zero_W_m + s[3 * i + k] * axis_x_c0_[i][k];
-    }
+    for (int k = 0; k < 3; ++k) (*tips)[i][k] = TipFrom(i, k, s[3 * i + k], c[3 * i + k]);
 }
 
 bool RobotKinematics::WrapIntoLimits(int leg, int k, double* q) const noexcept {

@@ -112,6 +112,9 @@ class RobotKinematics {
   void CrankTips(int leg, const Vector3d& q_rad, Tips* tips) const noexcept;
   // The crank tips of all nine joints (q_rad[3 i + k] is joint k of leg i), bitwise CrankTip's.
   void AllCrankTips(const Vector9d& q_rad, std::array<Tips, 3>* tips) const noexcept;
+  // P_k = A_k + cos q c0_k + sin q (a_k x c0_k) from sin q and cos q: CrankTip's and AllCrankTips's
+  // one expression.
+  Vector3d TipFrom(int leg, int k, double sin_q, double cos_q) const noexcept;
   bool LegForwardFromTips(int leg, const Tips& tips, Vector3d* s_W_m) const noexcept;
   // FK of eqs. (2)-(3) from the three spherical-joint centres of the legs' FK.
   bool PoseFromCentres(const std::array<Vector3d, 3>& s, Pose* pose,

@@ -428,13 +428,7 @@ TEST_CASE("SYNC counter and bad SYNC length", "[canopen][sync]") {
   CHECK(s.counter() == 1);
   SyncProducer p;
   p.counter_overflow = 3;
-  struct Sink : FrameSink {
-    Frame last;
-    bool Send(const Frame& fr) noexcept override {
-      last = fr;
-      return true;
-    }
-  } sink;
+  CaptureSink sink;
   for (int i = 0; i < 4; ++i) p.Send(sink);
   CHECK(sink.last.data[0] == 1);  // 1,2,3,1
 }
